@@ -1,0 +1,25 @@
+"""vikpath: grid path planning that keeps paths away from obstacles and free of
+sharp turns (the VikPath paper: a Vision Kansformer obstacle probability map
+and an obstacle- and smoothness-aware weighted A*).
+
+>>> import numpy as np, vikpath
+>>> occupancy = np.zeros((4, 4), dtype=np.uint8)  # 1 = obstacle
+>>> vikpath.plan(occupancy, (0, 0), (3, 0)).path.tolist()
+[[0, 0], [1, 0], [2, 0], [3, 0]]
+
+The planner is imported on first use, so ``import vikpath`` stays cheap.
+"""
+
+__version__ = "0.1.0"
+
+__all__ = ["plan", "Planner", "PlanResult", "InputError", "__version__"]
+
+
+def __getattr__(name):
+    if name in ("plan", "Planner", "PlanResult"):
+        from . import planner
+        return getattr(planner, name)
+    if name == "InputError":
+        from .errors import InputError
+        return InputError
+    raise AttributeError(f"module 'vikpath' has no attribute {name!r}")

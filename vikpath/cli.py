@@ -1,0 +1,150 @@
+"""The ``vikpath`` command line: parse, call, format. No planning logic here.
+
+Exit codes: 0 success (a path found), 1 no path, 2 bad input (one line on
+stderr naming the problem).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .errors import InputError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Grid path planning that keeps paths away from obstacles and free of sharp turns.",
+)
+
+EXIT_NO_PATH = 1
+EXIT_BAD_INPUT = 2
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"vikpath: error: {message}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def user_errors(command):
+    """Turn :class:`InputError` (and unreadable files) into one line and exit 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except InputError as error:
+            _fail(str(error))
+        except OSError as error:  # e.g. an output folder we cannot write
+            _fail(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
+
+    return wrapper
+
+
+def parse_xy(name: str, text: str) -> tuple[int, int]:
+    """``"3,4"`` -> ``(3, 4)``; anything else is an :class:`InputError`."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0]), int(parts[1])
+    except ValueError:
+        raise InputError(f"bad {name} {text!r}: expected X,Y with two integers, e.g. 3,4") from None
+
+
+class OutputFormat(str, Enum):
+    json = "json"
+    csv = "csv"
+    text = "text"
+
+
+class Connectivity(str, Enum):
+    four = "4"
+    eight = "8"
+
+
+@app.command()
+@user_errors
+def plan(
+    map_spec: str = typer.Argument(..., metavar="MAP",
+                                   help="PNG/JPEG, .npy/.npz, MovingAI .map, FILE.h5[:SPLIT/]INDEX, or - for a PNG on stdin."),
+    start: str = typer.Option(..., help="Start cell X,Y (x = column, y = row, origin top-left)."),
+    goal: str = typer.Option(..., help="Goal cell X,Y."),
+    cost: str = typer.Option("geometric", help="P source: 'geometric' (from obstacle distance), "
+                                               "or a P store FILE.h5[:SPLIT/INDEX] / .npy array."),
+    w_h: float = typer.Option(1.0, "--w-h", help="Heuristic weight w_h."),
+    w_o: float = typer.Option(0.5, "--w-o", help="Obstacle-proximity weight w_o."),
+    w_s: float = typer.Option(0.2, "--w-s", help="Smoothness (turning) weight w_s."),
+    connectivity: Connectivity = typer.Option(Connectivity.four, help="4 or 8 neighbours."),
+    output_format: OutputFormat = typer.Option(OutputFormat.json, "--format", help="json, csv or text."),
+    render: Optional[Path] = typer.Option(None, help="Write a picture of the path to this PNG."),
+    invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
+    threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+) -> None:
+    """Plan a safe, smooth path on MAP from --start to --goal."""
+    from .plan_job import plan_on_map
+
+    result = plan_on_map(map_spec, parse_xy("--start", start), parse_xy("--goal", goal),
+                                  cost=cost, w_h=w_h, w_o=w_o, w_s=w_s,
+                                  connectivity=int(connectivity.value), render=render,
+                                  invert=invert, threshold=threshold)
+    if output_format is OutputFormat.json:
+        typer.echo(json.dumps(result.to_dict()))
+    elif result.found:
+        if output_format is OutputFormat.csv:
+            typer.echo("x,y")
+        typer.echo("\n".join(f"{x},{y}" for x, y in result.path.tolist()))
+    if not result.found:
+        if output_format is not OutputFormat.json:
+            typer.echo("vikpath: no path between start and goal", err=True)
+        raise typer.Exit(EXIT_NO_PATH)
+
+
+_NOT_BUILT = dict(context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+                  add_help_option=False)
+
+
+def _not_built(command: str, issue: int) -> None:
+    typer.echo(f"vikpath {command}: not built yet (tracked as issue #{issue}); "
+               "nothing was done.", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+@app.command(**_NOT_BUILT)
+def prepare() -> None:
+    """Build a map store from a public data set (not built yet)."""
+    _not_built("prepare", 3)
+
+
+@app.command(**_NOT_BUILT)
+def train() -> None:
+    """Train the Vision Kansformer (not built yet)."""
+    _not_built("train", 4)
+
+
+@app.command(**_NOT_BUILT)
+def probmap() -> None:
+    """Compute obstacle probability maps with a trained model (not built yet)."""
+    _not_built("probmap", 4)
+
+
+@app.command(name="eval", **_NOT_BUILT)
+def evaluate() -> None:
+    """Compare planners on a map store, as the paper's tables (not built yet)."""
+    _not_built("eval", 5)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app(prog_name="vikpath")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

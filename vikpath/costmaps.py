@@ -1,0 +1,201 @@
+"""Cost maps from occupancy: dilation rings, the proximity target R(I), the
+exact Euclidean distance to the nearest obstacle, and the geometric P.
+
+All arrays are indexed ``[y, x]``; occupancy is 1 = obstacle, 0 = free.
+Cells outside the map count as free (not as obstacles) everywhere here, as
+in ``scipy.ndimage`` with its default border value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Rings of the proximity target and their weights rho_1..rho_L (rho_0 = 1 on
+#: obstacles). The paper fixes neither L nor rho; a linear fall-off over four
+#: rings is our choice, documented in docs/costmaps.md.
+DEFAULT_RING_WEIGHTS = (0.8, 0.6, 0.4, 0.2)
+
+#: The geometric P falls linearly from 1 on obstacles to 0 at this distance.
+DEFAULT_CLEARANCE_RADIUS = 6.0
+
+_NOT_REACHED = np.iinfo(np.int32).max
+
+
+@njit(cache=True)
+def _dilation_steps(occupancy, connectivity, max_steps):
+    """For each cell, the first dilation step that covers it (0 on obstacles).
+
+    A multi-source breadth-first search from every obstacle: iterating a
+    binary dilation with the 3x3 cross (4) or square (8) covers exactly the
+    cells within BFS depth ``l`` after ``l`` steps, so one O(H·W) pass gives
+    every ring at once. Cells beyond ``max_steps`` stay at int32 max.
+    """
+    height, width = occupancy.shape
+    steps = np.full((height, width), _NOT_REACHED, dtype=np.int32)
+    queue_y = np.empty(height * width, dtype=np.int64)
+    queue_x = np.empty(height * width, dtype=np.int64)
+    tail = 0
+    for y in range(height):
+        for x in range(width):
+            if occupancy[y, x] != 0:
+                steps[y, x] = 0
+                queue_y[tail] = y
+                queue_x[tail] = x
+                tail += 1
+    head = 0
+    while head < tail:
+        y = queue_y[head]
+        x = queue_x[head]
+        head += 1
+        depth = steps[y, x] + 1
+        if depth > max_steps:
+            continue
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                if dy == 0 and dx == 0:
+                    continue
+                if connectivity == 4 and dy != 0 and dx != 0:
+                    continue
+                ny = y + dy
+                nx = x + dx
+                if 0 <= ny < height and 0 <= nx < width and steps[ny, nx] == _NOT_REACHED:
+                    steps[ny, nx] = depth
+                    queue_y[tail] = ny
+                    queue_x[tail] = nx
+                    tail += 1
+    return steps
+
+
+def _check_occupancy(occupancy: np.ndarray) -> np.ndarray:
+    occupancy = np.asarray(occupancy)
+    if occupancy.ndim != 2 or occupancy.size == 0:
+        raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occupancy.shape}")
+    return np.ascontiguousarray(occupancy != 0, dtype=np.uint8)
+
+
+def _check_connectivity(connectivity: int) -> None:
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+
+
+def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8) -> np.ndarray:
+    """Binary dilation of the obstacles, ``iterations`` times, with the 3x3
+    cross (``connectivity=4``) or square (8) structuring element.
+
+    >>> dilate(np.array([[0, 0, 0], [0, 1, 0], [0, 0, 0]]), connectivity=4).astype(int)
+    array([[0, 1, 0],
+           [1, 1, 1],
+           [0, 1, 0]])
+    """
+    _check_connectivity(connectivity)
+    if iterations < 0:
+        raise ValueError(f"iterations must be >= 0, got {iterations}")
+    steps = _dilation_steps(_check_occupancy(occupancy), connectivity, iterations)
+    return steps <= iterations
+
+
+def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS,
+                     connectivity: int = 8) -> np.ndarray:
+    """The paper's reconstruction target R(I) (eqs. iterative_expansion to
+    pseudo_label): 1 on obstacles, ``ring_weights[l-1]`` on the cells the
+    l-th dilation adds, 0 beyond the last ring. float32, shape of the map.
+
+    >>> proximity_target(np.array([[1, 0, 0, 0]]), ring_weights=(0.5, 0.25))
+    array([[1.  , 0.5 , 0.25, 0.  ]], dtype=float32)
+    """
+    _check_connectivity(connectivity)
+    rho = np.asarray(ring_weights, dtype=np.float64)
+    if rho.ndim != 1 or np.any(rho < 0) or np.any(rho > 1) or np.any(np.diff(rho) > 0):
+        raise ValueError(f"ring_weights must be non-increasing values in [0, 1], got {ring_weights!r}")
+    steps = _dilation_steps(_check_occupancy(occupancy), connectivity, len(rho))
+    table = np.concatenate([[1.0], rho, [0.0]]).astype(np.float32)
+    return table[np.minimum(steps, len(rho) + 1)]
+
+
+@njit(cache=True)
+def _squared_distance_1d(f, out, hull_at, hull_from):
+    """Felzenszwalb & Huttenlocher's lower envelope of parabolas: ``out[q] =
+    min_p (q - p)^2 + f[p]`` in O(n). ``f`` may hold inf (no site)."""
+    n = f.shape[0]
+    k = -1
+    for q in range(n):
+        if f[q] == np.inf:
+            continue
+        if k < 0:
+            k = 0
+            hull_at[0] = q
+            hull_from[0] = -np.inf
+            continue
+        while True:
+            p = hull_at[k]
+            s = ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p))
+            if s <= hull_from[k]:
+                k -= 1
+                if k < 0:
+                    break
+            else:
+                break
+        k += 1
+        hull_at[k] = q
+        hull_from[k] = -np.inf if k == 0 else s
+    if k < 0:
+        for q in range(n):
+            out[q] = np.inf
+        return
+    j = 0
+    for q in range(n):
+        while j < k and hull_from[j + 1] < q:
+            j += 1
+        p = hull_at[j]
+        out[q] = (q - p) * (q - p) + f[p]
+
+
+@njit(cache=True)
+def _distance_kernel(occupancy):
+    height, width = occupancy.shape
+    squared = np.empty((height, width), dtype=np.float64)
+    n = max(height, width)
+    f = np.empty(n, dtype=np.float64)
+    out = np.empty(n, dtype=np.float64)
+    hull_at = np.empty(n, dtype=np.int64)
+    hull_from = np.empty(n, dtype=np.float64)
+    for x in range(width):  # columns: distance to the nearest obstacle in the column
+        for y in range(height):
+            f[y] = 0.0 if occupancy[y, x] != 0 else np.inf
+        _squared_distance_1d(f[:height], out[:height], hull_at, hull_from)
+        for y in range(height):
+            squared[y, x] = out[y]
+    for y in range(height):  # rows: combine the columns
+        for x in range(width):
+            f[x] = squared[y, x]
+        _squared_distance_1d(f[:width], out[:width], hull_at, hull_from)
+        for x in range(width):
+            squared[y, x] = out[x]
+    return np.sqrt(squared)
+
+
+def obstacle_distance(occupancy: np.ndarray) -> np.ndarray:
+    """Exact Euclidean distance (in cells) from each cell to the nearest
+    obstacle cell: 0 on obstacles, ``inf`` everywhere if there is none.
+
+    >>> obstacle_distance(np.array([[1, 0, 0], [0, 0, 0]]))
+    array([[0.        , 1.        , 2.        ],
+           [1.        , 1.41421356, 2.23606798]])
+    """
+    return _distance_kernel(_check_occupancy(occupancy))
+
+
+def geometric_prob_map(occupancy: np.ndarray, *, radius: float = DEFAULT_CLEARANCE_RADIUS,
+                       distance: np.ndarray | None = None) -> np.ndarray:
+    """The analytic obstacle-proximity map ("Improved A* with obstacle
+    proximity" in the paper's Table 3): ``P = clip(1 - d / radius, 0, 1)``
+    with d the Euclidean obstacle distance, so 1 on obstacles and 0 at
+    ``radius`` cells or more from any obstacle. float64 in [0, 1].
+
+    ``distance`` may pass a precomputed :func:`obstacle_distance`.
+    """
+    if not radius > 0:
+        raise ValueError(f"radius must be > 0, got {radius!r}")
+    d = obstacle_distance(occupancy) if distance is None else distance
+    return np.clip(1.0 - d / radius, 0.0, 1.0)

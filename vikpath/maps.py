@@ -1,0 +1,185 @@
+"""Reading occupancy maps (1 = obstacle, 0 = free) from the formats users have.
+
+A *map spec* names one map:
+
+- ``map.png`` / ``.jpg`` / any image Pillow reads: dark pixels are obstacles
+  (grey level below ``threshold``); ``invert`` makes light pixels obstacles;
+- ``-``: an image on standard input;
+- ``maps.npy`` / ``maps.npz``: a 2-D array of 0/1, or ``maps.npy:INDEX`` for
+  one map of an (N, H, W) stack; an ``.npz`` holds one array or one named
+  ``occupancy``;
+- ``map.map``: a MovingAI benchmark map ('.', 'G', 'S' passable; '@', 'O',
+  'T', 'W' blocked; with or without the ``type/height/width/map`` header);
+- ``store.h5:INDEX`` or ``store.h5:SPLIT/INDEX``: a map from a vikpath map
+  store (split ``test`` unless named).
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+HDF5_SUFFIXES = (".h5", ".hdf5")
+_INDEXED = re.compile(r"^(?P<path>.+?\.(?:h5|hdf5|npy|npz))(?::(?P<index>[^:]+))?$", re.IGNORECASE)
+
+MOVINGAI_PASSABLE = frozenset(".GS")
+MOVINGAI_BLOCKED = frozenset("@OTW")
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """A parsed map spec: a file, and for stores and stacks a split and index."""
+
+    path: str
+    split: str | None = None
+    index: int | None = None
+
+    @classmethod
+    def parse(cls, spec: str, *, default_split: str = "test") -> "MapSpec":
+        if spec == "-":
+            return cls("-")
+        match = _INDEXED.match(spec)
+        if not match or match["index"] is None:
+            return cls(spec)
+        path, selector = match["path"], match["index"]
+        split = default_split if path.lower().endswith(HDF5_SUFFIXES) else None
+        if "/" in selector:
+            split, selector = selector.split("/", 1)
+        try:
+            index = int(selector)
+        except ValueError:
+            raise InputError(f"bad index {selector!r} in {spec!r}: expected an integer") from None
+        return cls(path, split, index)
+
+
+def load_map(spec: str, *, invert: bool = False, threshold: int = 128) -> np.ndarray:
+    """The occupancy map (H, W) uint8 that ``spec`` names (see the module doc)."""
+    parsed = MapSpec.parse(spec)
+    suffix = Path(parsed.path).suffix.lower()
+    if parsed.path != "-" and not Path(parsed.path).is_file():
+        raise InputError(f"no such file: {parsed.path}")
+    if suffix in HDF5_SUFFIXES:
+        from .store import read_map
+
+        occupancy = read_map(parsed.path, parsed.split or "test",
+                             0 if parsed.index is None else parsed.index)
+    elif suffix in (".npy", ".npz"):
+        occupancy = _read_array(parsed)
+    elif suffix == ".map":
+        occupancy = read_movingai_map(parsed.path)
+    else:
+        occupancy = read_image(parsed.path, invert=invert, threshold=threshold)
+    return _checked(occupancy, spec)
+
+
+def _checked(occupancy: np.ndarray, spec: str) -> np.ndarray:
+    from .planner import validate_occupancy
+
+    try:
+        return validate_occupancy(occupancy)
+    except InputError as error:
+        raise InputError(f"{spec}: {error}") from None
+
+
+def read_image(path: str, *, invert: bool = False, threshold: int = 128) -> np.ndarray:
+    """Occupancy from an image: grey level < ``threshold`` is an obstacle
+    (>= when ``invert``). ``path`` ``-`` reads standard input."""
+    from PIL import Image, UnidentifiedImageError
+
+    if not 0 <= threshold <= 255:
+        raise InputError(f"threshold must be in 0..255, got {threshold}")
+    source = io.BytesIO(sys.stdin.buffer.read()) if path == "-" else path
+    name = "standard input" if path == "-" else path
+    try:
+        with Image.open(source) as image:
+            grey = np.asarray(image.convert("L"))
+    except (UnidentifiedImageError, OSError, ValueError) as error:
+        raise InputError(f"cannot read {name} as an image: {error}") from None
+    obstacle = grey >= threshold if invert else grey < threshold
+    return obstacle.astype(np.uint8)
+
+
+def _read_array(spec: MapSpec) -> np.ndarray:
+    try:
+        loaded = np.load(spec.path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as error:
+        raise InputError(f"cannot read {spec.path} as a numpy file: {error}") from None
+    if isinstance(loaded, np.lib.npyio.NpzFile):
+        with loaded:
+            keys = list(loaded.keys())
+            key = "occupancy" if "occupancy" in keys else (keys[0] if len(keys) == 1 else None)
+            if key is None:
+                raise InputError(f"{spec.path} holds {len(keys)} arrays ({', '.join(keys[:6])}); "
+                                 "name the map 'occupancy' or keep one array")
+            array = loaded[key]
+    else:
+        array = loaded
+    if array.ndim == 3:
+        if spec.index is None:
+            raise InputError(f"{spec.path} holds {array.shape[0]} maps; pick one with "
+                             f"{spec.path}:INDEX")
+        if not 0 <= spec.index < array.shape[0]:
+            raise InputError(f"{spec.path}: index {spec.index} out of range "
+                             f"(it holds {array.shape[0]} maps)")
+        return array[spec.index]
+    if spec.index is not None:
+        raise InputError(f"{spec.path} holds a single map; drop ':{spec.index}'")
+    return array
+
+
+def read_movingai_map(path: str) -> np.ndarray:
+    """Occupancy from a MovingAI ``.map`` file (CRLF and a missing header are fine).
+
+    >>> import tempfile, os
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".map", delete=False) as f:
+    ...     _ = f.write("type octile\\r\\nheight 2\\r\\nwidth 3\\r\\nmap\\r\\n.@.\\r\\nT..\\r\\n")
+    >>> read_movingai_map(f.name).tolist()
+    [[0, 1, 0], [1, 0, 0]]
+    >>> os.unlink(f.name)
+    """
+    try:
+        text = Path(path).read_text(encoding="ascii")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a MovingAI map (non-ASCII byte at offset {error.start})") from None
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error}") from None
+    lines = text.splitlines()
+    header: dict[str, str] = {}
+    first_row = 0
+    for number, line in enumerate(lines):
+        word = line.strip().split(" ", 1)
+        if word[0] == "map":
+            first_row = number + 1
+            break
+        if word[0] in ("type", "height", "width") and len(word) == 2:
+            header[word[0]] = word[1].strip()
+            continue
+        if header:
+            raise InputError(f"{path}:{number + 1}: expected a header line or 'map', got {line!r}")
+        break  # no header: the grid starts at the first line
+    rows = [line.rstrip() for line in lines[first_row:]]
+    while rows and not rows[-1]:
+        rows.pop()
+    if not rows:
+        raise InputError(f"{path}: the map has no rows")
+    width = len(rows[0])
+    allowed = MOVINGAI_PASSABLE | MOVINGAI_BLOCKED
+    for offset, row in enumerate(rows):
+        line_number = first_row + offset + 1
+        if len(row) != width:
+            raise InputError(f"{path}:{line_number}: row has {len(row)} cells, expected {width}")
+        bad = set(row) - allowed
+        if bad:
+            raise InputError(f"{path}:{line_number}: unknown map character {sorted(bad)[0]!r}")
+    for key, actual in (("height", len(rows)), ("width", width)):
+        if key in header and header[key] != str(actual):
+            raise InputError(f"{path}: header says {key} {header[key]}, the grid has {actual}")
+    grid = np.array([list(row) for row in rows])
+    return np.isin(grid, list(MOVINGAI_BLOCKED)).astype(np.uint8)

@@ -1,0 +1,88 @@
+"""The paper's path metrics (Section 4.4), plus path length.
+
+A path is an (N, 2) int array of ``(x, y)`` cells from start to goal; maps are
+indexed ``[y, x]``. ``distance`` is :func:`vikpath.costmaps.obstacle_distance`
+of the map and ``prob_map`` the P the metric is measured on.
+
+- path safety score: sum over the path's cells of the distance to the nearest
+  obstacle (eq. path_safety_score);
+- average obstacle distance: the same, averaged (eq. average_obstacle_distance);
+- angular deviation: population standard deviation of the segment
+  orientations ``atan2(dy, dx)`` in (-pi, pi] (eq. angular_deviation; 0 for
+  paths with fewer than two segments);
+- average obstacle-related cost: mean P over the path's cells
+  (eq. average_obstacle_cost);
+- node exploration reduction: ``max(100 (E_A* - E) / E_A*, 0)``
+  (eq. node_reduction);
+- path length: sum of the segment lengths (1 or sqrt 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Names of the per-path metrics, in the order :func:`path_metrics` returns them.
+PATH_METRICS = (
+    "path_safety_score",
+    "average_obstacle_distance",
+    "angular_deviation",
+    "average_obstacle_cost",
+    "path_length",
+)
+
+
+@njit(cache=True)
+def _path_metrics_kernel(xs, ys, distance, prob_map):
+    n = xs.shape[0]
+    clearance = 0.0
+    cost = 0.0
+    for i in range(n):
+        clearance += distance[ys[i], xs[i]]
+        cost += prob_map[ys[i], xs[i]]
+    length = 0.0
+    angle_sum = 0.0
+    angle_sq = 0.0
+    n_seg = n - 1
+    for i in range(n_seg):
+        dx = float(xs[i + 1] - xs[i])
+        dy = float(ys[i + 1] - ys[i])
+        length += math.sqrt(dx * dx + dy * dy)
+        theta = math.atan2(dy, dx)
+        angle_sum += theta
+        angle_sq += theta * theta
+    deviation = 0.0
+    if n_seg >= 2:
+        mean = angle_sum / n_seg
+        deviation = math.sqrt(max(angle_sq / n_seg - mean * mean, 0.0))
+    return clearance, clearance / n, deviation, cost / n, length
+
+
+def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:
+    """The per-path metrics of :data:`PATH_METRICS` for one non-empty path.
+
+    >>> import numpy as np
+    >>> occ = np.zeros((3, 4), dtype=np.uint8); occ[0, :] = 1
+    >>> from vikpath.costmaps import obstacle_distance
+    >>> path = np.array([[0, 1], [1, 1], [1, 2]])
+    >>> m = path_metrics(path, obstacle_distance(occ), occ.astype(float))
+    >>> m["path_safety_score"], m["path_length"]
+    (4.0, 2.0)
+    """
+    path = np.asarray(path, dtype=np.int64)
+    values = _path_metrics_kernel(np.ascontiguousarray(path[:, 0]), np.ascontiguousarray(path[:, 1]),
+                                  distance, prob_map)
+    return dict(zip(PATH_METRICS, (float(v) for v in values)))
+
+
+def exploration_reduction(expanded: int, reference_expanded: int) -> float:
+    """Percent fewer states expanded than the reference (standard A*), clipped at 0.
+
+    >>> exploration_reduction(25, 100), exploration_reduction(150, 100)
+    (75.0, 0.0)
+    """
+    if reference_expanded <= 0:
+        return 0.0
+    return max(100.0 * (reference_expanded - expanded) / reference_expanded, 0.0)

@@ -1,0 +1,42 @@
+"""Pictures of a planned path, in the style of the paper's Figure 3:
+obstacles white, free space shaded by P (black = open, lighter = closer to
+obstacles), the path red, the start cyan, the goal yellow."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .store import atomic_path
+
+PATH_COLOUR = (230, 30, 30)
+START_COLOUR = (0, 230, 230)
+GOAL_COLOUR = (255, 220, 0)
+#: Free cells are shaded up to this grey level at P = 1, so they stay darker
+#: than the white obstacles.
+MAX_FREE_GREY = 170
+
+
+def scale_for(shape: tuple[int, int], target: int = 512) -> int:
+    """Pixels per cell so the longer side is about ``target`` pixels (at least 1)."""
+    return max(1, target // max(shape))
+
+
+def render_path(occupancy: np.ndarray, prob_map: np.ndarray, path: np.ndarray | None,
+                start: tuple[int, int], goal: tuple[int, int], *, scale: int | None = None) -> np.ndarray:
+    """An RGB uint8 image (H·scale, W·scale, 3) of the map, P, path, start and goal."""
+    grey = np.where(occupancy != 0, 255, np.round(prob_map * MAX_FREE_GREY)).astype(np.uint8)
+    image = np.repeat(grey[:, :, None], 3, axis=2)
+    if path is not None:
+        image[path[:, 1], path[:, 0]] = PATH_COLOUR
+    image[start[1], start[0]] = START_COLOUR
+    image[goal[1], goal[0]] = GOAL_COLOUR
+    factor = scale or scale_for(occupancy.shape)
+    return np.repeat(np.repeat(image, factor, axis=0), factor, axis=1)
+
+
+def save_png(image: np.ndarray, path) -> None:
+    """Write an RGB array to ``path`` as PNG, atomically."""
+    from PIL import Image
+
+    with atomic_path(path) as tmp:
+        Image.fromarray(image).save(tmp, format="PNG")

@@ -1,0 +1,156 @@
+"""The obstacle- and smoothness-aware weighted A* (paper Section 3.3, Algorithm 1).
+
+One kernel serves three planners:
+
+- VikPath: state ``(incoming move, cell)``, i.e. the paper's X = (Q_p, Q),
+  move cost ``d_step + w_o·P(Q_n) + w_s·turn angle``;
+- weighted A* (cell state, no turning term), ``f = g + w_h·h``;
+- standard A* (the same with ``w_h = 1`` and no entry cost).
+
+The priority is ``f = g + w_h·h0`` with h0 Manhattan (4-connected) or octile
+(8-connected), ties broken towards the larger g. A state already expanded is
+reopened when a cheaper path to it turns up, as in Algorithm 1; with
+``w_h = 1`` the heuristic is consistent and that never happens, so the
+returned cost is optimal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid
+from .heap import heap_pop, heap_push_or_decrease
+from .workspace import SearchWorkspace, default_workspace
+
+_SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What a search returns. ``path`` is an (N, 2) int array of ``(x, y)``
+    from start to goal, or ``None`` when the goal cannot be reached (then
+    ``cost`` is ``inf``)."""
+
+    found: bool
+    path: np.ndarray | None
+    cost: float
+    expanded: int
+
+
+@njit(cache=True, inline="always")
+def _heuristic(cell, goal_row, goal_col, row_stride, octile):
+    row = cell // row_stride
+    col = cell - row * row_stride
+    dr = abs(row - goal_row)
+    dc = abs(col - goal_col)
+    if octile:
+        return max(dr, dc) + _SQRT2_MINUS_1 * min(dr, dc)
+    return float(dr + dc)
+
+
+@njit(cache=True)
+def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b,
+                   step_length, turn_angle, start, goal, w_h, w_s, directional,
+                   g, parent, stamp, generation,
+                   heap_items, heap_f, heap_g, heap_position):
+    """Returns ``(goal_state, expanded)``; goal_state is -1 when none is reached.
+
+    State index: ``cell * n_slots + slot``. Directional: slot = the move that
+    entered the cell, and slot ``n_moves`` marks the start (no predecessor).
+    Cell-only: one slot.
+    """
+    n_moves = offsets.shape[0]
+    n_slots = n_moves + 1 if directional else 1
+    start_slot = n_slots - 1
+    goal_row = goal // row_stride
+    goal_col = goal - goal_row * row_stride
+    octile = n_moves == 8
+
+    first = start * n_slots + start_slot
+    stamp[first] = generation
+    g[first] = 0.0
+    parent[first] = -1
+    size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, 0, False,
+                                 first, w_h * _heuristic(start, goal_row, goal_col,
+                                                         row_stride, octile), 0.0)
+    expanded = 0
+    while size > 0:
+        state, size = heap_pop(heap_items, heap_f, heap_g, heap_position, size)
+        expanded += 1
+        cell = state // n_slots
+        if cell == goal:
+            return state, expanded
+        slot = state - cell * n_slots
+        g_here = g[state]
+        for move in range(n_moves):
+            nbr = cell + offsets[move]
+            if passable[nbr] == 0:
+                continue
+            if move >= 4 and (passable[cell + corner_a[move]] == 0
+                              or passable[cell + corner_b[move]] == 0):
+                continue
+            tentative = g_here + step_length[move] + enter_cost[nbr]
+            if directional:
+                if slot != start_slot:
+                    tentative += w_s * turn_angle[slot, move]
+                nbr_state = nbr * n_slots + move
+            else:
+                nbr_state = nbr
+            if stamp[nbr_state] != generation:
+                stamp[nbr_state] = generation
+                g[nbr_state] = np.inf
+                heap_position[nbr_state] = -1
+            if tentative < g[nbr_state]:
+                g[nbr_state] = tentative
+                parent[nbr_state] = state
+                f = tentative + w_h * _heuristic(nbr, goal_row, goal_col, row_stride, octile)
+                size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, size,
+                                             heap_position[nbr_state] >= 0,
+                                             nbr_state, f, tentative)
+    return -1, expanded
+
+
+@njit(cache=True)
+def _trace_back(parent, goal_state, n_slots):
+    """Flat cells from start to goal, following ``parent`` from ``goal_state``."""
+    length = 0
+    state = goal_state
+    while state >= 0:
+        length += 1
+        state = parent[state]
+    cells = np.empty(length, dtype=np.int64)
+    state = goal_state
+    for i in range(length - 1, -1, -1):
+        cells[i] = state // n_slots
+        state = parent[state]
+    return cells
+
+
+def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
+           w_h: float = 1.0, w_s: float = 0.0, directional: bool | None = None,
+           workspace: SearchWorkspace | None = None) -> SearchOutcome:
+    """Weighted A* on ``grid`` from ``start`` to ``goal`` (both ``(x, y)``, trusted).
+
+    ``directional`` (default: ``w_s > 0``) searches over (incoming move, cell)
+    states, which the turning penalty needs; with ``w_s = 0`` the predecessor
+    no longer changes any cost, so the cell-only search finds the same optimum
+    with fewer states.
+    """
+    if directional is None:
+        directional = w_s > 0.0
+    n_slots = grid.n_moves + 1 if directional else 1
+    ws = workspace if workspace is not None else default_workspace()
+    generation = ws.begin(grid.passable.shape[0] * n_slots)
+    goal_state, expanded = _search_kernel(
+        grid.passable, grid.enter_cost, grid.row_stride, grid.offsets,
+        grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
+        grid.cell(start), grid.cell(goal), float(w_h), float(w_s), directional,
+        ws.g, ws.parent, ws.stamp, generation,
+        ws.heap_items, ws.heap_f, ws.heap_g, ws.heap_position)
+    if goal_state < 0:
+        return SearchOutcome(False, None, float("inf"), int(expanded))
+    cells = _trace_back(ws.parent, goal_state, n_slots)
+    return SearchOutcome(True, grid.xy(cells), float(ws.g[goal_state]), int(expanded))

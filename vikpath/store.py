@@ -1,0 +1,144 @@
+"""The HDF5 layout shared by every command (documented in docs/formats.md).
+
+A *map store* has root groups ``train``, ``val``, ``test`` (any subset), each
+with ``maps`` (N, H, W) uint8, 1 = obstacle, and ``tasks`` (K, 5) int32 with
+columns map_index, start_x, start_y, goal_x, goal_y. A *P store* (from
+``vikpath probmap``) mirrors the groups with ``P`` (N, H, W) float32 in [0, 1].
+Root attributes: ``format`` and ``format_version``, and whatever settings the
+writer records (source, seed, command, vikpath version).
+
+Files are written to a temporary name beside the target and renamed into
+place, so an interrupted run never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+MAP_FORMAT = "vikpath-maps"
+PROB_FORMAT = "vikpath-probmaps"
+FORMAT_VERSION = 1
+SPLITS = ("train", "val", "test")
+TASK_COLUMNS = ("map_index", "start_x", "start_y", "goal_x", "goal_y")
+
+
+@contextmanager
+def atomic_path(target: str | os.PathLike):
+    """Yield a temporary path beside ``target``; rename it onto ``target`` on
+    success, delete it on failure."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _open(path: str | os.PathLike, expected_format: str):
+    import h5py
+
+    try:
+        handle = h5py.File(path, "r")
+    except FileNotFoundError:
+        raise InputError(f"no such file: {path}") from None
+    except OSError as error:
+        raise InputError(f"cannot read {path} as HDF5: {error}") from None
+    found = handle.attrs.get("format")
+    if isinstance(found, bytes):
+        found = found.decode()
+    if found != expected_format:
+        handle.close()
+        raise InputError(f"{path} is not a {expected_format} file (format attribute: {found!r})")
+    return handle
+
+
+def _dataset(handle, path, split: str, name: str):
+    if split not in handle:
+        have = [s for s in SPLITS if s in handle]
+        raise InputError(f"{path} has no split {split!r} (it has: {', '.join(have) or 'none'})")
+    group = handle[split]
+    if name not in group:
+        raise InputError(f"{path}: split {split!r} has no {name!r} dataset")
+    return group[name]
+
+
+def _read_one(path, expected_format: str, split: str, index: int, name: str) -> np.ndarray:
+    with _open(path, expected_format) as handle:
+        data = _dataset(handle, path, split, name)
+        if not 0 <= index < data.shape[0]:
+            raise InputError(f"{path}: index {index} out of range for split {split!r} "
+                             f"(it holds {data.shape[0]} {name})")
+        return data[index]
+
+
+def read_map(path, split: str, index: int) -> np.ndarray:
+    """One occupancy map (H, W) uint8 from a map store."""
+    return _read_one(path, MAP_FORMAT, split, index, "maps")
+
+
+def read_prob_map(path, split: str, index: int) -> np.ndarray:
+    """One P field (H, W) float from a P store."""
+    return _read_one(path, PROB_FORMAT, split, index, "P")
+
+
+def read_maps(path, split: str) -> np.ndarray:
+    """All maps of a split, (N, H, W) uint8."""
+    with _open(path, MAP_FORMAT) as handle:
+        return _dataset(handle, path, split, "maps")[...]
+
+
+def read_tasks(path, split: str) -> np.ndarray:
+    """All tasks of a split, (K, 5) int32 (see :data:`TASK_COLUMNS`)."""
+    with _open(path, MAP_FORMAT) as handle:
+        return _dataset(handle, path, split, "tasks")[...]
+
+
+def _write(path, file_format: str, splits: dict, attrs: dict) -> None:
+    import h5py
+
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as handle:
+            handle.attrs["format"] = file_format
+            handle.attrs["format_version"] = FORMAT_VERSION
+            for key, value in attrs.items():
+                handle.attrs[key] = value
+            for split, datasets in splits.items():
+                if split not in SPLITS:
+                    raise ValueError(f"unknown split {split!r}; use one of {SPLITS}")
+                group = handle.create_group(split)
+                for name, array in datasets.items():
+                    array = np.asarray(array)
+                    chunks = (1,) + array.shape[1:] if array.ndim == 3 and len(array) else None
+                    group.create_dataset(name, data=array, chunks=chunks,
+                                         compression="gzip" if chunks else None,
+                                         compression_opts=4 if chunks else None,
+                                         shuffle=bool(chunks))
+
+
+def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: dict | None = None) -> None:
+    """Write ``{split: {"maps": (N, H, W), "tasks": (K, 5)}}`` atomically."""
+    prepared = {}
+    for split, content in splits.items():
+        maps = np.asarray(content["maps"])
+        if maps.ndim != 3:
+            raise ValueError(f"maps of split {split!r} must be (N, H, W), got {maps.shape}")
+        tasks = np.asarray(content.get("tasks", np.zeros((0, 5))), dtype=np.int32).reshape(-1, 5)
+        prepared[split] = {"maps": (maps != 0).astype(np.uint8), "tasks": tasks}
+    _write(path, MAP_FORMAT, prepared, attrs or {})
+
+
+def write_prob_store(path, splits: dict[str, np.ndarray], *, attrs: dict | None = None) -> None:
+    """Write ``{split: P (N, H, W)}`` atomically, as float32."""
+    prepared = {split: {"P": np.asarray(field, dtype=np.float32)} for split, field in splits.items()}
+    _write(path, PROB_FORMAT, prepared, attrs or {})
