@@ -1,0 +1,167 @@
+"""The weighted A* kernel against independent references (tests/reference.py)."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings, strategies as st
+
+from reference import allowed, optimal_cost, path_cost, reachable
+from vikpath.search.astar import search
+from vikpath.search.grid import prepare_grid
+from vikpath.search.workspace import SearchWorkspace
+
+
+@st.composite
+def problems(draw, max_side=8):
+    """A random small map, a P field, and two free cells."""
+    h = draw(st.integers(1, max_side))
+    w = draw(st.integers(2 if h == 1 else 1, max_side))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    density = draw(st.sampled_from([0.0, 0.15, 0.3, 0.45]))
+    occupancy = (rng.random((h, w)) < density).astype(np.uint8)
+    free = np.argwhere(occupancy == 0)
+    assume(len(free) >= 1)
+    start = tuple(int(v) for v in free[rng.integers(len(free))][::-1])
+    goal = tuple(int(v) for v in free[rng.integers(len(free))][::-1])
+    prob_map = rng.random((h, w))
+    return occupancy, prob_map, start, goal
+
+
+def _check_path(path, occupancy, start, goal, connectivity):
+    assert path[0].tolist() == list(start) and path[-1].tolist() == list(goal)
+    for (x0, y0), (x1, y1) in zip(path[:-1].tolist(), path[1:].tolist()):
+        assert allowed(occupancy, x0, y0, x1 - x0, y1 - y0), (x0, y0, x1, y1)
+        step = (abs(x1 - x0), abs(y1 - y0))
+        assert step in ((1, 0), (0, 1)) or (connectivity == 8 and step == (1, 1))
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+@settings(max_examples=60, deadline=None)
+@given(problem=problems(), w_o=st.sampled_from([0.0, 0.5, 2.0]), w_s=st.sampled_from([0.0, 0.2, 1.0]))
+def test_cost_is_optimal_with_unit_heuristic_weight(problem, w_o, w_s, connectivity):
+    occupancy, prob_map, start, goal = problem
+    grid = prepare_grid(occupancy, w_o * prob_map, connectivity=connectivity)
+    outcome = search(grid, start, goal, w_h=1.0, w_s=w_s)
+    expected = optimal_cost(occupancy, prob_map, start, goal, w_o=w_o, w_s=w_s,
+                            connectivity=connectivity)
+    assert outcome.found == math.isfinite(expected)
+    assert outcome.found == reachable(occupancy, start, goal, connectivity)
+    if outcome.found:
+        _check_path(outcome.path, occupancy, start, goal, connectivity)
+        assert outcome.cost == pytest.approx(expected, abs=1e-9)
+        # The reported cost is the cost of the path returned.
+        assert path_cost(outcome.path.tolist(), prob_map, w_o=w_o, w_s=w_s) == pytest.approx(outcome.cost)
+    else:
+        assert outcome.path is None and outcome.cost == math.inf
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+@settings(max_examples=60, deadline=None)
+@given(problem=problems(max_side=12), w_h=st.sampled_from([1.5, 3.0, 10.0]))
+def test_inflated_heuristic_still_returns_valid_paths(problem, w_h, connectivity):
+    occupancy, prob_map, start, goal = problem
+    grid = prepare_grid(occupancy, 0.5 * prob_map, connectivity=connectivity)
+    outcome = search(grid, start, goal, w_h=w_h, w_s=0.2)
+    assert outcome.found == reachable(occupancy, start, goal, connectivity)
+    if outcome.found:
+        _check_path(outcome.path, occupancy, start, goal, connectivity)
+        optimum = optimal_cost(occupancy, prob_map, start, goal, w_o=0.5, w_s=0.2,
+                               connectivity=connectivity)
+        assert optimum - 1e-9 <= outcome.cost
+        assert path_cost(outcome.path.tolist(), prob_map, w_o=0.5, w_s=0.2) == pytest.approx(outcome.cost)
+
+
+def test_hand_checked_detour_around_a_wall():
+    occupancy = np.array([[0, 0, 1, 0, 0],
+                          [0, 0, 1, 0, 0],
+                          [0, 0, 0, 0, 0]], dtype=np.uint8)
+    grid = prepare_grid(occupancy, None, connectivity=4)
+    outcome = search(grid, (0, 0), (4, 0), w_s=1.0)
+    # Down the left column and up the right one: two right-angle turns.
+    assert outcome.path.tolist() == [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2], [3, 2], [4, 2],
+                                     [4, 1], [4, 0]]
+    assert outcome.cost == pytest.approx(8 + 2 * (math.pi / 2))
+
+
+def test_turn_penalty_prefers_the_straighter_of_equal_length_paths():
+    occupancy = np.zeros((4, 4), dtype=np.uint8)
+    grid = prepare_grid(occupancy, None, connectivity=4)
+    smooth = search(grid, (0, 0), (3, 3), w_s=0.5)
+    xs, ys = smooth.path[:, 0], smooth.path[:, 1]
+    turns = np.count_nonzero(np.diff(np.diff(xs) != 0))
+    assert len(smooth.path) == 7 and turns == 1
+    assert smooth.cost == pytest.approx(6 + 0.5 * math.pi / 2)
+
+
+def test_no_corner_cutting_with_eight_neighbours():
+    occupancy = np.array([[0, 1],
+                          [1, 0]], dtype=np.uint8)
+    grid = prepare_grid(occupancy, None, connectivity=8)
+    assert not search(grid, (0, 0), (1, 1)).found
+    occupancy = np.array([[0, 0],
+                          [1, 0]], dtype=np.uint8)
+    grid = prepare_grid(occupancy, None, connectivity=8)
+    assert search(grid, (0, 0), (1, 1)).path.tolist() == [[0, 0], [1, 0], [1, 1]]
+
+
+def test_start_equal_to_goal():
+    grid = prepare_grid(np.zeros((3, 3), np.uint8), None)
+    outcome = search(grid, (1, 1), (1, 1), w_s=0.2)
+    assert outcome.found and outcome.path.tolist() == [[1, 1]] and outcome.cost == 0.0
+    assert outcome.expanded == 1
+
+
+def test_closed_states_are_reopened_when_a_cheaper_path_appears():
+    # An inflated heuristic drives the search straight at the goal through a
+    # costly cell; the cheaper detour is found later and must replace it.
+    occupancy = np.zeros((3, 6), dtype=np.uint8)
+    cost = np.zeros((3, 6))
+    cost[0, 1:5] = 5.0
+    grid = prepare_grid(occupancy, cost, connectivity=4)
+    exact = search(grid, (0, 0), (5, 0), w_h=1.0)
+    greedy = search(grid, (0, 0), (5, 0), w_h=3.0)
+    assert exact.cost == pytest.approx(7.0)
+    assert greedy.found and greedy.cost >= exact.cost
+
+
+def test_cell_state_and_directional_state_agree_without_turn_cost():
+    rng = np.random.default_rng(39)
+    occupancy = (rng.random((20, 20)) < 0.25).astype(np.uint8)
+    occupancy[0, 0] = occupancy[19, 19] = 0
+    prob_map = rng.random((20, 20))
+    grid = prepare_grid(occupancy, 0.5 * prob_map, connectivity=8)
+    cell = search(grid, (0, 0), (19, 19), w_s=0.0, directional=False)
+    state = search(grid, (0, 0), (19, 19), w_s=0.0, directional=True)
+    assert cell.found == state.found
+    if cell.found:
+        assert cell.cost == pytest.approx(state.cost)
+        assert state.expanded >= cell.expanded
+
+
+def test_workspace_reuse_gives_the_same_answers_as_a_fresh_one():
+    rng = np.random.default_rng(7)
+    shared = SearchWorkspace()
+    for trial in range(30):
+        side = int(rng.integers(2, 30))
+        occupancy = (rng.random((side, side + 3)) < 0.3).astype(np.uint8)
+        free = np.argwhere(occupancy == 0)
+        if len(free) < 2:
+            continue
+        (sy, sx), (gy, gx) = free[rng.choice(len(free), 2, replace=False)]
+        grid = prepare_grid(occupancy, rng.random(occupancy.shape), connectivity=4)
+        a = search(grid, (sx, sy), (gx, gy), w_s=0.2, workspace=shared)
+        b = search(grid, (sx, sy), (gx, gy), w_s=0.2, workspace=SearchWorkspace())
+        assert (a.found, a.cost, a.expanded) == (b.found, b.cost, b.expanded)
+
+
+def test_generation_counter_wraps_cleanly():
+    workspace = SearchWorkspace()
+    grid = prepare_grid(np.zeros((5, 5), np.uint8), None)
+    first = search(grid, (0, 0), (4, 4), workspace=workspace)
+    workspace.generation = np.iinfo(np.int32).max - 2
+    for _ in range(4):
+        again = search(grid, (0, 0), (4, 4), workspace=workspace)
+        assert (again.cost, again.expanded) == (first.cost, first.expanded)
+    assert workspace.generation < 10
