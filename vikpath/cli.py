@@ -117,10 +117,65 @@ def _not_built(command: str, issue: int) -> None:
     raise typer.Exit(EXIT_BAD_INPUT)
 
 
-@app.command(**_NOT_BUILT)
-def prepare() -> None:
-    """Build a map store from a public data set (not built yet)."""
-    _not_built("prepare", 3)
+def _numbers(name: str, text: str | None, count: int) -> tuple[float, ...] | None:
+    """``"0.8,0.1,0.1"`` -> ``(0.8, 0.1, 0.1)``."""
+    if text is None:
+        return None
+    try:
+        values = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count:
+        raise InputError(f"bad {name} {text!r}: expected {count} comma-separated numbers")
+    return values
+
+
+@app.command()
+@user_errors
+def prepare(
+    name: str = typer.Argument(..., help="Data set: mp, bf, tmp, city, game, transpath, files or synthetic."),
+    source: Optional[Path] = typer.Option(None, "--from", help="Where the source data is (a folder, or a file for 'files')."),
+    out: Optional[Path] = typer.Option(None, help="Map store to write (default datasets/NAME.h5)."),
+    download: bool = typer.Option(False, help="Fetch the public source first (needs internet)."),
+    seed: int = typer.Option(39, help="Seed for every random choice."),
+    maps: Optional[int] = typer.Option(None, help="Maps after augmentation (paper's value by default)."),
+    originals: Optional[int] = typer.Option(None, help="Original maps before augmentation."),
+    size: Optional[int] = typer.Option(None, help="Map side in cells (64 by default)."),
+    splits: Optional[str] = typer.Option(None, help="Train,val,test fractions of the originals, e.g. 0.8,0.1,0.1."),
+    rotate: Optional[bool] = typer.Option(None, "--rotate/--no-rotate", help="Quarter-turn rotations."),
+    mirror: Optional[bool] = typer.Option(None, "--mirror/--no-mirror", help="Mirrored copies."),
+    translation_step: int = typer.Option(4, help="Cells between translated copies."),
+    tasks_per_map: int = typer.Option(1, help="Start-goal tasks drawn per map."),
+    connectivity: Connectivity = typer.Option(Connectivity.eight, help="Moves for task distances: 4 or 8."),
+    min_distance: int = typer.Option(1, help="Least start-goal distance in moves."),
+    min_fraction: float = typer.Option(0.55, help="Least start-goal distance as a fraction of the farthest cell from the goal."),
+    min_obstacles: float = typer.Option(0.05, help="Crops: least obstacle fraction."),
+    max_obstacles: float = typer.Option(0.6, help="Crops: largest obstacle fraction."),
+    min_connected: float = typer.Option(0.95, help="Crops: least share of free cells in the largest free region."),
+    kinds: Optional[str] = typer.Option(None, help="MP types or synthetic kinds, comma-separated."),
+    quiet: bool = typer.Option(False, help="No progress bars."),
+) -> None:
+    """Build a map store (maps and start-goal tasks, HDF5) from a public data set."""
+    import shlex
+
+    from .data.builders import PrepareOptions, prepare as build
+
+    options = PrepareOptions(
+        seed=seed, size=size, maps=maps, originals=originals,
+        split_fractions=_numbers("--splits", splits, 3), rotations=rotate, mirrors=mirror,
+        translation_step=translation_step, tasks_per_map=tasks_per_map,
+        connectivity=int(connectivity.value), min_distance=min_distance, min_fraction=min_fraction,
+        min_obstacles=min_obstacles, max_obstacles=max_obstacles, min_connected=min_connected,
+        kinds=tuple(kinds.split(",")) if kinds else None)
+    if download:
+        from .data.download import download_source
+
+        source = download_source(name, source)
+    out = out or Path("datasets") / f"{name}.h5"
+    summary = build(name, source, out, options, command=shlex.join(sys.argv), progress=not quiet)
+    counts = ", ".join(f"{split} {info['maps']} maps / {info['tasks']} tasks"
+                       for split, info in summary.items())
+    typer.echo(f"wrote {out}: {counts}")
 
 
 @app.command(**_NOT_BUILT)

@@ -39,6 +39,10 @@ def atomic_path(target: str | os.PathLike):
     os.close(fd)
     try:
         yield Path(tmp)
+        # mkstemp makes the file private (0600); give it the usual permissions
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -104,30 +108,71 @@ def read_tasks(path, split: str) -> np.ndarray:
         return _dataset(handle, path, split, "tasks")[...]
 
 
+MAPS_PER_CHUNK_BYTES = 1 << 20  # about 1 MiB of maps per chunk: whole-split reads stay fast
+
+
+def _chunks(array: np.ndarray) -> tuple[int, ...] | None:
+    """Chunk shape: whole maps, as many as fit in about 1 MiB (reading 36,000
+    64×64 maps then touches ~150 chunks instead of 36,000)."""
+    if array.size == 0:
+        return None
+    row_bytes = max(1, array[0].nbytes)
+    rows = int(min(len(array), max(1, MAPS_PER_CHUNK_BYTES // row_bytes)))
+    return (rows,) + array.shape[1:]
+
+
+def _attribute(value):
+    """HDF5 attributes take strings and numbers; anything else is stored as JSON."""
+    import json
+
+    if isinstance(value, (str, bool, int, float, np.integer, np.floating)):
+        return value
+    return json.dumps(value, sort_keys=True, default=str)
+
+
 def _write(path, file_format: str, splits: dict, attrs: dict) -> None:
     import h5py
 
     with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as handle:
+        # track_times=False: no timestamps, so the same input gives the same bytes
+        with h5py.File(tmp, "w", track_order=True) as handle:
             handle.attrs["format"] = file_format
             handle.attrs["format_version"] = FORMAT_VERSION
             for key, value in attrs.items():
-                handle.attrs[key] = value
+                handle.attrs[key] = _attribute(value)
             for split, datasets in splits.items():
                 if split not in SPLITS:
                     raise ValueError(f"unknown split {split!r}; use one of {SPLITS}")
                 group = handle.create_group(split)
                 for name, array in datasets.items():
                     array = np.asarray(array)
-                    chunks = (1,) + array.shape[1:] if array.ndim == 3 and len(array) else None
-                    group.create_dataset(name, data=array, chunks=chunks,
+                    chunks = _chunks(array)
+                    group.create_dataset(name, data=array, chunks=chunks, track_times=False,
                                          compression="gzip" if chunks else None,
                                          compression_opts=4 if chunks else None,
-                                         shuffle=bool(chunks))
+                                         shuffle=bool(chunks) and array.dtype.itemsize > 1)
+
+
+def read_attributes(path) -> dict:
+    """The root attributes of a map or P store (strings decoded)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as handle:
+            return {key: (value.decode() if isinstance(value, bytes) else value)
+                    for key, value in handle.attrs.items()}
+    except FileNotFoundError:
+        raise InputError(f"no such file: {path}") from None
+    except OSError as error:
+        raise InputError(f"cannot read {path} as HDF5: {error}") from None
 
 
 def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: dict | None = None) -> None:
-    """Write ``{split: {"maps": (N, H, W), "tasks": (K, 5)}}`` atomically."""
+    """Write ``{split: {"maps": (N, H, W), "tasks": (K, 5)}}`` atomically.
+
+    A split may also hold ``origin`` (N,) int: which original map each map
+    is an augmented copy of (see docs/formats.md).
+    """
     prepared = {}
     for split, content in splits.items():
         maps = np.asarray(content["maps"])
@@ -135,6 +180,11 @@ def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: di
             raise ValueError(f"maps of split {split!r} must be (N, H, W), got {maps.shape}")
         tasks = np.asarray(content.get("tasks", np.zeros((0, 5))), dtype=np.int32).reshape(-1, 5)
         prepared[split] = {"maps": (maps != 0).astype(np.uint8), "tasks": tasks}
+        if "origin" in content:
+            origin = np.asarray(content["origin"], dtype=np.int64)
+            if origin.shape != (len(maps),):
+                raise ValueError(f"origin of split {split!r} must be ({len(maps)},), got {origin.shape}")
+            prepared[split]["origin"] = origin
     _write(path, MAP_FORMAT, prepared, attrs or {})
 
 
