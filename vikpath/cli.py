@@ -190,10 +190,37 @@ def probmap() -> None:
     _not_built("probmap", 4)
 
 
-@app.command(name="eval", **_NOT_BUILT)
-def evaluate() -> None:
-    """Compare planners on a map store, as the paper's tables (not built yet)."""
-    _not_built("eval", 5)
+@app.command(name="eval")
+@user_errors
+def evaluate(
+    inputs: list[str] = typer.Argument(..., metavar="DATA.h5 | SHARD.csv...",
+                                       help="A map store; with --merge, the shard CSVs to combine."),
+    split: str = typer.Option("test", help="Split of DATA.h5 to evaluate."),
+    probmap: Optional[str] = typer.Option(None, help="P store (from vikpath probmap) for the learned P."),
+    model: Optional[str] = typer.Option(None, help="Vision Kansformer MODEL.pt (or 'bundled') to compute P."),
+    planners: str = typer.Option("all", help="Comma list of planners, or all, table1, ablation, non-learned."),
+    assignments: list[str] = typer.Option([], "--set", metavar="PLANNER.PARAM=VALUE",
+                                          help="Override a planner parameter, e.g. wastar.w=2 (repeatable)."),
+    out: Optional[Path] = typer.Option(None, help="Per-query rows as CSV (with the settings on line 1)."),
+    json_path: Optional[Path] = typer.Option(None, "--json", help="Settings and averages as JSON."),
+    markdown: Optional[Path] = typer.Option(None, help="The table as Markdown."),
+    latex: Optional[Path] = typer.Option(None, help="The table as LaTeX."),
+    shard: Optional[str] = typer.Option(None, metavar="I/N", help="Run only the I-th (0-based) of N task blocks."),
+    merge: bool = typer.Option(False, "--merge", help="Combine shard CSVs instead of running."),
+    workers: Optional[int] = typer.Option(None, help="Worker processes (default: up to 2 cores)."),
+    limit: Optional[int] = typer.Option(None, help="Evaluate only the first N tasks (of the shard)."),
+    paper: Optional[str] = typer.Option(None, help="Show the paper's numbers beside ours: MP, BF, TMP, "
+                                                   "TMP->City, TMP->Game, MP-ablation, ..."),
+    title: str = typer.Option("", help="Table title."),
+    quiet: bool = typer.Option(False, help="No progress bar."),
+) -> None:
+    """Compare planners on a map store, as the paper's tables (docs/results.md)."""
+    from .evaluate.command import eval_command
+
+    eval_command(inputs, split=split, probmap=probmap, model=model, planners=planners,
+                 assignments=assignments, out=out, json_path=json_path, markdown=markdown,
+                 latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
+                 paper=paper, title=title, progress=not quiet, echo=typer.echo)
 
 
 def main() -> None:

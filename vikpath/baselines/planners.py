@@ -1,0 +1,305 @@
+"""Every planner ``vikpath eval`` can run, by name, with its parameters.
+
+A planner is configured once (:func:`make_planner`: name plus parameter
+overrides), prepared once per map (:meth:`Baseline.prepare`, untimed: grids,
+cost maps, inflation) and then answers queries through the returned
+function, which is the only thing the evaluation times. All planners search
+the 4-connected grid with unit steps, as VikPath does (paper Section 4.2),
+unless a parameter says otherwise.
+
+Names (see docs/baselines.md for sources and reconstructions):
+
+============================  ==================================================
+``astar``                     standard A*, Manhattan heuristic: the reference
+``wastar``                    weighted A*, ``f = g + w·h`` (w = 4 by default)
+``jps-safe``                  JPS with safety inflation (reconstruction)
+``fdw-astar``                 goal-facing, dynamically weighted A* (reconstruction)
+``apf-astar``                 A* with a repulsive-potential step cost (reconstruction)
+``vikpath``                   the paper's planner on the learned P
+``vikpath-no-proximity``      Table 3: w_o = 0
+``vikpath-no-smoothing``      Table 3: w_s = 0
+``improved-astar``            Table 3: obstacle proximity from the geometric P, no turning term
+============================  ==================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..costmaps import geometric_prob_map
+from ..errors import InputError
+from ..search.astar import search
+from ..search.fdw import dynamic_weighted_search
+from ..search.grid import prepare_grid
+from ..search.jps import jump_point_search, padded_distance
+from .apf import repulsive_potential
+
+
+@dataclass
+class MapContext:
+    """What planners may use about one map. ``learned_p`` is ``None`` when
+    the evaluation has no learned P; ``geometric_p`` is made on first use."""
+
+    occupancy: np.ndarray  # (H, W) uint8, 1 = obstacle
+    distance: np.ndarray  # (H, W) Euclidean distance to the nearest obstacle
+    learned_p: np.ndarray | None = None
+    _geometric_p: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def geometric_p(self) -> np.ndarray:
+        if self._geometric_p is None:
+            self._geometric_p = geometric_prob_map(self.occupancy, distance=self.distance)
+        return self._geometric_p
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One query's answer. ``expanded``: states (for JPS, jump points) taken
+    off the open list; ``scanned``: cells stepped over by jumps (JPS only,
+    else 0); ``fell_back``: the planner's fallback was used (JPS without
+    inflation, FDW without pruning)."""
+
+    found: bool
+    path: np.ndarray | None
+    expanded: int
+    scanned: int = 0
+    fell_back: bool = False
+
+
+QueryFunction = Callable[[tuple[int, int], tuple[int, int]], Attempt]
+
+
+class Baseline:
+    """A named planner with parameters. Subclasses set ``defaults`` and
+    implement :meth:`prepare`."""
+
+    name: str = ""
+    defaults: dict = {}
+    needs_learned_p: bool = False  # True: cannot run without a learned P
+    description: str = ""
+
+    def __init__(self, **overrides) -> None:
+        unknown = sorted(set(overrides) - set(self.defaults))
+        if unknown:
+            raise InputError(f"planner {self.name!r} has no parameter {unknown[0]!r} "
+                             f"(it has: {', '.join(self.defaults) or 'none'})")
+        params = dict(self.defaults)
+        for key, value in overrides.items():
+            params[key] = _coerce(self.name, key, value, self.defaults[key])
+        self.params = params
+
+    @property
+    def settings(self) -> dict:
+        return {"planner": self.name, **self.params}
+
+    def prepare(self, context: MapContext) -> QueryFunction:
+        raise NotImplementedError
+
+
+def _coerce(planner: str, key: str, value, default):
+    """An override as the default's type, or :class:`InputError`."""
+    if isinstance(default, str):
+        return str(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{planner}.{key} must be a number, got {value!r}") from None
+    if not np.isfinite(number) or number < 0:
+        raise InputError(f"{planner}.{key} must be a finite number >= 0, got {value!r}")
+    if isinstance(default, int):
+        if number != int(number):
+            raise InputError(f"{planner}.{key} must be an integer, got {value!r}")
+        return int(number)
+    return number
+
+
+def _cell_search(grid, w_h: float, w_s: float) -> QueryFunction:
+    def query(start, goal):
+        outcome = search(grid, start, goal, w_h=w_h, w_s=w_s)
+        return Attempt(outcome.found, outcome.path, outcome.expanded)
+    return query
+
+
+class AStar(Baseline):
+    name = "astar"
+    defaults = {}
+    description = "standard A*, 4-connected, unit steps, Manhattan heuristic"
+
+    def prepare(self, context):
+        return _cell_search(prepare_grid(context.occupancy), 1.0, 0.0)
+
+
+class WeightedAStar(Baseline):
+    name = "wastar"
+    defaults = {"w": 4.0}
+    description = "weighted A*, f = g + w*h (Neural A*'s weighted baseline is w = 4)"
+
+    def prepare(self, context):
+        return _cell_search(prepare_grid(context.occupancy), self.params["w"], 0.0)
+
+
+class ApfAStar(Baseline):
+    name = "apf-astar"
+    defaults = {"d0": 3.0, "eta": 4.0}
+    description = "A*, step cost 1 + U_rep(d) (repulsive potential), Manhattan heuristic"
+
+    def prepare(self, context):
+        potential = repulsive_potential(context.distance, influence_distance=self.params["d0"],
+                                        gain=self.params["eta"])
+        return _cell_search(prepare_grid(context.occupancy, potential), 1.0, 0.0)
+
+
+class JpsSafe(Baseline):
+    name = "jps-safe"
+    defaults = {"r": 1.0, "r_s": 2.0, "k_s": 1.0}
+    description = ("JPS (4-connected) on the map with free cells at d <= r blocked "
+                   "(start/goal kept; r = 0 when that disconnects them), "
+                   "priority g + h + k_s*max(0, r_s - d)")
+
+    def prepare(self, context):
+        plain = prepare_grid(context.occupancy)
+        inflated_occupancy = context.occupancy | ((context.distance <= self.params["r"])
+                                                  & (context.occupancy == 0))
+        inflated = prepare_grid(inflated_occupancy.astype(np.uint8))
+        distance = padded_distance(plain, context.distance)
+        passable = inflated.passable
+        r_s, k_s = self.params["r_s"], self.params["k_s"]
+
+        def query(start, goal):
+            cells = (inflated.cell(start), inflated.cell(goal))
+            saved = passable[list(cells)].copy()
+            passable[list(cells)] = 1  # start and goal stay usable inside the inflation
+            try:
+                outcome = jump_point_search(inflated, distance, start, goal,
+                                            safety_radius=r_s, safety_weight=k_s)
+            finally:
+                passable[list(cells)] = saved
+            if outcome.found:
+                return Attempt(True, outcome.path, outcome.expanded, outcome.scanned)
+            retry = jump_point_search(plain, distance, start, goal,
+                                      safety_radius=r_s, safety_weight=k_s)
+            return Attempt(retry.found, retry.path, outcome.expanded + retry.expanded,
+                           outcome.scanned + retry.scanned, fell_back=True)
+
+        return query
+
+
+class FdwAStar(Baseline):
+    name = "fdw-astar"
+    defaults = {"epsilon": 1.0, "connectivity": 4}
+    description = ("A* over goal-facing moves only (all moves at a dead end), "
+                   "f = g + (1 + epsilon*h/h_start)*h")
+
+    def prepare(self, context):
+        if self.params["connectivity"] not in (4, 8):
+            raise InputError(f"fdw-astar.connectivity must be 4 or 8, got {self.params['connectivity']}")
+        grid = prepare_grid(context.occupancy, connectivity=self.params["connectivity"])
+        epsilon = self.params["epsilon"]
+
+        def query(start, goal):
+            outcome = dynamic_weighted_search(grid, start, goal, epsilon=epsilon)
+            return Attempt(outcome.found, outcome.path, outcome.expanded,
+                           fell_back=outcome.fell_back)
+
+        return query
+
+
+class VikPath(Baseline):
+    """The paper's planner (Section 3.3) with P from ``p`` ("learned" or "geometric")."""
+
+    name = "vikpath"
+    defaults = {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned"}
+    needs_learned_p = True
+    description = "VikPath: step 1 + w_o*P + w_s*turn angle, f = g + w_h*h, learned P"
+
+    def __init__(self, **overrides) -> None:
+        super().__init__(**overrides)
+        if self.params["p"] not in ("learned", "geometric"):
+            raise InputError(f"{self.name}.p must be 'learned' or 'geometric', got {self.params['p']!r}")
+        self.needs_learned_p = self.params["p"] == "learned" and self.params["w_o"] > 0
+
+    def prepare(self, context):
+        if self.params["p"] == "geometric":
+            prob_map = context.geometric_p
+        elif context.learned_p is not None:
+            prob_map = context.learned_p
+        elif self.params["w_o"] == 0:
+            prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
+        else:
+            raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
+        grid = prepare_grid(context.occupancy, self.params["w_o"] * prob_map)
+        return _cell_search(grid, self.params["w_h"], self.params["w_s"])
+
+
+class VikPathNoProximity(VikPath):
+    name = "vikpath-no-proximity"
+    defaults = {**VikPath.defaults, "w_o": 0.0}
+    description = "VikPath without the obstacle-proximity term (w_o = 0)"
+
+
+class VikPathNoSmoothing(VikPath):
+    name = "vikpath-no-smoothing"
+    defaults = {**VikPath.defaults, "w_s": 0.0}
+    description = "VikPath without the turning term (w_s = 0)"
+
+
+class ImprovedAStar(VikPath):
+    name = "improved-astar"
+    defaults = {**VikPath.defaults, "w_s": 0.0, "p": "geometric"}
+    description = "'Improved A*': step 1 + w_o*P on the geometric P, no turning term"
+
+
+#: Every planner, in the order tables list them (the paper's column order).
+PLANNERS: dict[str, type[Baseline]] = {
+    cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, FdwAStar, ApfAStar, VikPath,
+                              VikPathNoProximity, VikPathNoSmoothing, ImprovedAStar)
+}
+
+#: The planners of the paper's Table 1 that we have, and those of Table 3.
+TABLE1_PLANNERS = ("wastar", "jps-safe", "fdw-astar", "apf-astar", "vikpath")
+ABLATION_PLANNERS = ("improved-astar", "vikpath-no-proximity", "vikpath-no-smoothing", "vikpath")
+#: Planners that need no learned model of any kind.
+NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar")
+
+
+def make_planner(name: str, **overrides) -> Baseline:
+    """The planner called ``name``, with ``overrides`` of its parameters."""
+    if name not in PLANNERS:
+        raise InputError(f"unknown planner {name!r} (known: {', '.join(PLANNERS)})")
+    return PLANNERS[name](**overrides)
+
+
+def parse_planner_list(text: str) -> list[str]:
+    """``"astar,wastar"``, ``"all"``, ``"table1"`` or ``"ablation"`` to planner names."""
+    groups = {"all": list(PLANNERS), "table1": list(TABLE1_PLANNERS),
+              "ablation": list(ABLATION_PLANNERS), "non-learned": list(NON_LEARNED_PLANNERS)}
+    names: list[str] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        for name in groups.get(part, [part]):
+            if name not in PLANNERS:
+                raise InputError(f"unknown planner {name!r} (known: {', '.join(PLANNERS)}, "
+                                 "or all, table1, ablation, non-learned)")
+            if name not in names:
+                names.append(name)
+    if not names:
+        raise InputError(f"--planners {text!r} names no planner")
+    return names
+
+
+def parse_overrides(assignments: list[str]) -> dict[str, dict[str, str]]:
+    """``["wastar.w=2", "jps-safe.r=0"]`` to ``{"wastar": {"w": "2"}, ...}``."""
+    result: dict[str, dict[str, str]] = {}
+    for text in assignments:
+        target, sep, value = text.partition("=")
+        planner, dot, key = target.partition(".")
+        if not sep or not dot or not key or not value:
+            raise InputError(f"bad --set {text!r}: expected PLANNER.PARAMETER=VALUE, e.g. wastar.w=2")
+        if planner not in PLANNERS:
+            raise InputError(f"--set {text!r}: unknown planner {planner!r}")
+        result.setdefault(planner, {})[key] = value
+    return result

@@ -1,0 +1,95 @@
+"""Running planners on queries and measuring each answer: one row per
+(query, planner).
+
+This is the part each worker process runs. The caller has validated the maps,
+P and tasks; here we only prepare each map once, answer its queries, and time
+the search call alone (``search_latency_ms``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..baselines.planners import AStar, MapContext, make_planner
+from ..costmaps import obstacle_distance
+from ..metrics import PATH_METRICS, exploration_reduction, path_metrics
+
+#: The columns of a per-query row, in CSV order.
+ROW_COLUMNS = (
+    "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
+    "path_length", "shortest_path_length", "length_ratio",
+    "path_safety_score", "average_obstacle_distance", "angular_deviation", "average_obstacle_cost",
+    "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
+    "search_latency_ms",
+)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Work for one worker call: some tasks and the maps (and P) they use.
+
+    ``task_ids``: the tasks' row numbers in the split (kept in every output
+    row, so shards merge back in order). ``tasks``: (K, 5) rows of
+    map_index, start_x, start_y, goal_x, goal_y, with map_index pointing into
+    ``maps``/``prob_maps`` *of this chunk*; ``map_ids`` gives the split's map
+    index of each.
+    """
+
+    task_ids: np.ndarray
+    tasks: np.ndarray
+    maps: np.ndarray
+    map_ids: np.ndarray
+    prob_maps: np.ndarray | None
+    planners: tuple[tuple[str, dict], ...]  # (name, parameters)
+
+
+def evaluate_chunk(chunk: Chunk) -> list[dict]:
+    """Rows for every task of ``chunk`` times every planner, in task order."""
+    planners = [make_planner(name, **params) for name, params in chunk.planners]
+    reference_planner = AStar()
+    rows: list[dict] = []
+    for local_map in np.unique(chunk.tasks[:, 0]):
+        occupancy = chunk.maps[local_map]
+        distance = obstacle_distance(occupancy)
+        learned_p = None if chunk.prob_maps is None else chunk.prob_maps[local_map].astype(np.float64)
+        context = MapContext(occupancy, distance, learned_p)
+        metric_p = learned_p if learned_p is not None else context.geometric_p
+        reference = reference_planner.prepare(context)
+        queries = [planner.prepare(context) for planner in planners]
+        for k in np.flatnonzero(chunk.tasks[:, 0] == local_map):
+            _, sx, sy, gx, gy = (int(v) for v in chunk.tasks[k])
+            start, goal = (sx, sy), (gx, gy)
+            shortest = reference(start, goal)
+            shortest_length = (path_metrics(shortest.path, distance, metric_p)["path_length"]
+                               if shortest.found else np.nan)
+            for planner, query in zip(planners, queries):
+                began = time.perf_counter()
+                attempt = query(start, goal)
+                latency_ms = (time.perf_counter() - began) * 1e3
+                row = {"task": int(chunk.task_ids[k]), "map_index": int(chunk.map_ids[local_map]),
+                       "start_x": sx, "start_y": sy, "goal_x": gx, "goal_y": gy,
+                       "planner": planner.name, "found": bool(attempt.found),
+                       "shortest_path_length": shortest_length,
+                       "expanded": attempt.expanded, "reference_expanded": shortest.expanded,
+                       "scanned": attempt.scanned, "fell_back": bool(attempt.fell_back),
+                       "search_latency_ms": latency_ms}
+                row.update(_path_columns(attempt, distance, metric_p, shortest, shortest_length))
+                rows.append(row)
+    rows.sort(key=lambda row: row["task"])  # stable: planner order kept within a task
+    return rows
+
+
+def _path_columns(attempt, distance, metric_p, shortest, shortest_length) -> dict:
+    """The path metrics of one answer; NaN when it found no path."""
+    if not attempt.found:
+        values = {name: np.nan for name in PATH_METRICS}
+        values.update(length_ratio=np.nan, node_exploration_reduction=np.nan)
+        return values
+    values = path_metrics(attempt.path, distance, metric_p)
+    values["length_ratio"] = (values["path_length"] / shortest_length
+                              if shortest_length > 0 else 1.0)
+    values["node_exploration_reduction"] = exploration_reduction(attempt.expanded, shortest.expanded)
+    return values

@@ -1,0 +1,268 @@
+"""``vikpath eval``: check the inputs, pick P, split the work, run it on
+every core, and collect one row per (query, planner) plus the settings that
+produced them.
+
+Order of events in :func:`run_evaluation`:
+
+1. read the split's maps and tasks, check every task (bad ones are named);
+2. keep this shard's tasks (``--shard I/N``: the I-th of N contiguous blocks);
+3. get the learned P: a P store, a model, the bundled model, or none (then
+   the planners that need it are skipped when they came from a group like
+   ``all``, and refused when named);
+4. cut the tasks into chunks and run :func:`vikpath.evaluate.queries.evaluate_chunk`
+   on a process pool, with a progress bar.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..baselines.planners import make_planner
+from ..errors import InputError
+from ..store import read_maps, read_tasks
+from .queries import Chunk, evaluate_chunk
+
+
+@dataclass
+class EvaluationResult:
+    """Per-query rows (dicts with :data:`~vikpath.evaluate.queries.ROW_COLUMNS`)
+    and the settings every output records."""
+
+    rows: list[dict]
+    settings: dict
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class ShardSpec:
+    """``--shard I/N``: the I-th (0-based) of N contiguous blocks of tasks."""
+
+    index: int
+    count: int
+
+    @classmethod
+    def parse(cls, text: str) -> "ShardSpec":
+        left, sep, right = text.partition("/")
+        try:
+            index, count = int(left), int(right)
+        except ValueError:
+            index = count = -1
+        if not sep or count < 1 or not 0 <= index < count:
+            raise InputError(f"bad --shard {text!r}: expected I/N with 0 <= I < N, e.g. 0/4")
+        return cls(index, count)
+
+    def select(self, n_tasks: int) -> np.ndarray:
+        return np.array_split(np.arange(n_tasks), self.count)[self.index]
+
+    def __str__(self) -> str:
+        return f"{self.index}/{self.count}"
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def check_tasks(tasks: np.ndarray, maps: np.ndarray, where: str) -> None:
+    """Every task's map index in range and start and goal on free cells, or
+    :class:`InputError` naming the first bad task."""
+    n, height, width = maps.shape
+    bad = np.flatnonzero((tasks[:, 0] < 0) | (tasks[:, 0] >= n))
+    if bad.size:
+        raise InputError(f"{where}: task {bad[0]} has map_index {tasks[bad[0], 0]}, "
+                         f"the split holds {n} maps")
+    for label, cx, cy in (("start", 1, 2), ("goal", 3, 4)):
+        x, y = tasks[:, cx], tasks[:, cy]
+        outside = np.flatnonzero((x < 0) | (x >= width) | (y < 0) | (y >= height))
+        if outside.size:
+            k = outside[0]
+            raise InputError(f"{where}: task {k} {label} ({x[k]}, {y[k]}) is outside the "
+                             f"{width}x{height} maps")
+        blocked = np.flatnonzero(maps[tasks[:, 0], y, x] != 0)
+        if blocked.size:
+            k = blocked[0]
+            raise InputError(f"{where}: task {k} {label} ({x[k]}, {y[k]}) is on an obstacle "
+                             f"of map {tasks[k, 0]}")
+
+
+def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
+    """The split's P from a P store, checked against the maps."""
+    from ..store import PROB_FORMAT, _dataset, _open
+
+    with _open(path, PROB_FORMAT) as handle:
+        prob = _dataset(handle, path, split, "P")[...]
+    if prob.shape != maps.shape:
+        raise InputError(f"{path}: split {split!r} P has shape {prob.shape}, "
+                         f"the maps have shape {maps.shape}")
+    if not np.all(np.isfinite(prob)) or prob.min() < 0 or prob.max() > 1:
+        raise InputError(f"{path}: P values must be finite and in [0, 1]")
+    return prob.astype(np.float32)
+
+
+def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarray, dict]:
+    """P from the Vision Kansformer (``None`` = the bundled model) and how long it took."""
+    try:
+        from ..model.inference import load_model, predict_prob_maps
+    except ImportError as error:
+        raise InputError(f"the Vision Kansformer is not available here ({error}); "
+                         "pass a P store with --probmap") from None
+    if model_path is not None and not Path(model_path).is_file():
+        raise InputError(f"--model: no such file: {model_path}")
+    model = load_model(model_path)
+    began = time.perf_counter()
+    prob = np.asarray(predict_prob_maps(model, maps), dtype=np.float32)
+    elapsed_ms = (time.perf_counter() - began) * 1e3
+    if prob.shape != maps.shape:
+        raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")
+    return prob, {"p_inference_ms_per_map": elapsed_ms / max(len(maps), 1),
+                  "p_inference_device": "cpu"}
+
+
+def bundled_model_available() -> bool:
+    try:
+        from ..model import inference  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks) -> list[Chunk]:
+    """Contiguous runs of tasks, each with only the maps it needs."""
+    chunks = []
+    for part in np.array_split(np.arange(len(task_ids)), n_chunks):
+        if part.size == 0:
+            continue
+        map_ids, local = np.unique(tasks[part, 0], return_inverse=True)
+        local_tasks = tasks[part].copy()
+        local_tasks[:, 0] = local
+        chunks.append(Chunk(task_ids[part], local_tasks, maps[map_ids], map_ids,
+                            None if prob is None else prob[map_ids], planner_specs))
+    return chunks
+
+
+def _warm_up(planner_specs) -> None:
+    """Compile (or load from cache) every kernel once in this process, so
+    forked workers inherit them instead of each loading them."""
+    occupancy = np.zeros((3, 3), dtype=np.uint8)
+    prob = np.zeros((1, 3, 3), dtype=np.float32)
+    evaluate_chunk(Chunk(np.array([0]), np.array([[0, 0, 0, 2, 2]]), occupancy[None],
+                         np.array([0]), prob, planner_specs))
+
+
+def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
+                   explicit_names: set[str] | None = None, overrides: dict | None = None,
+                   probmap_path=None, model_path=None, use_model: bool = False,
+                   shard: ShardSpec | None = None, workers: int | None = None,
+                   limit: int | None = None, progress: bool = True) -> EvaluationResult:
+    """Evaluate ``planner_names`` on the ``split`` tasks of the map store ``data_path``.
+
+    ``explicit_names``: planners the user named (not via a group); those are
+    an error, not a skip, when they need a learned P and there is none.
+    ``use_model``: take P from ``model_path`` (``None`` = bundled model).
+    """
+    overrides = overrides or {}
+    explicit_names = set(planner_names) if explicit_names is None else explicit_names
+    planners = [make_planner(name, **overrides.get(name, {})) for name in planner_names]
+    for name in overrides:
+        if name not in planner_names:
+            raise InputError(f"--set names planner {name!r}, which is not in --planners")
+
+    maps = read_maps(data_path, split)
+    tasks = read_tasks(data_path, split).astype(np.int64)
+    if len(tasks) == 0:
+        raise InputError(f"{data_path}: split {split!r} holds no tasks")
+    check_tasks(tasks, maps, f"{data_path} split {split!r}")
+    task_ids = np.arange(len(tasks))
+    if shard is not None:
+        task_ids = shard.select(len(tasks))
+    if limit is not None:
+        if limit < 1:
+            raise InputError(f"--limit must be >= 1, got {limit}")
+        task_ids = task_ids[:limit]
+    if len(task_ids) == 0:
+        raise InputError(f"shard {shard} of {len(tasks)} tasks is empty; use fewer shards")
+
+    settings: dict = {"vikpath_version": __version__, "data": str(data_path),
+                      "data_sha256": file_sha256(data_path), "split": split,
+                      "n_tasks_in_split": int(len(tasks)), "n_tasks": int(len(task_ids)),
+                      "shard": None if shard is None else str(shard),
+                      "first_task": int(task_ids[0]), "last_task": int(task_ids[-1])}
+    warnings: list[str] = []
+    prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps,
+                                  needed=any(p.needs_learned_p for p in planners))
+    settings["learned_p"] = p_settings
+    if prob is None:
+        missing = [p.name for p in planners if p.needs_learned_p]
+        named = [name for name in missing if name in explicit_names]
+        if named:
+            raise InputError(f"planner {named[0]!r} needs a learned P: pass --probmap P.h5 or "
+                             "--model MODEL.pt (no bundled model is available yet)")
+        if missing:
+            warnings.append(f"skipped {', '.join(missing)}: no learned P "
+                            "(pass --probmap or --model)")
+            planners = [p for p in planners if not p.needs_learned_p]
+    if not planners:
+        raise InputError("no planner left to run")
+    settings["cost_metric_p"] = "learned" if prob is not None else "geometric (no learned P)"
+    settings["planners"] = {p.name: p.params for p in planners}
+    settings["skipped"] = warnings
+
+    planner_specs = tuple((p.name, p.params) for p in planners)
+    workers = workers or min(2, os.cpu_count() or 1)
+    settings["workers"] = workers
+    n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
+    chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks)
+    rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
+    return EvaluationResult(rows, settings, warnings)
+
+
+def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool):
+    if probmap_path is not None and use_model:
+        raise InputError("give either --probmap or --model, not both")
+    if probmap_path is not None:
+        prob = load_prob_store(probmap_path, split, maps)
+        return prob, {"source": "probmap", "file": str(probmap_path),
+                      "sha256": file_sha256(probmap_path),
+                      "p_inference_ms_per_map": None}
+    if use_model or (needed and bundled_model_available()):
+        prob, timing = model_prob_maps(model_path, maps)
+        return prob, {"source": "model", "file": str(model_path) if model_path else "bundled",
+                      "sha256": file_sha256(model_path) if model_path else None, **timing}
+    return None, {"source": "none"}
+
+
+def _run_chunks(chunks, workers, progress, n_tasks, planner_specs) -> list[dict]:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    bar = Progress(TextColumn("evaluating"), BarColumn(), MofNCompleteColumn(), TextColumn("queries"),
+                   TimeRemainingColumn(), console=Console(stderr=True), disable=not progress,
+                   transient=True)
+    rows: list[dict] = []
+    with bar:
+        job = bar.add_task("eval", total=n_tasks)
+        if workers == 1:
+            for chunk in chunks:
+                rows.extend(evaluate_chunk(chunk))
+                bar.advance(job, len(chunk.task_ids))
+        else:
+            _warm_up(planner_specs)
+            context = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+                # map() keeps chunk order, so rows come back in task order.
+                for chunk, chunk_rows in zip(chunks, pool.map(evaluate_chunk, chunks)):
+                    rows.extend(chunk_rows)
+                    bar.advance(job, len(chunk.task_ids))
+    return rows

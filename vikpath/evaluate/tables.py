@@ -1,0 +1,121 @@
+"""The paper's table layout (metrics down, planners across, best in bold,
+second underlined) for the terminal, Markdown and LaTeX.
+
+Markdown and LaTeX tables start with a comment holding the settings, so a
+table file says what produced it. With ``paper=`` (a key of
+:data:`vikpath.evaluate.paper.ALL_TABLES`) each cell also shows the paper's
+printed value in brackets, with the paper's swapped safety/distance rows put
+back where their formulas say they belong (see :mod:`vikpath.evaluate.paper`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .aggregate import TABLE_METRICS, rank
+from .paper import ALL_TABLES, PAPER_NAMES, PRINTED_SWAP
+
+_PERCENT_METRICS = {"node_exploration_reduction", "success_rate"}
+
+
+def _format(metric: str, value) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    if metric in _PERCENT_METRICS:
+        return f"{value:.2f}"
+    if metric == "expanded":
+        return f"{value:.1f}"
+    return f"{value:.4f}"
+
+
+def _paper_value(paper: str | None, planner: str, metric: str):
+    if paper is None or metric not in PRINTED_SWAP:
+        return None
+    printed = ALL_TABLES[paper].get(planner)
+    return None if printed is None else printed[PRINTED_SWAP[metric]]
+
+
+def _cells(summary, paper, bold, underline, paper_format):
+    """Rows of (label, [cell text per planner]) with rank marks applied."""
+    planners = list(summary)
+    rows = []
+    for metric, label, better in TABLE_METRICS:
+        places = rank(summary, metric, better)
+        cells = []
+        for planner in planners:
+            text = _format(metric, summary[planner].get(metric))
+            if places.get(planner) == 1:
+                text = bold(text)
+            elif places.get(planner) == 2:
+                text = underline(text)
+            printed = _paper_value(paper, planner, metric)
+            if printed is not None:
+                text += paper_format(printed)
+            cells.append(text)
+        rows.append((label, cells))
+    return planners, rows
+
+
+def _heading(planner: str, paper: str | None) -> str:
+    return PAPER_NAMES.get(planner, planner) if paper else planner
+
+
+def _settings_comment(settings: dict) -> str:
+    short = {k: settings.get(k) for k in ("vikpath_version", "data", "data_sha256", "split",
+                                          "n_tasks", "shard", "learned_p", "cost_metric_p",
+                                          "planners", "skipped")}
+    return json.dumps(short, sort_keys=True)
+
+
+def terminal_table(summary: dict, title: str = "", paper: str | None = None):
+    """A :class:`rich.table.Table` (print it with a rich console)."""
+    from rich.table import Table
+
+    planners, rows = _cells(summary, paper, lambda t: f"[bold]{t}[/bold]",
+                            lambda t: f"[underline]{t}[/underline]",
+                            lambda v: f" [dim]({v:g})[/dim]")
+    table = Table(title=title or None)
+    table.add_column("Metric")
+    for planner in planners:
+        table.add_column(_heading(planner, paper), justify="right")
+    for label, cells in rows:
+        table.add_row(label, *cells)
+    return table
+
+
+def markdown_table(summary: dict, settings: dict, title: str = "", paper: str | None = None) -> str:
+    planners, rows = _cells(summary, paper, lambda t: f"**{t}**", lambda t: f"<u>{t}</u>",
+                            lambda v: f" ({v:g})")
+    lines = [f"<!-- vikpath eval: {_settings_comment(settings)} -->"]
+    if title:
+        lines += [f"**{title}**", ""]
+    if paper:
+        lines += [f"Ours, with the paper's printed value in brackets ({paper}; the paper's "
+                  "safety-score and obstacle-distance rows are swapped back, latency units differ).", ""]
+    lines.append("| Metric | " + " | ".join(_heading(p, paper) for p in planners) + " |")
+    lines.append("|---|" + "---:|" * len(planners))
+    for label, cells in rows:
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _latex_escape(text: str) -> str:
+    return text.replace("\\", "\\textbackslash{}").replace("_", "\\_").replace("%", "\\%").replace("&", "\\&")
+
+
+def latex_table(summary: dict, settings: dict, title: str = "", paper: str | None = None) -> str:
+    planners, rows = _cells(summary, paper, lambda t: f"\\textbf{{{t}}}", lambda t: f"\\underline{{{t}}}",
+                            lambda v: f" ({v:g})")
+    lines = [f"% vikpath eval: {_settings_comment(settings)}",
+             "\\begin{table*}[ht]", "\\centering", "\\footnotesize"]
+    if title:
+        lines.append(f"\\caption{{{_latex_escape(title)}}}")
+    lines.append("\\begin{tabular}{l|" + "c" * len(planners) + "}")
+    lines.append("\\toprule")
+    lines.append("Metric & " + " & ".join(_latex_escape(_heading(p, paper)) for p in planners) + " \\\\")
+    lines.append("\\midrule")
+    for label, cells in rows:
+        lines.append(_latex_escape(label) + " & " + " & ".join(cells) + " \\\\")
+    lines += ["\\bottomrule", "\\end{tabular}", "\\end{table*}"]
+    return "\n".join(lines) + "\n"
