@@ -170,8 +170,9 @@ def read_attributes(path) -> dict:
 def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: dict | None = None) -> None:
     """Write ``{split: {"maps": (N, H, W), "tasks": (K, 5)}}`` atomically.
 
-    A split may also hold ``origin`` (N,) int: which original map each map
-    is an augmented copy of (see docs/formats.md).
+    A split may also hold per-map integer arrays with one row per map, such
+    as ``origin`` (N,): which original each map is an augmented copy of (see
+    docs/formats.md).
     """
     prepared = {}
     for split, content in splits.items():
@@ -180,11 +181,14 @@ def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: di
             raise ValueError(f"maps of split {split!r} must be (N, H, W), got {maps.shape}")
         tasks = np.asarray(content.get("tasks", np.zeros((0, 5))), dtype=np.int32).reshape(-1, 5)
         prepared[split] = {"maps": (maps != 0).astype(np.uint8), "tasks": tasks}
-        if "origin" in content:
-            origin = np.asarray(content["origin"], dtype=np.int64)
-            if origin.shape != (len(maps),):
-                raise ValueError(f"origin of split {split!r} must be ({len(maps)},), got {origin.shape}")
-            prepared[split]["origin"] = origin
+        for name, extra in content.items():
+            if name in ("maps", "tasks"):
+                continue
+            extra = np.asarray(extra, dtype=np.int64)
+            if extra.shape[:1] != (len(maps),):
+                raise ValueError(f"{name} of split {split!r} must have one row per map "
+                                 f"({len(maps)}), got shape {extra.shape}")
+            prepared[split][name] = extra
     _write(path, MAP_FORMAT, prepared, attrs or {})
 
 

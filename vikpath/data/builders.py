@@ -73,6 +73,7 @@ class Originals:
     rotations: bool = False
     mirrors: bool = False
     tasks: dict[str, np.ndarray] | None = None  # tasks that come with the source
+    extras: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # name -> split -> per-original rows
     notes: dict = field(default_factory=dict)   # extra attributes to record
 
 
@@ -109,6 +110,8 @@ def prepare(name: str, source: Path | None, out: Path, options: PrepareOptions, 
                                      min_fraction=options.min_fraction,
                                      progress=bars.step(f"tasks {split}", total=len(maps)))
             splits[split] = {"maps": maps, "tasks": tasks, "origin": origin}
+            for extra, by_split in originals.extras.items():
+                splits[split][extra] = np.repeat(by_split[split], len(chosen), axis=0)
             summary[split] = {"maps": int(len(maps)), "tasks": int(len(tasks))}
         attrs = {
             "dataset": name,
@@ -270,4 +273,284 @@ def build_bf(source, options: PrepareOptions, bars) -> Originals:
                                          + ",".join(MP_TYPES)})
 
 
-BUILDERS = {"mp": build_mp, "bf": build_bf}
+def _mp_tile_pool(source: Path, split: str, bars) -> tuple[np.ndarray, np.ndarray]:
+    """All 32×32 MP maps of one split, all 8 types, from Neural A*'s npz files
+    or from the originals (resized the same way: identical maps); ids are
+    type_index * 100000 + position in the split."""
+    from .mp_original import MP_TYPES, is_mp_originals, mp_png_paths, read_mp_originals
+    from .neural_astar import is_neural_astar_folder, neural_astar_path, read_neural_astar
+
+    pools, ids = [], []
+    if is_neural_astar_folder(source):
+        advance = bars.step(f"reading {split} npz", total=len(MP_TYPES))
+        for number, kind in enumerate(MP_TYPES):
+            maps = read_neural_astar(neural_astar_path(source, kind), split).maps
+            if maps.shape[1:] != (32, 32):
+                raise InputError(f"{neural_astar_path(source, kind)}: maps are {maps.shape[1:]}, "
+                                 "tiles must be 32x32")
+            pools.append(maps)
+            ids.append(number * 100000 + np.arange(len(maps)))
+            advance(1)
+    elif is_mp_originals(source):
+        paths = {kind: mp_png_paths(source, kind, split) for kind in MP_TYPES}
+        advance = bars.step(f"reading {split} PNGs", total=sum(map(len, paths.values())))
+        for number, kind in enumerate(MP_TYPES):
+            pools.append(read_mp_originals(paths[kind], 32, advance))
+            ids.append(number * 100000 + np.arange(len(paths[kind])))
+    else:
+        raise InputError(f"{source}: neither Neural A*'s MP npz files (*_032_moore_c8.npz) nor "
+                         "the MP originals (<type>/train/<id>.png); prepare tmp needs one of them")
+    return np.concatenate(pools), np.concatenate(ids)
+
+
+def build_tmp(source, options: PrepareOptions, bars) -> Originals:
+    from .transpath import tile_2x2
+
+    source = _need_folder(source, "tmp", "Neural A*'s MP npz files or the MP originals")
+    if options.size not in (None, 64):
+        raise InputError(f"TMP maps are 2x2 tiles of 32x32 maps, so 64x64; got --size {options.size}")
+    n_originals = options.originals or 4000
+    per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
+    rng = np.random.default_rng([options.seed, 2])
+    maps, origin, tiles = {}, {}, {}
+    first_id = 0
+    for split in SPLITS:
+        if per_split[split] == 0:
+            continue
+        pool, pool_ids = _mp_tile_pool(source, split, bars)
+        if len(pool) < 4:
+            raise InputError(f"{source}: only {len(pool)} {split} maps; a tile needs 4")
+        picks = np.stack([rng.choice(len(pool), 4, replace=False) for _ in range(per_split[split])])
+        maps[split] = np.stack([tile_2x2(pool[pick]) for pick in picks])
+        tiles[split] = pool_ids[picks]
+        origin[split] = first_id + np.arange(per_split[split])
+        first_id += per_split[split]
+    return Originals(maps, origin, source=f"TransPath-style Tiled MP: 2x2 tiles of 32x32 MP maps "
+                     f"of the same split, from {source}",
+                     copies=copies_per_original(options, n_originals, 16),
+                     rotations=True if options.rotations is None else options.rotations,
+                     mirrors=True if options.mirrors is None else options.mirrors,
+                     extras={"tiles": tiles},
+                     notes={"origin_id": "index of the tiled original (all splits counted in order)",
+                            "tiles": "per map: ids of its top-left, top-right, bottom-left, "
+                                     "bottom-right tiles, type_index * 100000 + position in the "
+                                     "split; each tile flipped upside down as in TransPath"})
+
+
+def _crops(name: str, label: str, source, options: PrepareOptions, bars) -> Originals:
+    """City / Game: 64×64 crops of MovingAI maps; whole source maps go to one
+    split (crops of one map overlap), by default all to test."""
+    from .movingai import map_files, random_crops
+    from ..maps import read_movingai_map
+
+    source = _need_folder(source, name, f"a folder of MovingAI {label} .map files")
+    files = map_files(source)
+    advance = bars.step("reading .map files", total=len(files))
+    grids = []
+    for path in files:
+        grids.append(read_movingai_map(str(path)))
+        advance(1)
+    size = options.size or 64
+    fractions = options.split_fractions or (0.0, 0.0, 1.0)
+    n_crops = options.originals or 1000
+    rng = np.random.default_rng([options.seed, 3])
+    crop_counts = split_counts(n_crops, fractions)
+    used = [split for split in SPLITS if crop_counts[split]]
+    if len(used) > 1 and len(files) < len(used):
+        raise InputError(f"{source}: {len(files)} .map file(s) cannot fill {len(used)} splits without "
+                         "leakage; use --splits 0,0,1 or add maps")
+    file_split = _assign(len(files), fractions, rng, at_least_one=used)
+    maps, origin = {}, {}
+    for split in used:
+        members = np.flatnonzero(file_split == SPLITS.index(split))
+        crops, which = random_crops([grids[i] for i in members], crop_counts[split], size, rng,
+                                    min_obstacles=options.min_obstacles,
+                                    max_obstacles=options.max_obstacles,
+                                    min_connected=options.min_connected,
+                                    progress=bars.step(f"cropping {split}", total=crop_counts[split]))
+        maps[split], origin[split] = crops, members[which]
+    return Originals(maps, origin, source=f"{size}x{size} crops of MovingAI {label} maps from {source}",
+                     copies=copies_per_original(options, n_crops, 1),
+                     rotations=bool(options.rotations), mirrors=bool(options.mirrors),
+                     notes={"origin_id": "index of the source .map file in source_files",
+                            "source_files": [str(path.relative_to(source)) if path != source else path.name
+                                             for path in files]})
+
+
+def _assign(count: int, fractions, rng: np.random.Generator, at_least_one=()) -> np.ndarray:
+    """Split number (0 train, 1 val, 2 test) of each of ``count`` items, by a
+    seeded shuffle; every split in ``at_least_one`` gets an item if it can."""
+    counts = split_counts(count, fractions)
+    for split in at_least_one:
+        if counts[split] == 0:
+            donor = max(counts, key=counts.get)
+            if counts[donor] > 1:
+                counts[donor] -= 1
+                counts[split] = 1
+    order = rng.permutation(count)
+    assignment = np.empty(count, dtype=np.int64)
+    start = 0
+    for number, split in enumerate(SPLITS):
+        assignment[order[start:start + counts[split]]] = number
+        start += counts[split]
+    return assignment
+
+
+def build_city(source, options: PrepareOptions, bars) -> Originals:
+    return _crops("city", "street (city)", source, options, bars)
+
+
+def build_game(source, options: PrepareOptions, bars) -> Originals:
+    return _crops("game", "game", source, options, bars)
+
+
+def _by_split(maps: np.ndarray, options: PrepareOptions, rng, tasks: np.ndarray | None = None):
+    """Split whole originals by ``--splits`` (default 0.8, 0.1, 0.1); tasks
+    (column 0 = map index) follow their maps and are renumbered."""
+    assignment = _assign(len(maps), options.split_fractions or (0.8, 0.1, 0.1), rng)
+    by_map, by_origin, by_task = {}, {}, {}
+    for number, split in enumerate(SPLITS):
+        members = np.flatnonzero(assignment == number)
+        if len(members) == 0:
+            continue
+        by_map[split], by_origin[split] = maps[members], members
+        if tasks is not None:
+            renumber = np.full(len(maps), -1)
+            renumber[members] = np.arange(len(members))
+            kept = tasks[renumber[tasks[:, 0]] >= 0].copy()
+            kept[:, 0] = renumber[kept[:, 0]]
+            by_task[split] = kept
+    return by_map, by_origin, (by_task if tasks is not None else None)
+
+
+def build_synthetic(source, options: PrepareOptions, bars) -> Originals:
+    from .synthetic import SYNTHETIC_KINDS, synthetic_map
+
+    kinds = options.kinds or SYNTHETIC_KINDS
+    unknown = [kind for kind in kinds if kind not in SYNTHETIC_KINDS]
+    if unknown:
+        raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(SYNTHETIC_KINDS)}")
+    size = options.size or 64
+    n_originals = options.originals or 1000
+    rng = np.random.default_rng([options.seed, 4])
+    advance = bars.step("generating maps", total=n_originals)
+    maps = np.empty((n_originals, size, size), dtype=np.uint8)
+    for index in range(n_originals):
+        maps[index] = synthetic_map(kinds[index % len(kinds)], size, size, rng=rng)
+        advance(1)
+    by_map, by_origin, _ = _by_split(maps, options, rng)
+    copies = copies_per_original(options, n_originals, 1)
+    return Originals(by_map, by_origin, source=f"synthetic: vikpath generator, kinds {','.join(kinds)}",
+                     synthetic=True, copies=copies,
+                     rotations=copies > 1 if options.rotations is None else options.rotations,
+                     mirrors=copies > 1 if options.mirrors is None else options.mirrors,
+                     notes={"origin_id": "index of the generated original"})
+
+
+def build_transpath(source, options: PrepareOptions, bars) -> Originals:
+    """TransPath's own data: its split folders (maps, starts, goals .npy) as
+    they are, or a folder of its XML examples (maps de-duplicated, all to test)."""
+    from .transpath import SPLIT_FOLDERS, is_transpath_layout, read_transpath_split, read_transpath_xml
+
+    source = _need_folder(source, "transpath", "TransPath_data/ with train/val/test/maps.npy, "
+                                               "or a folder of its XML files")
+    if is_transpath_layout(source):
+        maps, origin, tasks = {}, {}, {}
+        first = 0
+        for split in SPLIT_FOLDERS:
+            if not (source / split).is_dir():
+                continue
+            advance = bars.step(f"reading {split}", total=1)
+            maps[split], tasks[split] = read_transpath_split(source / split)
+            origin[split] = first + np.arange(len(maps[split]))
+            first += len(maps[split])
+            advance(1)
+        description = f"TransPath data set layout (maps/starts/goals.npy) from {source}"
+    else:
+        files = sorted(source.glob("*.xml")) if source.is_dir() else [source]
+        if not files:
+            raise InputError(f"{source}: neither TransPath's data layout (train/maps.npy) nor XML files")
+        advance = bars.step("reading XML", total=len(files))
+        grids, rows = [], []
+        for path in files:
+            sample = read_transpath_xml(path)
+            for index, grid in enumerate(grids):
+                if np.array_equal(grid, sample.occupancy):
+                    break
+            else:
+                index = len(grids)
+                grids.append(sample.occupancy)
+            if grids[index].shape != grids[0].shape:
+                raise InputError(f"{path}: map is {sample.occupancy.shape}, {files[0]} is {grids[0].shape}")
+            task = (index, *sample.start, *sample.goal)
+            if task not in rows:
+                rows.append(task)
+            advance(1)
+        maps, origin = {"test": np.stack(grids)}, {"test": np.arange(len(grids))}
+        tasks = {"test": np.asarray(rows, dtype=np.int32)}
+        description = f"TransPath XML examples from {source}"
+    return Originals(maps, origin, source=description, tasks=tasks,
+                     copies=copies_per_original(options, sum(len(m) for m in maps.values()), 1),
+                     rotations=bool(options.rotations), mirrors=bool(options.mirrors),
+                     notes={"origin_id": "index of the source sample (all splits counted in order)"})
+
+
+def build_files(source, options: PrepareOptions, bars) -> Originals:
+    """Plain files: a folder of images, an .npy stack, or same-sized MovingAI
+    .map files (tasks from their .scen files when there are any)."""
+    from .images import read_image_folder, read_npy_stack
+    from .movingai import map_files, read_movingai_scen, scenario_tasks
+    from ..maps import read_movingai_map
+
+    source = _need_folder(source, "files", "a folder of images or .map files, or an .npy stack")
+    rng = np.random.default_rng([options.seed, 5])
+    tasks = None
+    if source.is_file() and source.suffix.lower() == ".npy":
+        maps, description = read_npy_stack(source), f"map stack {source}"
+    elif source.suffix.lower() == ".map" or (source.is_dir() and any(source.rglob("*.map"))):
+        files = map_files(source)
+        advance = bars.step("reading .map files", total=len(files))
+        grids = []
+        for path in files:
+            grid = read_movingai_map(str(path))
+            if grids and grid.shape != grids[0].shape:
+                raise InputError(f"{path}: {grid.shape[1]}x{grid.shape[0]}, but {files[0]} is "
+                                 f"{grids[0].shape[1]}x{grids[0].shape[0]}; maps of different sizes "
+                                 "need 'prepare city' or 'prepare game' (crops)")
+            grids.append(grid)
+            advance(1)
+        maps = np.stack(grids)
+        scen_files = sorted(Path(source).rglob("*.scen")) if source.is_dir() else []
+        if scen_files:
+            index_of = {path.name: number for number, path in enumerate(files)}
+            found = []
+            for scen in scen_files:
+                for name, group in _group_by_map(read_movingai_scen(scen)).items():
+                    if Path(name).name not in index_of:
+                        raise InputError(f"{scen}: its tasks are for {name}, which is not among the .map files")
+                    number = index_of[Path(name).name]
+                    found.append(scenario_tasks(group, maps[number], number, scen))
+            tasks = np.concatenate(found)
+        description = f"MovingAI maps from {source}" + (" with .scen tasks" if scen_files else "")
+    elif source.is_dir():
+        _, maps = read_image_folder(source, bars.step("reading images", total=len(list(source.rglob("*")))))
+        description = f"images from {source}"
+    else:
+        raise InputError(f"{source}: not a folder or an .npy file")
+    by_map, by_origin, by_task = _by_split(maps, options, rng, tasks)
+    return Originals(by_map, by_origin, source=description, tasks=by_task,
+                     copies=copies_per_original(options, len(maps), 1),
+                     rotations=bool(options.rotations), mirrors=bool(options.mirrors),
+                     notes={"origin_id": "index of the source map (sorted file order)"})
+
+
+def _group_by_map(scenarios) -> dict:
+    groups: dict = {}
+    for scenario in scenarios:
+        groups.setdefault(scenario.map_name, []).append(scenario)
+    return groups
+
+
+BUILDERS = {"mp": build_mp, "bf": build_bf, "tmp": build_tmp, "city": build_city,
+            "game": build_game, "transpath": build_transpath, "files": build_files,
+            "synthetic": build_synthetic}
