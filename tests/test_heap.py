@@ -1,4 +1,4 @@
-"""The array binary heap against Python's heapq-free reference: a sorted list."""
+"""The array binary heap against a plain dict of keys (pop = the smallest)."""
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
@@ -9,34 +9,31 @@ N_ITEMS = 40
 
 
 def _new_heap():
-    return (np.empty(N_ITEMS, np.int32), np.empty(N_ITEMS), np.empty(N_ITEMS),
-            np.full(N_ITEMS, -1, np.int32))
+    return np.empty(N_ITEMS, np.int32), np.empty(N_ITEMS), np.full(N_ITEMS, -1, np.int32)
 
 
 operations = st.lists(
     st.tuples(st.sampled_from(["push", "pop"]), st.integers(0, N_ITEMS - 1),
-              st.integers(0, 20), st.integers(0, 3)),
+              st.floats(0, 20, allow_nan=False)),
     max_size=120)
 
 
 @settings(max_examples=200, deadline=None)
 @given(operations)
 def test_heap_pops_in_key_order_with_decrease_key(ops):
-    items, primary, secondary, position = _new_heap()
+    items, keys, position = _new_heap()
     size = 0
-    reference = {}  # item -> (key, tie)
-    for op, item, key, tie in ops:
+    reference = {}  # item -> key
+    for op, item, key in ops:
         if op == "push":
             in_heap = item in reference
-            if in_heap and (key, -tie) > (reference[item][0], -reference[item][1]):
+            if in_heap and key > reference[item]:
                 continue  # decrease-key only ever lowers a key
-            size = heap_push_or_decrease(items, primary, secondary, position, size, in_heap,
-                                         item, float(key), float(tie))
-            reference[item] = (key, tie)
+            size = heap_push_or_decrease(items, keys, position, size, in_heap, item, key)
+            reference[item] = key
         elif size:
-            popped, size = heap_pop(items, primary, secondary, position, size)
-            best = min(reference.values(), key=lambda kt: (kt[0], -kt[1]))
-            assert reference[popped] == best
+            popped, size = heap_pop(items, keys, position, size)
+            assert reference[popped] == min(reference.values())
             assert position[popped] == -1
             del reference[popped]
         assert size == len(reference)

@@ -8,7 +8,7 @@ One kernel serves three planners:
 - standard A* (the same with ``w_h = 1`` and no entry cost).
 
 The priority is ``f = g + w_h·h0`` with h0 Manhattan (4-connected) or octile
-(8-connected), ties broken towards the larger g. A state already expanded is
+(8-connected). A state already expanded is
 reopened when a cheaper path to it turns up, as in Algorithm 1; with
 ``w_h = 1`` the heuristic is consistent and that never happens, so the
 returned cost is optimal.
@@ -54,8 +54,7 @@ def _heuristic(cell, goal_row, goal_col, row_stride, octile):
 @njit(cache=True)
 def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b,
                    step_length, turn_angle, start, goal, w_h, w_s, directional,
-                   g, parent, stamp, generation,
-                   heap_items, heap_f, heap_g, heap_position):
+                   g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Returns ``(goal_state, expanded)``; goal_state is -1 when none is reached.
 
     State index: ``cell * n_slots + slot``. Directional: slot = the move that
@@ -73,12 +72,11 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
     stamp[first] = generation
     g[first] = 0.0
     parent[first] = -1
-    size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, 0, False,
-                                 first, w_h * _heuristic(start, goal_row, goal_col,
-                                                         row_stride, octile), 0.0)
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False, first,
+                                 w_h * _heuristic(start, goal_row, goal_col, row_stride, octile))
     expanded = 0
     while size > 0:
-        state, size = heap_pop(heap_items, heap_f, heap_g, heap_position, size)
+        state, size = heap_pop(heap_items, heap_keys, heap_position, size)
         expanded += 1
         cell = state // n_slots
         if cell == goal:
@@ -107,26 +105,28 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
                 g[nbr_state] = tentative
                 parent[nbr_state] = state
                 f = tentative + w_h * _heuristic(nbr, goal_row, goal_col, row_stride, octile)
-                size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, size,
-                                             heap_position[nbr_state] >= 0,
-                                             nbr_state, f, tentative)
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                                             heap_position[nbr_state] >= 0, nbr_state, f)
     return -1, expanded
 
 
 @njit(cache=True)
-def _trace_back(parent, goal_state, n_slots):
-    """Flat cells from start to goal, following ``parent`` from ``goal_state``."""
+def _trace_back(parent, goal_state, n_slots, row_stride):
+    """The path as (N, 2) ``(x, y)`` from start to goal, following ``parent``
+    back from ``goal_state`` (padded flat cells -> map coordinates)."""
     length = 0
     state = goal_state
     while state >= 0:
         length += 1
         state = parent[state]
-    cells = np.empty(length, dtype=np.int64)
+    path = np.empty((length, 2), dtype=np.int64)
     state = goal_state
     for i in range(length - 1, -1, -1):
-        cells[i] = state // n_slots
+        row, col = divmod(state // n_slots, row_stride)
+        path[i, 0] = col - 1
+        path[i, 1] = row - 1
         state = parent[state]
-    return cells
+    return path
 
 
 def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
@@ -148,9 +148,8 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
         grid.passable, grid.enter_cost, grid.row_stride, grid.offsets,
         grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
         grid.cell(start), grid.cell(goal), float(w_h), float(w_s), directional,
-        ws.g, ws.parent, ws.stamp, generation,
-        ws.heap_items, ws.heap_f, ws.heap_g, ws.heap_position)
+        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_state < 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
-    cells = _trace_back(ws.parent, goal_state, n_slots)
-    return SearchOutcome(True, grid.xy(cells), float(ws.g[goal_state]), int(expanded))
+    path = _trace_back(ws.parent, goal_state, n_slots, grid.row_stride)
+    return SearchOutcome(True, path, float(ws.g[goal_state]), int(expanded))

@@ -57,7 +57,7 @@ def _open_move(passable, cell, move, offsets, corner_a, corner_b):
 @njit(cache=True)
 def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, move_dx, move_dy,
                 step_length, start, goal, epsilon, goal_facing_only,
-                g, parent, stamp, generation, heap_items, heap_f, heap_g, heap_position):
+                g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Returns ``(goal cell or -1, expanded)``."""
     n_moves = offsets.shape[0]
     octile = n_moves == 8
@@ -70,11 +70,11 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, 0, False,
-                                 start, (1.0 + scale * h_start) * h_start, 0.0)
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
+                                 start, (1.0 + scale * h_start) * h_start)
     expanded = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_f, heap_g, heap_position, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
         expanded += 1
         if cell == goal:
             return cell, expanded
@@ -104,8 +104,8 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
                 parent[nbr] = cell
                 h = _heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 f = tentative + (1.0 + scale * h) * h
-                size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, size,
-                                             heap_position[nbr] >= 0, nbr, f, tentative)
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                                             heap_position[nbr] >= 0, nbr, f)
     return -1, expanded
 
 
@@ -123,7 +123,7 @@ def dynamic_weighted_search(grid: SearchGrid, start: tuple[int, int], goal: tupl
             grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.corner_a,
             grid.corner_b, moves[:, 0], moves[:, 1], STEP_LENGTH, grid.cell(start),
             grid.cell(goal), float(epsilon), pruned, ws.g, ws.parent, ws.stamp, generation,
-            ws.heap_items, ws.heap_f, ws.heap_g, ws.heap_position)
+            ws.heap_items, ws.heap_keys, ws.heap_position)
         total_expanded += int(expanded)
         if goal_cell >= 0:
             cells = _trace_back(ws.parent, goal_cell, 1)

@@ -101,18 +101,18 @@ def _manhattan(a, b, row_stride):
 
 @njit(cache=True)
 def _jps_kernel(passable, distance, row_stride, start, goal, safety_radius, safety_weight,
-                g, parent, stamp, generation, heap_items, heap_f, heap_g, heap_position):
+                g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Returns ``(goal_cell or -1, jump points expanded, cells scanned)``."""
     steps = np.array([1, row_stride, -1, -row_stride])
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, 0, False,
-                                 start, _manhattan(start, goal, row_stride), 0.0)
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
+                                 start, _manhattan(start, goal, row_stride))
     expanded = 0
     scanned = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_f, heap_g, heap_position, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
         expanded += 1
         if cell == goal:
             return cell, expanded, scanned
@@ -144,8 +144,8 @@ def _jps_kernel(passable, distance, row_stride, start, goal, safety_radius, safe
                 parent[jump] = cell
                 safety = safety_weight * max(0.0, safety_radius - distance[jump])
                 f = tentative + _manhattan(jump, goal, row_stride) + safety
-                size = heap_push_or_decrease(heap_items, heap_f, heap_g, heap_position, size,
-                                             heap_position[jump] >= 0, jump, f, tentative)
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                                             heap_position[jump] >= 0, jump, f)
     return -1, expanded, scanned
 
 
@@ -200,7 +200,7 @@ def jump_point_search(grid: SearchGrid, distance_flat: np.ndarray, start: tuple[
     goal_cell, expanded, scanned = _jps_kernel(
         grid.passable, distance_flat, grid.row_stride, grid.cell(start), grid.cell(goal),
         float(safety_radius), float(safety_weight), ws.g, ws.parent, ws.stamp, generation,
-        ws.heap_items, ws.heap_f, ws.heap_g, ws.heap_position)
+        ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_cell < 0:
         return JumpOutcome(False, None, float("inf"), int(expanded), int(scanned))
     cells = _fill_segments(_trace_back(ws.parent, goal_cell, 1), grid.row_stride)

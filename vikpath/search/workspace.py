@@ -32,8 +32,7 @@ class SearchWorkspace:
         self.stamp = np.zeros(capacity, dtype=np.int32)
         self.heap_position = np.empty(capacity, dtype=np.int32)
         self.heap_items = np.empty(capacity, dtype=np.int32)
-        self.heap_f = np.empty(capacity, dtype=np.float64)
-        self.heap_g = np.empty(capacity, dtype=np.float64)
+        self.heap_keys = np.empty(capacity, dtype=np.float64)
         self.generation = 0
 
     def begin(self, n_states: int) -> int:
