@@ -178,16 +178,99 @@ def prepare(
     typer.echo(f"wrote {out}: {counts}")
 
 
-@app.command(**_NOT_BUILT)
-def train() -> None:
-    """Train the Vision Kansformer (not built yet)."""
-    _not_built("train", 4)
+@app.command()
+@user_errors
+def inspect(
+    file: Path = typer.Argument(..., help="A map store or P store (.h5)."),
+    render: Optional[Path] = typer.Option(None, help="Write PNGs of a few maps into this folder."),
+    split: str = typer.Option("test", help="Split to render."),
+    count: int = typer.Option(4, help="How many maps to render."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+) -> None:
+    """Print what a prepared HDF5 file holds; optionally render a few maps."""
+    from .data.inspect import format_summary, render_maps, summarise
+
+    summary = summarise(file)
+    typer.echo(json.dumps(summary, default=str) if as_json else format_summary(summary))
+    if render is not None:
+        for written in render_maps(file, render, split=split, count=count):
+            typer.echo(f"wrote {written}")
 
 
-@app.command(**_NOT_BUILT)
-def probmap() -> None:
-    """Compute obstacle probability maps with a trained model (not built yet)."""
-    _not_built("probmap", 4)
+def _model_progress(*fields: str):
+    """A rich progress bar for the model commands (loss / throughput / ETA)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    extra = [TextColumn(f"{name} {{task.fields[{key}]:{fmt}}}") for name, key, fmt in
+             (("loss", "loss", ".4f"), ("maps/s", "rate", ".0f")) if key in fields]
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), *extra,
+                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+
+
+@app.command()
+@user_errors
+def train(
+    data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with train (and val) splits."),
+    out: Path = typer.Option(..., help="Best model file; the latest epoch goes beside it as *.last.pt."),
+    preset: str = typer.Option("tiny", help="paper (Section 4.2) or tiny (CPU-sized)."),
+    epochs: Optional[int] = typer.Option(None, help="Epochs (default: the preset's)."),
+    device: str = typer.Option("auto", help="auto, cpu or cuda."),
+    resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint."),
+    backbone: Optional[str] = typer.Option(None, help="kansformer (default) or vit (MLP feed-forward)."),
+    teacher: str = typer.Option("auto", help="auto: use ImageNet weights if found; imagenet: require them; none."),
+    teacher_weights: Optional[Path] = typer.Option(None, help="torchvision vit_b_16-c867db91.pth."),
+    vgg_weights: Optional[Path] = typer.Option(None, help="torchvision vgg16-397923af.pth."),
+    seed: int = typer.Option(39, help="Seed for initialisation, shuffling and masks."),
+    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
+) -> None:
+    """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
+    from dataclasses import replace
+
+    import torch
+
+    from .model.presets import get_preset
+    from .model.training import TrainingStopped, train as run_training
+
+    if threads < 0:
+        raise InputError(f"--threads must be >= 0, got {threads}")
+    if threads:
+        torch.set_num_threads(threads)
+    chosen = get_preset(preset, backbone=backbone, epochs=epochs)
+    chosen = replace(chosen, train=replace(chosen.train, seed=seed))
+    with _model_progress("loss", "rate") as progress:
+        try:
+            result = run_training(data, out, chosen, preset_name=preset, device=device, resume=resume,
+                                  teacher=teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights,
+                                  progress=progress, log=progress.console.print)
+        except TrainingStopped as error:
+            typer.echo(f"vikpath: {error}", err=True)
+            raise typer.Exit(1)
+    best = result.best
+    typer.echo(f"best model (epoch {best.get('epoch')}, val BCE {best.get('val_bce', float('nan')):.4f}): "
+               f"{result.best_path}; latest state: {result.last_path}")
+
+
+@app.command()
+@user_errors
+def probmap(
+    source: str = typer.Argument(..., metavar="DATA.h5|MAP", help="A map store (all splits) or one map spec."),
+    out: Path = typer.Option(..., help="P store to write (.h5)."),
+    model: Optional[Path] = typer.Option(None, help="Model file (default: the bundled model)."),
+    device: str = typer.Option("auto", help="auto, cpu or cuda."),
+    batch_size: int = typer.Option(64, help="Maps per forward pass."),
+    split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
+    invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
+    threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+) -> None:
+    """Compute obstacle probability maps P with a trained model."""
+    from .model.probmap_job import compute_prob_store
+    from .model.training import resolve_device
+
+    with _model_progress() as progress:
+        counts = compute_prob_store(source, out, model_path=model, device=str(resolve_device(device)),
+                                    batch_size=batch_size, splits=split, invert=invert, threshold=threshold,
+                                    progress=progress)
+    typer.echo(f"wrote {out}: " + ", ".join(f"{split} {n} maps" for split, n in counts.items()))
 
 
 @app.command(name="eval")
