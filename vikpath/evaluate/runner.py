@@ -131,11 +131,12 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarra
 
 
 def bundled_model_available() -> bool:
+    """Whether the package ships a Vision Kansformer (then it is the default P)."""
     try:
-        from ..model import inference  # noqa: F401
+        from ..model.inference import bundled_model_path
     except ImportError:
         return False
-    return True
+    return bundled_model_path().is_file()
 
 
 def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks) -> list[Chunk]:

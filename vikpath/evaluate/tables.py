@@ -74,7 +74,7 @@ def terminal_table(summary: dict, title: str = "", paper: str | None = None):
 
     planners, rows = _cells(summary, paper, lambda t: f"[bold]{t}[/bold]",
                             lambda t: f"[underline]{t}[/underline]",
-                            lambda v: f" [dim]({v:g})[/dim]")
+                            lambda v: f" [dim]({v})[/dim]")
     table = Table(title=title or None)
     table.add_column("Metric")
     for planner in planners:
@@ -86,7 +86,7 @@ def terminal_table(summary: dict, title: str = "", paper: str | None = None):
 
 def markdown_table(summary: dict, settings: dict, title: str = "", paper: str | None = None) -> str:
     planners, rows = _cells(summary, paper, lambda t: f"**{t}**", lambda t: f"<u>{t}</u>",
-                            lambda v: f" ({v:g})")
+                            lambda v: f" ({v})")
     lines = [f"<!-- vikpath eval: {_settings_comment(settings)} -->"]
     if title:
         lines += [f"**{title}**", ""]
@@ -106,7 +106,7 @@ def _latex_escape(text: str) -> str:
 
 def latex_table(summary: dict, settings: dict, title: str = "", paper: str | None = None) -> str:
     planners, rows = _cells(summary, paper, lambda t: f"\\textbf{{{t}}}", lambda t: f"\\underline{{{t}}}",
-                            lambda v: f" ({v:g})")
+                            lambda v: f" ({v})")
     lines = [f"% vikpath eval: {_settings_comment(settings)}",
              "\\begin{table*}[ht]", "\\centering", "\\footnotesize"]
     if title:

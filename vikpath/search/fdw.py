@@ -70,11 +70,11 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False,
                                  start, (1.0 + scale * h_start) * h_start)
     expanded = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
         expanded += 1
         if cell == goal:
             return cell, expanded
@@ -104,7 +104,7 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
                 parent[nbr] = cell
                 h = _heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 f = tentative + (1.0 + scale * h) * h
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[nbr] >= 0, nbr, f)
     return -1, expanded
 
@@ -126,8 +126,8 @@ def dynamic_weighted_search(grid: SearchGrid, start: tuple[int, int], goal: tupl
             ws.heap_items, ws.heap_keys, ws.heap_position)
         total_expanded += int(expanded)
         if goal_cell >= 0:
-            cells = _trace_back(ws.parent, goal_cell, 1)
-            return DynamicWeightedOutcome(True, grid.xy(cells), float(ws.g[goal_cell]),
+            path = _trace_back(ws.parent, goal_cell, 1, grid.row_stride)
+            return DynamicWeightedOutcome(True, path, float(ws.g[goal_cell]),
                                           total_expanded, fell_back=goal_facing_only and not pruned)
     return DynamicWeightedOutcome(False, None, float("inf"), total_expanded,
                                   fell_back=goal_facing_only)

@@ -107,12 +107,12 @@ def _jps_kernel(passable, distance, row_stride, start, goal, safety_radius, safe
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False,
                                  start, _manhattan(start, goal, row_stride))
     expanded = 0
     scanned = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
         expanded += 1
         if cell == goal:
             return cell, expanded, scanned
@@ -144,36 +144,34 @@ def _jps_kernel(passable, distance, row_stride, start, goal, safety_radius, safe
                 parent[jump] = cell
                 safety = safety_weight * max(0.0, safety_radius - distance[jump])
                 f = tentative + _manhattan(jump, goal, row_stride) + safety
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[jump] >= 0, jump, f)
     return -1, expanded, scanned
 
 
 @njit(cache=True)
-def _fill_segments(jump_points, row_stride):
-    """Every cell from the first jump point to the last, along the straight
-    (axis-aligned) segments between consecutive ones."""
+def _fill_segments(jump_points):
+    """Every ``(x, y)`` from the first jump point to the last, along the
+    straight (axis-aligned) segments between consecutive ones."""
     n = jump_points.shape[0]
     total = 1
     for i in range(n - 1):
-        total += int(_manhattan(jump_points[i], jump_points[i + 1], row_stride))
-    cells = np.empty(total, dtype=np.int64)
-    cells[0] = jump_points[0]
+        total += (abs(jump_points[i + 1, 0] - jump_points[i, 0])
+                  + abs(jump_points[i + 1, 1] - jump_points[i, 1]))
+    path = np.empty((total, 2), dtype=np.int64)
+    path[0] = jump_points[0]
     k = 1
     for i in range(n - 1):
-        a = jump_points[i]
-        b = jump_points[i + 1]
-        delta = b - a
-        if abs(delta) < row_stride:
-            step = 1 if delta > 0 else -1
-        else:
-            step = row_stride if delta > 0 else -row_stride
-        current = a
-        while current != b:
-            current += step
-            cells[k] = current
+        x, y = jump_points[i, 0], jump_points[i, 1]
+        dx = np.sign(jump_points[i + 1, 0] - x)
+        dy = np.sign(jump_points[i + 1, 1] - y)
+        while x != jump_points[i + 1, 0] or y != jump_points[i + 1, 1]:
+            x += dx
+            y += dy
+            path[k, 0] = x
+            path[k, 1] = y
             k += 1
-    return cells
+    return path
 
 
 def padded_distance(grid: SearchGrid, distance: np.ndarray) -> np.ndarray:
@@ -203,5 +201,6 @@ def jump_point_search(grid: SearchGrid, distance_flat: np.ndarray, start: tuple[
         ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_cell < 0:
         return JumpOutcome(False, None, float("inf"), int(expanded), int(scanned))
-    cells = _fill_segments(_trace_back(ws.parent, goal_cell, 1), grid.row_stride)
-    return JumpOutcome(True, grid.xy(cells), float(ws.g[goal_cell]), int(expanded), int(scanned))
+    jump_points = _trace_back(ws.parent, goal_cell, 1, grid.row_stride)
+    return JumpOutcome(True, _fill_segments(jump_points), float(ws.g[goal_cell]), int(expanded),
+                       int(scanned))
