@@ -12,9 +12,12 @@ def _new_heap():
     return np.empty(N_ITEMS, np.int32), np.empty(N_ITEMS), np.full(N_ITEMS, -1, np.int32)
 
 
+TIE_BREAK = np.arange(N_ITEMS, dtype=np.float64) % 7  # larger comes first on equal keys
+
+
 operations = st.lists(
     st.tuples(st.sampled_from(["push", "pop"]), st.integers(0, N_ITEMS - 1),
-              st.floats(0, 20, allow_nan=False)),
+              st.integers(0, 20).map(float)),
     max_size=120)
 
 
@@ -29,11 +32,12 @@ def test_heap_pops_in_key_order_with_decrease_key(ops):
             in_heap = item in reference
             if in_heap and key > reference[item]:
                 continue  # decrease-key only ever lowers a key
-            size = heap_push_or_decrease(items, keys, position, size, in_heap, item, key)
+            size = heap_push_or_decrease(items, keys, position, TIE_BREAK, size, in_heap, item, key)
             reference[item] = key
         elif size:
-            popped, size = heap_pop(items, keys, position, size)
-            assert reference[popped] == min(reference.values())
+            popped, size = heap_pop(items, keys, position, TIE_BREAK, size)
+            best = min((key, -TIE_BREAK[i]) for i, key in reference.items())
+            assert (reference[popped], -TIE_BREAK[popped]) == best
             assert position[popped] == -1
             del reference[popped]
         assert size == len(reference)

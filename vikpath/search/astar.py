@@ -72,11 +72,11 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
     stamp[first] = generation
     g[first] = 0.0
     parent[first] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False, first,
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False, first,
                                  w_h * _heuristic(start, goal_row, goal_col, row_stride, octile))
     expanded = 0
     while size > 0:
-        state, size = heap_pop(heap_items, heap_keys, heap_position, size)
+        state, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
         expanded += 1
         cell = state // n_slots
         if cell == goal:
@@ -105,7 +105,7 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
                 g[nbr_state] = tentative
                 parent[nbr_state] = state
                 f = tentative + w_h * _heuristic(nbr, goal_row, goal_col, row_stride, octile)
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[nbr_state] >= 0, nbr_state, f)
     return -1, expanded
 

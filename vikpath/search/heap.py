@@ -1,17 +1,20 @@
 """An array-based binary min-heap with decrease-key, for numba kernels.
 
 The heap holds integer *items* (search-state indices) ordered by a float key
-(the A* priority f); equal keys come out in an order set by the sequence of
-operations, so runs are deterministic. (Breaking
-ties towards the larger g was measured: 10% fewer expansions on 64x64 maps
-with P, but slower overall, as every comparison and move then touches a
-second key.)
+(the A* priority f); among equal keys the item with the larger
+``tie_break[item]`` comes first (the search passes g: of two states with the
+same f, the deeper one is nearer the goal). Ties are common wherever P is 0,
+and breaking them this way cuts the expansions on open 256x256 and 1024x1024
+maps by 4-10x. ``tie_break`` is read only on equal keys, so the heap moves
+just an item and its key.
 
 All state lives in caller-owned arrays so a search can reuse them between
 queries without allocating:
 
 - ``items[i]``, ``keys[i]``: the heap, ``i < size``;
-- ``position[item]``: the item's slot in the heap, or -1 when it is not in it.
+- ``position[item]``: the item's slot in the heap, or -1 when it is not in it;
+- ``tie_break[item]``: must not change while the item is in the heap, except
+  through :func:`heap_push_or_decrease`.
 
 ``position`` is indexed by item and is *not* cleared between queries: the
 search validates it with its own generation stamps before calling
@@ -21,14 +24,22 @@ search validates it with its own generation stamps before calling
 from numba import njit
 
 
+@njit(cache=True, inline="always")
+def _before(key, item, other_key, other_item, tie_break):
+    """True when (key, item) must come out of the heap before (other_key, other_item)."""
+    if key != other_key:
+        return key < other_key
+    return tie_break[item] > tie_break[other_item]
+
+
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
 # slot and the moving entry is written once, at its final slot.
 
 @njit(cache=True, inline="always")
-def _sift_up(items, keys, position, i, item, key):
+def _sift_up(items, keys, position, tie_break, i, item, key):
     while i > 0:
         parent = (i - 1) >> 1
-        if not key < keys[parent]:
+        if not _before(key, item, keys[parent], items[parent], tie_break):
             break
         items[i] = items[parent]
         keys[i] = keys[parent]
@@ -40,15 +51,15 @@ def _sift_up(items, keys, position, i, item, key):
 
 
 @njit(cache=True, inline="always")
-def _sift_down(items, keys, position, size, i, item, key):
+def _sift_down(items, keys, position, tie_break, size, i, item, key):
     while True:
         child = 2 * i + 1
         if child >= size:
             break
         right = child + 1
-        if right < size and keys[right] < keys[child]:
+        if right < size and _before(keys[right], items[right], keys[child], items[child], tie_break):
             child = right
-        if not keys[child] < key:
+        if not _before(keys[child], items[child], key, item, tie_break):
             break
         items[i] = items[child]
         keys[i] = keys[child]
@@ -60,7 +71,7 @@ def _sift_down(items, keys, position, size, i, item, key):
 
 
 @njit(cache=True, inline="always")
-def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
+def heap_push_or_decrease(items, keys, position, tie_break, size, in_heap, item, key):
     """Insert ``item`` or lower its key; returns the new heap size.
 
     ``in_heap`` says whether ``position[item]`` is valid. A decrease-key only
@@ -68,18 +79,18 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     (the A* relaxation guarantees it: f falls when g falls, h is fixed).
     """
     if in_heap:
-        _sift_up(items, keys, position, position[item], item, key)
+        _sift_up(items, keys, position, tie_break, position[item], item, key)
         return size
-    _sift_up(items, keys, position, size, item, key)
+    _sift_up(items, keys, position, tie_break, size, item, key)
     return size + 1
 
 
 @njit(cache=True, inline="always")
-def heap_pop(items, keys, position, size):
+def heap_pop(items, keys, position, tie_break, size):
     """Remove the first item; returns ``(item, new_size)``. ``size`` must be > 0."""
     top = items[0]
     position[top] = -1
     size -= 1
     if size > 0:
-        _sift_down(items, keys, position, size, 0, items[size], keys[size])
+        _sift_down(items, keys, position, tie_break, size, 0, items[size], keys[size])
     return top, size
