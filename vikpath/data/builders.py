@@ -244,11 +244,12 @@ def build_mp(source, options: PrepareOptions, bars) -> Originals:
     _check_mp_source(source, "mp")
     types = _mp_types(options, MP_TYPES)
     n_originals = options.originals or 1000
+    copies = copies_per_original(options, n_originals, 36)
     per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
     maps, origin = _mp_originals(source, types, per_split, options.size or 64, bars)
     return Originals(maps, origin, source=f"MP originals (mohakbhardwaj/motion_planning_datasets) "
                      f"from {source}, types {','.join(types)}",
-                     copies=copies_per_original(options, n_originals, 36),
+                     copies=copies,
                      rotations=True if options.rotations is None else options.rotations,
                      mirrors=False if options.mirrors is None else options.mirrors,
                      notes={"origin_id": "type_index * 100000 + PNG id; type order "
@@ -262,11 +263,12 @@ def build_bf(source, options: PrepareOptions, bars) -> Originals:
     _check_mp_source(source, "bf")
     types = _mp_types(options, ("bugtrap_forest",))
     n_originals = options.originals or 1000
+    copies = copies_per_original(options, n_originals, 64)
     per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
     maps, origin = _mp_originals(source, types, per_split, options.size or 64, bars)
     return Originals(maps, origin, source=f"MP originals (mohakbhardwaj/motion_planning_datasets) "
                      f"from {source}, types {','.join(types)}",
-                     copies=copies_per_original(options, n_originals, 64),
+                     copies=copies,
                      rotations=True if options.rotations is None else options.rotations,
                      mirrors=True if options.mirrors is None else options.mirrors,
                      notes={"origin_id": "type_index * 100000 + PNG id; type order "
@@ -310,6 +312,7 @@ def build_tmp(source, options: PrepareOptions, bars) -> Originals:
     if options.size not in (None, 64):
         raise InputError(f"TMP maps are 2x2 tiles of 32x32 maps, so 64x64; got --size {options.size}")
     n_originals = options.originals or 4000
+    copies = copies_per_original(options, n_originals, 16)
     per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
     rng = np.random.default_rng([options.seed, 2])
     maps, origin, tiles = {}, {}, {}
@@ -327,7 +330,7 @@ def build_tmp(source, options: PrepareOptions, bars) -> Originals:
         first_id += per_split[split]
     return Originals(maps, origin, source=f"TransPath-style Tiled MP: 2x2 tiles of 32x32 MP maps "
                      f"of the same split, from {source}",
-                     copies=copies_per_original(options, n_originals, 16),
+                     copies=copies,
                      rotations=True if options.rotations is None else options.rotations,
                      mirrors=True if options.mirrors is None else options.mirrors,
                      extras={"tiles": tiles},
@@ -353,6 +356,7 @@ def _crops(name: str, label: str, source, options: PrepareOptions, bars) -> Orig
     size = options.size or 64
     fractions = options.split_fractions or (0.0, 0.0, 1.0)
     n_crops = options.originals or 1000
+    copies = copies_per_original(options, n_crops, 1)
     rng = np.random.default_rng([options.seed, 3])
     crop_counts = split_counts(n_crops, fractions)
     used = [split for split in SPLITS if crop_counts[split]]
@@ -370,7 +374,7 @@ def _crops(name: str, label: str, source, options: PrepareOptions, bars) -> Orig
                                     progress=bars.step(f"cropping {split}", total=crop_counts[split]))
         maps[split], origin[split] = crops, members[which]
     return Originals(maps, origin, source=f"{size}x{size} crops of MovingAI {label} maps from {source}",
-                     copies=copies_per_original(options, n_crops, 1),
+                     copies=copies,
                      rotations=bool(options.rotations), mirrors=bool(options.mirrors),
                      notes={"origin_id": "index of the source .map file in source_files",
                             "source_files": [str(path.relative_to(source)) if path != source else path.name
@@ -432,6 +436,7 @@ def build_synthetic(source, options: PrepareOptions, bars) -> Originals:
         raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(SYNTHETIC_KINDS)}")
     size = options.size or 64
     n_originals = options.originals or 1000
+    copies = copies_per_original(options, n_originals, 1)
     rng = np.random.default_rng([options.seed, 4])
     advance = bars.step("generating maps", total=n_originals)
     maps = np.empty((n_originals, size, size), dtype=np.uint8)
@@ -439,7 +444,6 @@ def build_synthetic(source, options: PrepareOptions, bars) -> Originals:
         maps[index] = synthetic_map(kinds[index % len(kinds)], size, size, rng=rng)
         advance(1)
     by_map, by_origin, _ = _by_split(maps, options, rng)
-    copies = copies_per_original(options, n_originals, 1)
     return Originals(by_map, by_origin, source=f"synthetic: vikpath generator, kinds {','.join(kinds)}",
                      synthetic=True, copies=copies,
                      rotations=copies > 1 if options.rotations is None else options.rotations,
