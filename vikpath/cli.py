@@ -222,6 +222,7 @@ def train(
     vgg_weights: Optional[Path] = typer.Option(None, help="torchvision vgg16-397923af.pth."),
     seed: int = typer.Option(39, help="Seed for initialisation, shuffling and masks."),
     threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
+    max_minutes: float = typer.Option(0.0, help="Stop after the last epoch that fits this budget (0: none)."),
 ) -> None:
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from dataclasses import replace
@@ -231,8 +232,8 @@ def train(
     from .model.presets import get_preset
     from .model.training import TrainingStopped, train as run_training
 
-    if threads < 0:
-        raise InputError(f"--threads must be >= 0, got {threads}")
+    if threads < 0 or max_minutes < 0:
+        raise InputError(f"--threads and --max-minutes must be >= 0, got {threads} and {max_minutes}")
     if threads:
         torch.set_num_threads(threads)
     chosen = get_preset(preset, backbone=backbone, epochs=epochs)
@@ -241,7 +242,7 @@ def train(
         try:
             result = run_training(data, out, chosen, preset_name=preset, device=device, resume=resume,
                                   teacher=teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights,
-                                  progress=progress, log=progress.console.print)
+                                  progress=progress, log=progress.console.print, max_minutes=max_minutes)
         except TrainingStopped as error:
             typer.echo(f"vikpath: {error}", err=True)
             raise typer.Exit(1)

@@ -1,0 +1,9 @@
+"""The Vision Kansformer: the learned obstacle probability map P (paper
+Section 3.2). Everything here needs torch; nothing outside this package
+imports it at module level, so the geometric planner never loads torch.
+
+Read in this order: ``kan`` (the KAN layer), ``kansformer`` (encoder),
+``head`` (reconstruction head -> P), ``network`` (the two joined),
+``presets``, ``masking``, ``losses``, ``teachers``, ``checkpoint``,
+``training``, ``inference``.
+"""

@@ -1,0 +1,70 @@
+"""Model files: one ``torch.save`` dict, loadable with ``weights_only=True``
+(plain tensors, numbers, strings, lists and dicts, no pickled classes).
+
+Keys: ``format`` ("vikpath-model"), ``format_version``, ``model_config``,
+``model_state``, and for training checkpoints also ``train_config``,
+``optimizer_state``, ``scaler_state``, ``epoch`` (completed epochs), ``step``,
+``best``, ``history`` (one dict per epoch), ``losses_active``, ``notes``,
+``data``, ``seed``, ``preset``, ``command``, ``versions``. A bundled model is
+the same dict without the optimizer state.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import torch
+
+from ..errors import InputError
+from ..store import atomic_path
+
+MODEL_FORMAT = "vikpath-model"
+MODEL_FORMAT_VERSION = 1
+
+
+def save_checkpoint(path: str | os.PathLike, content: dict) -> None:
+    """Write atomically: a crash mid-write leaves the previous file intact."""
+    content = {"format": MODEL_FORMAT, "format_version": MODEL_FORMAT_VERSION, **content}
+    with atomic_path(path) as tmp:
+        torch.save(content, tmp)
+
+
+def read_checkpoint(path: str | os.PathLike) -> dict:
+    """Load and check a model file; every failure is one clear InputError."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"no such model file: {path}")
+    try:
+        content = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:
+        if "weights_only" in str(error) or "Unsupported global" in str(error):
+            reason = "it holds pickled Python objects, not plain tensors and settings"
+        else:
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise InputError(f"{path} is not a readable vikpath model file: {reason}") from None
+    if not isinstance(content, dict) or content.get("format") != MODEL_FORMAT:
+        raise InputError(f"{path} is not a vikpath model file (no format {MODEL_FORMAT!r})")
+    if content.get("format_version") != MODEL_FORMAT_VERSION:
+        raise InputError(f"{path}: model format version {content.get('format_version')!r} is not supported "
+                         f"(this vikpath reads version {MODEL_FORMAT_VERSION})")
+    for key in ("model_config", "model_state"):
+        if key not in content:
+            raise InputError(f"{path} is not a complete vikpath model file (no {key!r})")
+    return content
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def last_checkpoint_path(out: str | os.PathLike) -> Path:
+    """Where training keeps the latest epoch's state beside the best model:
+    ``MODEL.pt`` -> ``MODEL.last.pt``."""
+    out = Path(out)
+    return out.with_name(out.stem + ".last" + (out.suffix or ".pt"))

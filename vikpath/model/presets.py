@@ -1,0 +1,119 @@
+"""Model and training settings, and the two presets.
+
+``paper`` is Section 4.2 as written. ``tiny`` is our own CPU-sized variant
+(the paper has none): the same architecture, narrower and shallower, with
+patch 8 so a 64x64 map still has 64 tokens, and lighter head convolutions;
+it trains on MP in about an hour on two CPU cores.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+
+from ..errors import InputError
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    image_size: int = 64            # training map size (positional embedding grid)
+    patch_size: int = 16
+    dim: int = 384
+    depth: int = 12
+    heads: int = 6
+    backbone: str = "kansformer"    # or "vit": an MLP instead of the KAN layer
+    mlp_ratio: float = 4.0          # vit backbone only
+    grid_size: int = 5
+    spline_order: int = 3
+    drop_path: float = 0.1
+    head_hidden: int = 3072
+    head_out: int = 768
+    conv_channels: tuple = (64, 32, 3)
+    delta: float = 1e-6             # the min-max normalisation's delta
+    student_dim: int = 768          # projection of s_i to the teacher's width
+
+    def to_dict(self) -> dict:
+        values = asdict(self)
+        values["conv_channels"] = list(self.conv_channels)
+        return values
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "ModelConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise InputError(f"model settings have unknown keys: {', '.join(unknown)}")
+        values = dict(values)
+        if "conv_channels" in values:
+            values["conv_channels"] = tuple(values["conv_channels"])
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    batch_size: int = 32
+    epochs: int = 500
+    patience: int = 20              # stop when val BCE has not improved this many epochs
+    lr: float = 1e-4
+    min_lr: float = 1e-6
+    warmup_epochs: float = 1.0
+    weight_decay: float = 0.04      # cosine from weight_decay to weight_decay_end
+    weight_decay_end: float = 0.4
+    mask_ratio: tuple = (0.15, 0.20)
+    mask_group: tuple = (4, 16)     # side lengths of the masked rectangles, in cells
+    reconstruction_weight: float = 1.0   # lambda
+    perceptual_weight: float = 0.1       # alpha
+    contrastive_weight: float = 0.1      # beta
+    temperature: float = 0.2             # tau
+    seed: int = 39
+    mixed_precision: bool = True    # on GPU only
+    max_train_maps: int = 0         # 0 = all; a cap for quick runs
+    max_val_maps: int = 0           # 0 = all
+    grid_update_every: int = 0      # steps between KAN grid updates; 0 = never
+
+    def to_dict(self) -> dict:
+        values = asdict(self)
+        values["mask_ratio"] = list(self.mask_ratio)
+        values["mask_group"] = list(self.mask_group)
+        return values
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "TrainConfig":
+        values = dict(values)
+        for key in ("mask_ratio", "mask_group"):
+            if key in values:
+                values[key] = tuple(values[key])
+        return cls(**{k: v for k, v in values.items() if k in {f.name for f in fields(cls)}})
+
+
+@dataclass(frozen=True)
+class Preset:
+    model: ModelConfig
+    train: TrainConfig = field(default_factory=TrainConfig)
+
+
+PRESETS = {
+    "paper": Preset(ModelConfig(), TrainConfig(grid_update_every=1000)),
+    "tiny": Preset(
+        ModelConfig(patch_size=8, dim=64, depth=4, heads=4, head_hidden=256, head_out=128,
+                    conv_channels=(16, 8, 3), student_dim=768),
+        TrainConfig(batch_size=64, epochs=16, patience=4, lr=1e-3, min_lr=1e-5, warmup_epochs=0.5,
+                    weight_decay=0.02, weight_decay_end=0.1, max_val_maps=2000),
+    ),
+}
+
+
+def get_preset(name: str, *, backbone: str | None = None, epochs: int | None = None) -> Preset:
+    """A preset by name, with the command line's overrides applied."""
+    if name not in PRESETS:
+        raise InputError(f"unknown preset {name!r}; use one of: {', '.join(PRESETS)}")
+    preset = PRESETS[name]
+    model, train = preset.model, preset.train
+    if backbone is not None:
+        if backbone not in ("kansformer", "vit"):
+            raise InputError(f"unknown backbone {backbone!r}; use kansformer or vit")
+        model = replace(model, backbone=backbone)
+    if epochs is not None:
+        if epochs < 1:
+            raise InputError(f"--epochs must be >= 1, got {epochs}")
+        train = replace(train, epochs=epochs)
+    return Preset(model, train)

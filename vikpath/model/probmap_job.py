@@ -1,0 +1,66 @@
+"""``vikpath probmap``: P for every map of a map store (or for one map),
+written as a P store (see ``vikpath.store``) with the model's hash and
+settings in its attributes."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..store import SPLITS, read_maps, write_prob_store
+from .inference import load_model, model_attributes, predict_prob_maps
+
+
+def _is_whole_store(source: str) -> bool:
+    return source.lower().endswith((".h5", ".hdf5"))
+
+
+def _stores_splits(source: str) -> list[str]:
+    import h5py
+
+    try:
+        with h5py.File(source, "r") as handle:
+            return [split for split in SPLITS if split in handle]
+    except FileNotFoundError:
+        raise InputError(f"no such file: {source}") from None
+    except OSError as error:
+        raise InputError(f"cannot read {source} as HDF5: {error}") from None
+
+
+def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu", batch_size: int = 64,
+                       splits=None, invert: bool = False, threshold: int = 128, progress=None) -> dict:
+    """Compute P for ``source`` and write the P store ``out``.
+
+    ``source``: a map store (every split, or those in ``splits``) or any one
+    map spec that ``vikpath plan`` reads (stored under split ``test``, index 0).
+    ``progress``: a rich Progress or None. Returns {split: number of maps}.
+    """
+    model = load_model(model_path, device=device)
+    if _is_whole_store(source):
+        present = _stores_splits(source)
+        chosen = list(splits) if splits else present
+        missing = [s for s in chosen if s not in present]
+        if missing:
+            raise InputError(f"{source} has no split {missing[0]!r} (it has: {', '.join(present) or 'none'})")
+        stacks = {split: read_maps(source, split) for split in chosen}
+    else:
+        from ..maps import load_map
+
+        stacks = {"test": load_map(source, invert=invert, threshold=threshold)[None]}
+    total = sum(len(stack) for stack in stacks.values())
+    task = progress.add_task("probability maps", total=total) if progress else None
+    fields, done = {}, 0
+    for split, stack in stacks.items():
+        def advance(count, offset=done):
+            if progress:
+                progress.update(task, completed=offset + count)
+        fields[split] = predict_prob_maps(model, stack, batch_size=batch_size, device=device, progress=advance)
+        done += len(stack)
+    attrs = {**model_attributes(model), "source": str(source), "command": " ".join(sys.argv),
+             "vikpath_version": __version__, "batch_size": int(batch_size), "device": str(device)}
+    write_prob_store(out, fields, attrs=attrs)
+    return {split: len(field) for split, field in fields.items()}
