@@ -65,16 +65,21 @@ def augmentations(copies: int, *, rotations: bool = True, mirrors: bool = True,
 def apply(grid: np.ndarray, augmentation: Augmentation) -> np.ndarray:
     """One augmented copy of ``grid`` (H, W); a rotation of a non-square map
     swaps H and W."""
+    return _apply_to_stack(np.asarray(grid)[None], augmentation)[0]
+
+
+def _apply_to_stack(maps: np.ndarray, augmentation: Augmentation) -> np.ndarray:
+    """The same augmentation of every map of a stack (N, H, W)."""
     turns, mirrored, dy, dx = augmentation
-    out = grid[:, ::-1] if mirrored else grid
-    out = np.rot90(out, turns)
+    out = maps[:, :, ::-1] if mirrored else maps
+    out = np.rot90(out, turns, axes=(1, 2))
     if dy or dx:
-        height, width = out.shape
+        height, width = out.shape[1:]
         if abs(dy) >= height or abs(dx) >= width:
             raise InputError(f"translation ({dy}, {dx}) is as large as the map ({height}x{width})")
-        padded = np.pad(out, ((abs(dy), abs(dy)), (abs(dx), abs(dx))), mode="edge")
+        padded = np.pad(out, ((0, 0), (abs(dy), abs(dy)), (abs(dx), abs(dx))), mode="edge")
         top, left = abs(dy) - dy, abs(dx) - dx
-        out = padded[top:top + height, left:left + width]
+        out = padded[:, top:top + height, left:left + width]
     return np.ascontiguousarray(out)
 
 
@@ -82,8 +87,6 @@ def augment_all(maps: np.ndarray, chosen: list[Augmentation]) -> np.ndarray:
     """(N × len(chosen), H, W): the copies of map 0 first, then of map 1, …
     so copies of one original sit together (and stay in its split)."""
     maps = np.asarray(maps)
-    out = np.empty((len(maps) * len(chosen),) + maps.shape[1:], dtype=maps.dtype)
-    for index, grid in enumerate(maps):
-        for copy, augmentation in enumerate(chosen):
-            out[index * len(chosen) + copy] = apply(grid, augmentation)
-    return out
+    copies = [_apply_to_stack(maps, augmentation) for augmentation in chosen]
+    # (copies, N, H, W) -> (N, copies, H, W): copies of one original side by side
+    return np.stack(copies, axis=1).reshape((-1,) + copies[0].shape[1:])
