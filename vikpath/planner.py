@@ -103,9 +103,12 @@ def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:
     array = np.asarray(prob_map, dtype=np.float64)
     if array.shape != tuple(shape):
         raise InputError(f"prob_map has shape {array.shape}, the map has shape {tuple(shape)}")
-    if not np.all(np.isfinite(array)) or array.min() < 0.0 or array.max() > 1.0:
-        raise InputError("prob_map must hold finite values in [0, 1]; "
-                         f"found range [{np.nanmin(array):g}, {np.nanmax(array):g}]")
+    non_finite = np.count_nonzero(~np.isfinite(array))
+    if non_finite:
+        raise InputError(f"prob_map must hold values in [0, 1]; found {non_finite} NaN or infinite")
+    if array.min() < 0.0 or array.max() > 1.0:
+        raise InputError("prob_map must hold values in [0, 1]; "
+                         f"found range [{array.min():g}, {array.max():g}]")
     return np.ascontiguousarray(array)
 
 
