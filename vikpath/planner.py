@@ -18,7 +18,7 @@ import numpy as np
 from .costmaps import geometric_prob_map, obstacle_distance
 from .errors import InputError
 from .metrics import exploration_reduction, path_metrics
-from .search.astar import search
+from .search.astar import load_kernels, search
 from .search.grid import prepare_grid
 from .search.workspace import SearchWorkspace
 
@@ -161,6 +161,7 @@ class Planner:
         # Standard A* on the same map: the reference for exploration and length.
         self._reference_grid = replace(self._grid, enter_cost=np.zeros_like(self._grid.enter_cost))
         self._workspace = workspace
+        load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
     def settings(self) -> dict:

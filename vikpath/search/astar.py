@@ -129,6 +129,22 @@ def _trace_back(parent, goal_state, n_slots, row_stride):
     return path
 
 
+_kernels_loaded = False
+
+
+def load_kernels() -> None:
+    """Make numba load (or compile) the search kernels now, with one tiny
+    search in each mode, so that the first timed query does not pay for it."""
+    global _kernels_loaded
+    if not _kernels_loaded:
+        from .grid import prepare_grid
+
+        grid = prepare_grid(np.zeros((1, 2), dtype=np.uint8))
+        for directional in (False, True):
+            search(grid, (0, 0), (1, 0), directional=directional, workspace=SearchWorkspace())
+        _kernels_loaded = True
+
+
 def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
            w_h: float = 1.0, w_s: float = 0.0, directional: bool | None = None,
            workspace: SearchWorkspace | None = None) -> SearchOutcome:
