@@ -181,5 +181,6 @@ def read_movingai_map(path: str) -> np.ndarray:
     for key, actual in (("height", len(rows)), ("width", width)):
         if key in header and header[key] != str(actual):
             raise InputError(f"{path}: header says {key} {header[key]}, the grid has {actual}")
-    grid = np.array([list(row) for row in rows])
-    return np.isin(grid, list(MOVINGAI_BLOCKED)).astype(np.uint8)
+    # one byte per cell: fast for the 1024x1024 maps of MovingAI's street set
+    grid = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(len(rows), width)
+    return np.isin(grid, [ord(c) for c in MOVINGAI_BLOCKED]).astype(np.uint8)

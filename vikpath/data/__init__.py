@@ -11,5 +11,6 @@ One concept per module:
   one importer per source format;
 - ``builders``: the named data sets (mp, bf, tmp, city, game, synthetic);
 - ``download``: fetching the public sources where there is a network;
-- ``inspect``: what a prepared file holds.
+- ``inspect``: what a prepared file holds;
+- ``progress``: the Rich progress bars of a build.
 """

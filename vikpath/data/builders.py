@@ -22,6 +22,9 @@ The paper does not say which 1,000 of the 8,000 MP PNGs make up MP: we take
 the lowest ids of each split folder. Rotation and mirroring give only 8
 distinct copies, so BF and TMP reach 64 and 16 copies per original with
 translations too (see :mod:`vikpath.data.augment`).
+
+Sources that come with tasks (TransPath, MovingAI ``.scen``) keep them when
+the maps are not augmented; augmented copies get freshly drawn tasks.
 """
 
 from __future__ import annotations
@@ -502,7 +505,7 @@ def build_transpath(source, options: PrepareOptions, bars) -> Originals:
 def build_files(source, options: PrepareOptions, bars) -> Originals:
     """Plain files: a folder of images, an .npy stack, or same-sized MovingAI
     .map files (tasks from their .scen files when there are any)."""
-    from .images import read_image_folder, read_npy_stack
+    from .images import image_files, read_image_folder, read_npy_stack
     from .movingai import map_files, read_movingai_scen, scenario_tasks
     from ..maps import read_movingai_map
 
@@ -537,7 +540,7 @@ def build_files(source, options: PrepareOptions, bars) -> Originals:
             tasks = np.concatenate(found)
         description = f"MovingAI maps from {source}" + (" with .scen tasks" if scen_files else "")
     elif source.is_dir():
-        _, maps = read_image_folder(source, bars.step("reading images", total=len(list(source.rglob("*")))))
+        _, maps = read_image_folder(source, bars.step("reading images", total=len(image_files(source))))
         description = f"images from {source}"
     else:
         raise InputError(f"{source}: not a folder or an .npy file")

@@ -22,12 +22,14 @@ from .components import bfs_steps, label_free_regions
 NEURAL_ASTAR_MIN_FRACTION = 0.55
 
 
-def sample_tasks(maps: np.ndarray, per_map: int = 1, *, seed: int = 39, connectivity: int = 8,
+def sample_tasks(maps: np.ndarray, per_map: int = 1, *, seed: int | list[int] = 39, connectivity: int = 8,
                  min_distance: int = 1, min_fraction: float = NEURAL_ASTAR_MIN_FRACTION,
                  progress=None) -> np.ndarray:
     """Tasks (K, 5) int32, columns map_index, start_x, start_y, goal_x, goal_y,
     ``per_map`` for each map in ``maps`` (N, H, W), 1 = obstacle.
 
+    ``seed``: an int or a list of ints (as ``numpy.random.default_rng``
+    takes), e.g. ``[seed, split_number]`` for one stream per split.
     ``progress``: an optional callable taking the number of maps just done.
     """
     maps = np.ascontiguousarray(maps, dtype=np.uint8)
