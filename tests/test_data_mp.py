@@ -182,3 +182,16 @@ def test_bad_neural_astar_files(tmp_path):
     np.savez(tmp_path / "goals.npz", arr_0=np.ones((1, 4, 4)), arr_1=goals)
     with pytest.raises(InputError, match="not one goal per map"):
         read_neural_astar(tmp_path / "goals.npz", "train")
+
+
+@pytest.mark.parametrize("name", ["mp", "bf"])
+def test_builders_on_the_real_originals(tmp_path, shared_data, name):
+    out = tmp_path / f"{name}.h5"
+    copies = 36 if name == "mp" else 64
+    summary = prepare(name, shared_data / "mpd_original", out, PrepareOptions(originals=10), **FAST)
+    assert sum(info["maps"] for info in summary.values()) == 10 * copies
+    for split in summary:
+        maps = read_maps(out, split)
+        assert maps.shape[1:] == (64, 64) and set(np.unique(maps).tolist()) == {0, 1}
+        assert 0.02 < maps.mean() < 0.5  # obstacles are the minority in every MP type
+        assert_tasks_valid(maps, read_tasks(out, split)[::copies])

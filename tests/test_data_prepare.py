@@ -118,3 +118,17 @@ def test_download_checks_the_checksum(tmp_path, monkeypatch):
     with pytest.raises(download.InputError, match="checksum mismatch"):
         download.download_source("transpath", tmp_path, progress=False)
     assert list(tmp_path.iterdir()) == []  # the bad download is not kept
+
+
+def test_inspect_a_p_store_and_a_broken_image(tmp_path):
+    from vikpath.store import write_prob_store
+
+    path = tmp_path / "p.h5"
+    write_prob_store(path, {"test": np.full((3, 4, 4), 0.5)})
+    shown = invoke("inspect", path)
+    assert shown.exit_code == 0 and "test: 3 P fields 4x4, P mean 0.500" in shown.stdout
+    folder = tmp_path / "pngs"
+    folder.mkdir()
+    (folder / "a.png").write_bytes(b"\x89PNG\r\n broken")
+    assert_one_line_error(invoke("prepare", "files", "--from", folder, "--out", tmp_path / "o.h5"),
+                          "a.png")

@@ -1,4 +1,5 @@
-"""Rich progress bars on standard error for the steps of a data build.
+"""Rich progress bars on standard error for the steps of a data build
+(shown only when standard error is a terminal).
 
 >>> with build_progress(enabled=False) as progress:
 ...     advance = progress.step("counting", total=3)
@@ -26,13 +27,19 @@ class _Steps:
 @contextmanager
 def build_progress(enabled: bool = True):
     """Yield an object whose ``step(description, total)`` starts a bar."""
-    if not enabled:
+    from rich.console import Console
+
+    console = Console(stderr=True)
+    if not enabled or not console.is_terminal:  # no bar frames in logs and pipes
         yield _Steps(None)
         return
-    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     bars = Progress(TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), console=Console(stderr=True))
+                    TimeElapsedColumn(), console=console)
     with bars:
-        yield _Steps(bars)
+        try:
+            yield _Steps(bars)
+        except BaseException:
+            bars.live.transient = True  # on an error, clear the bars: its one line is what counts
+            raise
