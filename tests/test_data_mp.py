@@ -154,7 +154,7 @@ def test_tmp_builder_tiles_come_from_one_split(tmp_path, shared_data):
 def test_bad_mp_sources(tmp_path):
     with pytest.raises(InputError, match="needs --from"):
         prepare("mp", None, tmp_path / "x.h5", PrepareOptions(), **FAST)
-    with pytest.raises(InputError, match="not the MP originals folder"):
+    with pytest.raises(InputError, match="is not the MP originals folder .* nor Neural A"):
         prepare("mp", tmp_path, tmp_path / "x.h5", PrepareOptions(), **FAST)
     source = write_mp_folder(tmp_path / "src", (1, 1, 1), kinds=("forest",))
     (source / "forest" / "train" / "0.png").write_bytes(b"\x89PNG broken")
@@ -195,3 +195,15 @@ def test_builders_on_the_real_originals(tmp_path, shared_data, name):
         assert maps.shape[1:] == (64, 64) and set(np.unique(maps).tolist()) == {0, 1}
         assert 0.02 < maps.mean() < 0.5  # obstacles are the minority in every MP type
         assert_tasks_valid(maps, read_tasks(out, split)[::copies])
+
+
+def test_mp_at_32_from_the_npz_files_equals_the_pngs(tmp_path, shared_data):
+    options = PrepareOptions(originals=16, size=32, maps=16 * 4, kinds=("forest", "mazes"))
+    from_npz, from_png = tmp_path / "npz.h5", tmp_path / "png.h5"
+    prepare("mp", shared_data / "mpd", from_npz, options, **FAST)
+    prepare("mp", shared_data / "mpd_original", from_png, options, **FAST)
+    for split in ("train", "val", "test"):
+        assert np.array_equal(read_maps(from_npz, split), read_maps(from_png, split))
+        assert np.array_equal(read_tasks(from_npz, split), read_tasks(from_png, split))
+    with pytest.raises(InputError, match="use --size 32"):
+        prepare("mp", shared_data / "mpd", tmp_path / "x.h5", PrepareOptions(originals=8), **FAST)

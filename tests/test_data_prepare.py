@@ -132,3 +132,22 @@ def test_inspect_a_p_store_and_a_broken_image(tmp_path):
     (folder / "a.png").write_bytes(b"\x89PNG\r\n broken")
     assert_one_line_error(invoke("prepare", "files", "--from", folder, "--out", tmp_path / "o.h5"),
                           "a.png")
+
+
+def test_mp_download_unpacks_and_checks_the_content(tmp_path, monkeypatch, shared_data):
+    import io
+    import zipfile
+
+    import vikpath.data.download as download
+    from vikpath.data.mp_original import MP_TYPES
+
+    # the pinned digest is that of the real originals
+    assert download.mp_content_sha256(shared_data / "mpd_original") == download.MP_ORIGINALS_CONTENT_SHA256
+    archive = io.BytesIO()
+    with zipfile.ZipFile(archive, "w") as packed:  # the right layout, the wrong PNGs
+        for kind in MP_TYPES:
+            packed.writestr(f"motion_planning_datasets-x/{kind}/train/0.png", b"png")
+    monkeypatch.setattr(download, "_open_url", lambda url, timeout: io.BytesIO(archive.getvalue()))
+    with pytest.raises(download.InputError, match="do not match the expected content"):
+        download.download_source("mp", tmp_path, progress=False)
+    assert (tmp_path / "motion_planning_datasets-x" / "forest" / "train" / "0.png").is_file()

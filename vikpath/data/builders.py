@@ -193,26 +193,51 @@ def _need_folder(source: Path | None, name: str, what: str) -> Path:
 # --- MP family ----------------------------------------------------------------------------
 
 def _mp_originals(source: Path, types: tuple[str, ...], per_split: dict[str, int],
-                  size: int, bars) -> tuple[dict, dict]:
-    """The first PNGs of each type and split folder, ``per_split[split]`` in
-    all, spread evenly over ``types``; origin id = type_index * 100000 + png id."""
-    from .mp_original import MP_TYPES, mp_png_paths, read_mp_originals
+                  size: int, bars) -> tuple[dict, dict, str]:
+    """The first maps of each type and split, ``per_split[split]`` in all,
+    spread evenly over ``types``: from the PNG originals at any size, or
+    from Neural A*'s npz files at their 32×32 (the same maps). Returns the
+    maps, their origin ids and how the ids are made."""
+    from .mp_original import MP_TYPES, is_mp_originals, mp_png_paths, read_mp_originals
+    from .neural_astar import is_neural_astar_folder, neural_astar_path, read_neural_astar
 
+    from_pngs = is_mp_originals(source)
+    if not from_pngs and not is_neural_astar_folder(source):
+        raise InputError(f"{source} is not the MP originals folder (<type>/train/<id>.png, 201x201) "
+                         "nor Neural A*'s MP npz files; e.g. ../shared/data/mpd_original")
+    if not from_pngs and size != 32:
+        raise InputError(f"{source} holds Neural A*'s 32x32 maps; use --size 32, or the 201x201 "
+                         f"originals (mpd_original) for {size}x{size}")
     maps, origin = {}, {}
     offset = 0  # the next split's extra maps go to the types after this split's
     for split in SPLITS:
-        picked, ids = [], []
-        counts = spread(per_split[split], len(types), offset=offset)
+        counts = dict(zip(types, spread(per_split[split], len(types), offset=offset)))
         offset += per_split[split] % len(types)
-        for kind, count in zip(types, counts):
-            paths = mp_png_paths(source, kind, split)
-            if len(paths) < count:
-                raise InputError(f"{source}/{kind}: needs {count} {split} PNGs, found {len(paths)}")
-            picked += paths[:count]
-            ids += [MP_TYPES.index(kind) * 100000 + _png_id(path) for path in paths[:count]]
-        maps[split] = read_mp_originals(picked, size, bars.step(f"reading {split} PNGs", len(picked)))
+        if from_pngs:
+            picked, ids = [], []
+            for kind, count in counts.items():
+                paths = mp_png_paths(source, kind, split)
+                if len(paths) < count:
+                    raise InputError(f"{source}/{kind}: needs {count} {split} PNGs, found {len(paths)}")
+                picked += paths[:count]
+                ids += [MP_TYPES.index(kind) * 100000 + _png_id(path) for path in paths[:count]]
+            maps[split] = read_mp_originals(picked, size, bars.step(f"reading {split} PNGs", len(picked)))
+        else:
+            advance = bars.step(f"reading {split} npz", total=len(types))
+            parts, ids = [], []
+            for kind, count in counts.items():
+                path = neural_astar_path(source, kind)
+                found = read_neural_astar(path, split).maps
+                if len(found) < count or found.shape[1:] != (32, 32):
+                    raise InputError(f"{path}: needs {count} {split} maps of 32x32, "
+                                     f"found {len(found)} of {found.shape[1:]}")
+                parts.append(found[:count])
+                ids += [MP_TYPES.index(kind) * 100000 + position for position in range(count)]
+                advance(1)
+            maps[split] = np.concatenate(parts)
         origin[split] = np.asarray(ids, dtype=np.int64)
-    return maps, origin
+    encoding = "PNG id" if from_pngs else "position in the npz split (= rank of the PNG id)"
+    return maps, origin, f"type_index * 100000 + {encoding}; type order {','.join(MP_TYPES)}"
 
 
 def _png_id(path: Path) -> int:
@@ -222,60 +247,37 @@ def _png_id(path: Path) -> int:
         raise InputError(f"{path}: MP PNG names are numbers, like 17.png") from None
 
 
-def _mp_types(options: PrepareOptions, default: tuple[str, ...]) -> tuple[str, ...]:
+def _mp_family(name: str, source, options: PrepareOptions, bars, *, types: tuple[str, ...],
+               copies: int, mirrors: bool) -> Originals:
+    """MP and BF: originals from MP's own split folders, all rotated (and for
+    BF mirrored), translated to reach the paper's counts."""
     from .mp_original import MP_TYPES
 
-    types = options.kinds or default
+    source = _need_folder(source, name, "the MP originals, <type>/{train,validation,test}/<id>.png")
+    types = options.kinds or types
     unknown = [kind for kind in types if kind not in MP_TYPES]
     if unknown:
         raise InputError(f"unknown MP type {unknown[0]!r}; use some of {', '.join(MP_TYPES)}")
-    return types
-
-
-def _check_mp_source(source: Path, name: str) -> None:
-    from .mp_original import is_mp_originals
-
-    if not is_mp_originals(source):
-        raise InputError(f"{source} is not the MP originals folder (<type>/train/<id>.png, "
-                         f"201x201); prepare {name} needs them, e.g. ../shared/data/mpd_original")
+    n_originals = options.originals or 1000
+    copies = copies_per_original(options, n_originals, copies)
+    per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
+    maps, origin, encoding = _mp_originals(source, types, per_split, options.size or 64, bars)
+    return Originals(maps, origin, source=f"MP maps (mohakbhardwaj/motion_planning_datasets) "
+                     f"from {source}, types {','.join(types)}",
+                     copies=copies,
+                     rotations=True if options.rotations is None else options.rotations,
+                     mirrors=mirrors if options.mirrors is None else options.mirrors,
+                     notes={"origin_id": encoding})
 
 
 def build_mp(source, options: PrepareOptions, bars) -> Originals:
     from .mp_original import MP_TYPES
 
-    source = _need_folder(source, "mp", "the MP originals, <type>/{train,validation,test}/<id>.png")
-    _check_mp_source(source, "mp")
-    types = _mp_types(options, MP_TYPES)
-    n_originals = options.originals or 1000
-    copies = copies_per_original(options, n_originals, 36)
-    per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
-    maps, origin = _mp_originals(source, types, per_split, options.size or 64, bars)
-    return Originals(maps, origin, source=f"MP originals (mohakbhardwaj/motion_planning_datasets) "
-                     f"from {source}, types {','.join(types)}",
-                     copies=copies,
-                     rotations=True if options.rotations is None else options.rotations,
-                     mirrors=False if options.mirrors is None else options.mirrors,
-                     notes={"origin_id": "type_index * 100000 + PNG id; type order "
-                                         + ",".join(MP_TYPES)})
+    return _mp_family("mp", source, options, bars, types=MP_TYPES, copies=36, mirrors=False)
 
 
 def build_bf(source, options: PrepareOptions, bars) -> Originals:
-    from .mp_original import MP_TYPES
-
-    source = _need_folder(source, "bf", "the MP originals, <type>/{train,validation,test}/<id>.png")
-    _check_mp_source(source, "bf")
-    types = _mp_types(options, ("bugtrap_forest",))
-    n_originals = options.originals or 1000
-    copies = copies_per_original(options, n_originals, 64)
-    per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
-    maps, origin = _mp_originals(source, types, per_split, options.size or 64, bars)
-    return Originals(maps, origin, source=f"MP originals (mohakbhardwaj/motion_planning_datasets) "
-                     f"from {source}, types {','.join(types)}",
-                     copies=copies,
-                     rotations=True if options.rotations is None else options.rotations,
-                     mirrors=True if options.mirrors is None else options.mirrors,
-                     notes={"origin_id": "type_index * 100000 + PNG id; type order "
-                                         + ",".join(MP_TYPES)})
+    return _mp_family("bf", source, options, bars, types=("bugtrap_forest",), copies=64, mirrors=True)
 
 
 def _mp_tile_pool(source: Path, split: str, bars) -> tuple[np.ndarray, np.ndarray]:

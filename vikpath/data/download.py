@@ -40,7 +40,8 @@ _PLANNING_DATASETS_COMMIT = "a982a041"  # omron-sinicx/planning-datasets
 _TRANSPATH_COMMIT = "7e471c89"          # AIRI-Institute/TransPath
 
 # SHA-256 over the sorted lines "<relative path> <sha256 of the PNG>\n" of
-# all 8,000 PNGs: checks the content, not the zip's metadata.
+# the 8,000 PNGs <type>/<split folder>/<id>.png: checks the content, not the
+# zip's metadata (and ignores any other files in the archive).
 MP_ORIGINALS_CONTENT_SHA256 = "c547ef203bb68b076da54eb322d97aef774aa3fe9ec73b6381aafb99ee264a7d"
 
 _NEURAL_ASTAR_SHA256 = {
@@ -185,8 +186,11 @@ def _find_mp_root(folder: Path) -> Path:
 
 def mp_content_sha256(root: Path) -> str:
     """The content digest of an MP originals folder (see the constant above)."""
-    lines = [f"{path.relative_to(root).as_posix()} {_sha256(path)}\n"
-             for path in sorted(Path(root).rglob("*.png"))]
+    from .mp_original import SPLIT_FOLDERS
+
+    paths = sorted(path for kind in MP_TYPES for folder in SPLIT_FOLDERS.values()
+                   for path in (Path(root) / kind / folder).glob("*.png"))
+    lines = [f"{path.relative_to(root).as_posix()} {_sha256(path)}\n" for path in paths]
     return hashlib.sha256("".join(lines).encode()).hexdigest()
 
 
