@@ -14,7 +14,7 @@ fetch the data elsewhere and pass it with ``--from DIR``.
 from __future__ import annotations
 
 import hashlib
-import shutil
+import sys
 import tempfile
 import urllib.error
 import urllib.request
@@ -141,7 +141,7 @@ def _fetch(remote: Remote, target: Path, progress: bool) -> None:
         Path(partial.name).unlink(missing_ok=True)
         raise InputError(f"{remote.url}: checksum mismatch (sha256 {found}, expected {remote.sha256})")
     if not remote.sha256:
-        print(f"downloaded {remote.url}: sha256 {found} (no checksum pinned for it)")
+        print(f"downloaded {remote.url}: sha256 {found} (no checksum pinned for it)", file=sys.stderr)
     Path(partial.name).replace(target)
 
 
