@@ -151,9 +151,19 @@ def test_tmp_builder_tiles_come_from_one_split(tmp_path, shared_data):
         assert handle["train/maps"].shape[0] == 32 * 2
 
 
-def test_bad_mp_sources(tmp_path):
-    with pytest.raises(InputError, match="needs --from"):
+def test_source_found_without_from_or_a_clear_error(tmp_path, monkeypatch, shared_data):
+    from vikpath.data.locate import locate_source
+
+    monkeypatch.setenv("VIKPATH_SHARED_DATA", str(shared_data))
+    monkeypatch.chdir(tmp_path)
+    assert locate_source("tmp", None, "") == shared_data / "mpd"
+    assert locate_source("bf", None, "") == shared_data / "mpd_original"
+    monkeypatch.setenv("VIKPATH_SHARED_DATA", str(tmp_path / "nothing"))
+    with pytest.raises(InputError, match="prepare mp needs --from DIR .* prepare synthetic"):
         prepare("mp", None, tmp_path / "x.h5", PrepareOptions(), **FAST)
+
+
+def test_bad_mp_sources(tmp_path):
     with pytest.raises(InputError, match="is not the MP originals folder .* nor Neural A"):
         prepare("mp", tmp_path, tmp_path / "x.h5", PrepareOptions(), **FAST)
     source = write_mp_folder(tmp_path / "src", (1, 1, 1), kinds=("forest",))

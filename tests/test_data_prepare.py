@@ -73,7 +73,9 @@ def test_files_from_png_folder_and_npy_stack(tmp_path):
                           np.sort(stack.reshape(10, -1), axis=0))
 
 
-def test_bad_input_is_one_line_and_exit_2(tmp_path):
+def test_bad_input_is_one_line_and_exit_2(tmp_path, monkeypatch):
+    monkeypatch.setenv("VIKPATH_SHARED_DATA", str(tmp_path / "nothing"))  # no source to find
+    monkeypatch.chdir(tmp_path)
     out = tmp_path / "x.h5"
     assert_one_line_error(invoke("prepare", "lava", "--out", out), "unknown data set 'lava'")
     assert_one_line_error(invoke("prepare", "mp", "--out", out), "--from")

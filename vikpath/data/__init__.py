@@ -11,6 +11,7 @@ One concept per module:
   one importer per source format;
 - ``builders``: the named data sets (mp, bf, tmp, city, game, synthetic);
 - ``download``: fetching the public sources where there is a network;
+- ``locate``: where a source is looked for when ``--from`` is not given;
 - ``inspect``: what a prepared file holds;
 - ``progress``: the Rich progress bars of a build.
 """

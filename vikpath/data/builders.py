@@ -182,12 +182,9 @@ def spread(total: int, groups: int, offset: int = 0) -> list[int]:
 
 
 def _need_folder(source: Path | None, name: str, what: str) -> Path:
-    if source is None:
-        raise InputError(f"prepare {name} needs --from DIR ({what}); or --download where "
-                         "there is internet")
-    if not Path(source).exists():
-        raise InputError(f"no such file or folder: {source}")
-    return Path(source)
+    from .locate import locate_source
+
+    return locate_source(name, source, what)
 
 
 # --- MP family ----------------------------------------------------------------------------
