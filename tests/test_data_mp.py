@@ -170,6 +170,9 @@ def test_bad_mp_sources(tmp_path):
     (source / "forest" / "train" / "0.png").write_bytes(b"\x89PNG broken")
     with pytest.raises(InputError, match=r"cannot read .*forest/train/0.png as an image"):
         prepare("mp", source, tmp_path / "x.h5", PrepareOptions(originals=1, kinds=("forest",)), **FAST)
+    Image.new("L", (20, 30), 255).save(source / "forest" / "train" / "0.png")
+    with pytest.raises(InputError, match=r"forest/train/0.png: 20x30 pixels; an MP map is square"):
+        prepare("mp", source, tmp_path / "x.h5", PrepareOptions(originals=1, kinds=("forest",)), **FAST)
     with pytest.raises(InputError, match="needs 5 train PNGs, found 1"):
         prepare("mp", source, tmp_path / "x.h5", PrepareOptions(originals=7, kinds=("forest",)), **FAST)
     with pytest.raises(InputError, match="not a multiple"):

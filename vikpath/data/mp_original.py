@@ -46,8 +46,12 @@ def resize_like_neural_astar(path: Path, size: int) -> np.ndarray:
 
     try:
         with Image.open(path) as image:
+            if image.width != image.height:  # MP maps are 201x201; resizing would distort
+                raise InputError(f"{path}: {image.width}x{image.height} pixels; an MP map is square")
             grey = image.convert("L").resize((size, size), Image.Resampling.BICUBIC)
     except (UnidentifiedImageError, OSError, ValueError) as error:
+        if isinstance(error, InputError):
+            raise
         raise InputError(f"cannot read {path} as an image: {error}") from None
     scaled = np.asarray(grey, dtype=np.float64) / 255.0
     if scaled.min() == scaled.max():  # all free or all wall: no threshold to find
