@@ -101,7 +101,6 @@ def render_maps(path: str | Path, folder: str | Path, *, split: str = "test", co
     import h5py
 
     from ..render import render_path, save_png
-    from ..store import read_tasks
 
     if count < 1:
         raise InputError(f"--count must be >= 1, got {count}")
@@ -109,7 +108,7 @@ def render_maps(path: str | Path, folder: str | Path, *, split: str = "test", co
         if split not in handle or "maps" not in handle[split]:
             raise InputError(f"{path}: no maps in split {split!r}")
         maps = handle[split]["maps"][:count]
-    tasks = read_tasks(path, split) if "tasks" in h5py.File(path, "r")[split] else np.zeros((0, 5), int)
+        tasks = handle[split]["tasks"][...] if "tasks" in handle[split] else np.zeros((0, 5), int)
     written = []
     for index, occupancy in enumerate(maps):
         mine = tasks[tasks[:, 0] == index]

@@ -53,7 +53,7 @@ def read_transpath_xml(path: str | Path) -> TransPathSample:
     try:
         root = ElementTree.fromstring(text)
     except ElementTree.ParseError as error:
-        raise InputError(f"{path}:{error.position[0]}: not well-formed XML ({error.msg if hasattr(error, 'msg') else error})") from None
+        raise InputError(f"{path}:{error.position[0]}: not well-formed XML ({error})") from None
     node = root.find("map")
     if node is None:
         raise InputError(f"{path}: no <map> element (not a TransPath XML file)")
