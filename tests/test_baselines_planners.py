@@ -1,5 +1,6 @@
-"""The evaluation's planners against independent references (tests/reference.py,
-a plain breadth-first search here) and hand-checked small maps."""
+"""The evaluation's non-learned planners against independent references
+(tests/reference.py, a plain breadth-first search here) and hand-checked small
+maps. SAIL and BB-A*: tests/test_baselines_learned.py."""
 
 import math
 from collections import deque
@@ -64,7 +65,7 @@ def problems(draw, max_side=12):
     return occupancy, start, goal
 
 
-@pytest.mark.parametrize("name", list(PLANNERS))
+@pytest.mark.parametrize("name", [n for n in PLANNERS if n not in ("sail", "bbastar")])
 @settings(max_examples=40, deadline=None)
 @given(problem=problems())
 def test_every_planner_finds_a_valid_path_exactly_when_one_exists(name, problem):
@@ -244,8 +245,8 @@ def test_bad_planner_names_and_parameters_are_input_errors():
         parse_planner_list("astar,bogus")
     with pytest.raises(InputError, match="bad --set"):
         parse_overrides(["wastar.w"])
-    assert parse_planner_list("table1,astar") == ["wastar", "jps-safe", "fdw-astar", "apf-astar",
-                                                  "vikpath", "astar"]
+    assert parse_planner_list("table1,astar") == ["wastar", "jps-safe", "sail", "bbastar", "fdw-astar",
+                                                  "apf-astar", "vikpath", "astar"]
     assert parse_overrides(["wastar.w=2", "jps-safe.r=0"]) == {"wastar": {"w": "2"},
                                                                "jps-safe": {"r": "0"}}
 

@@ -223,6 +223,8 @@ def train(
     seed: int = typer.Option(39, help="Seed for initialisation, shuffling and masks."),
     threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
     max_minutes: float = typer.Option(0.0, help="Stop after the last epoch that fits this budget (0: none)."),
+    maps_per_epoch: Optional[int] = typer.Option(None, help="Train maps per epoch, a fresh random subset "
+                                                             "each epoch (default: the preset's; 0: all)."),
 ) -> None:
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from dataclasses import replace
@@ -237,7 +239,10 @@ def train(
     if threads:
         torch.set_num_threads(threads)
     chosen = get_preset(preset, backbone=backbone, epochs=epochs)
-    chosen = replace(chosen, train=replace(chosen.train, seed=seed))
+    if maps_per_epoch is not None and maps_per_epoch < 0:
+        raise InputError(f"--maps-per-epoch must be >= 0, got {maps_per_epoch}")
+    chosen = replace(chosen, train=replace(chosen.train, seed=seed, maps_per_epoch=chosen.train.maps_per_epoch
+                                           if maps_per_epoch is None else maps_per_epoch))
     with _model_progress("loss", "rate") as progress:
         try:
             result = run_training(data, out, chosen, preset_name=preset, device=device, resume=resume,
@@ -305,6 +310,24 @@ def evaluate(
                  assignments=assignments, out=out, json_path=json_path, markdown=markdown,
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo)
+
+
+@app.command(name="train-baseline")
+@user_errors
+def train_baseline(
+    kind: str = typer.Argument(..., metavar="sail|bbastar", help="Which learned baseline to train."),
+    data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with a training split."),
+    out: Path = typer.Option(..., help="Weights file to write (.pt)."),
+    split: str = typer.Option("train", help="Split to train on."),
+    tasks: int = typer.Option(1000, help="Tasks drawn (seeded) from the split."),
+    epochs: Optional[int] = typer.Option(None, help="Epochs (per round for sail); default: the trainer's."),
+    seed: int = typer.Option(39, help="Seed for sampling and initialisation."),
+) -> None:
+    """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md)."""
+    from .baselines.train_command import train_baseline_command
+
+    train_baseline_command(kind, data, out, split=split, n_tasks=tasks, seed=seed, epochs=epochs,
+                           log=lambda line: typer.echo(line, err=True))
 
 
 def main() -> None:

@@ -13,6 +13,8 @@ Names (see docs/baselines.md for sources and reconstructions):
 ``astar``                     standard A*, Manhattan heuristic: the reference
 ``wastar``                    weighted A*, ``f = g + w·h`` (w = 4 by default)
 ``jps-safe``                  JPS with safety inflation (reconstruction)
+``sail``                      SAIL-SL: greedy search on a learned cost-to-go (trained weights)
+``bbastar``                   BB-A*: A* on a CNN's cost map (trained weights, supervised)
 ``fdw-astar``                 goal-facing, dynamically weighted A* (reconstruction)
 ``apf-astar``                 A* with a repulsive-potential step cost (reconstruction)
 ``vikpath``                   the paper's planner on the learned P
@@ -24,7 +26,9 @@ Names (see docs/baselines.md for sources and reconstructions):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -60,13 +64,15 @@ class Attempt:
     """One query's answer. ``expanded``: states (for JPS, jump points) taken
     off the open list; ``scanned``: cells stepped over by jumps (JPS only,
     else 0); ``fell_back``: the planner's fallback was used (JPS without
-    inflation, FDW without pruning)."""
+    inflation, FDW without pruning). ``model_ms``: per-query network time
+    inside the call, which the evaluation keeps out of the search latency."""
 
     found: bool
     path: np.ndarray | None
     expanded: int
     scanned: int = 0
     fell_back: bool = False
+    model_ms: float = 0.0  # time spent in a per-query network (BB-A*), not searching
 
 
 QueryFunction = Callable[[tuple[int, int], tuple[int, int]], Attempt]
@@ -80,6 +86,10 @@ class Baseline:
     defaults: dict = {}
     needs_learned_p: bool = False  # True: cannot run without a learned P
     description: str = ""
+
+    def unavailable_reason(self) -> str | None:
+        """Why this planner cannot run here (e.g. no trained weights), or None."""
+        return None
 
     def __init__(self, **overrides) -> None:
         unknown = sorted(set(overrides) - set(self.defaults))
@@ -252,14 +262,80 @@ class ImprovedAStar(VikPath):
     description = "'Improved A*': step 1 + w_o*P on the geometric P, no turning term"
 
 
+class _Learned(Baseline):
+    """A baseline with trained weights: ``weights`` is a file or "bundled"."""
+
+    defaults = {"weights": "bundled"}
+
+    def _weights_path(self) -> Path:
+        raise NotImplementedError
+
+    def unavailable_reason(self):
+        if not self._weights_path().is_file():
+            return f"no trained weights at {self._weights_path()}"
+        return None
+
+
+class Sail(_Learned):
+    name = "sail"
+    description = "SAIL-SL: greedy search on an MLP's cost-to-go estimate (17 features)"
+
+    def _weights_path(self):
+        from .sail import bundled_weights_path
+
+        weights = self.params["weights"]
+        return bundled_weights_path() if weights == "bundled" else Path(weights)
+
+    def prepare(self, context):
+        from .sail import greedy_search, load_weights, obstacle_features
+
+        weights = load_weights(str(self._weights_path()))
+        grid = prepare_grid(context.occupancy)
+        obstacle = obstacle_features(context.occupancy)
+
+        def query(start, goal):
+            path, expanded, _ = greedy_search(grid, obstacle, weights, start, goal)
+            return Attempt(path is not None, path, expanded)
+
+        return query
+
+
+class BBAStar(_Learned):
+    name = "bbastar"
+    description = ("BB-A*: A* (f = g + 2h) on a cost map a CNN predicts from the map, start "
+                   "and goal; trained on expert paths by black-box differentiation")
+
+    def _weights_path(self):
+        from .bbastar import bundled_weights_path
+
+        weights = self.params["weights"]
+        return bundled_weights_path() if weights == "bundled" else Path(weights)
+
+    def prepare(self, context):
+        from .bbastar import HEURISTIC_WEIGHT, load_encoder, predict_costs
+
+        network = load_encoder(str(self._weights_path()))
+        grid = prepare_grid(context.occupancy, np.zeros(context.occupancy.shape))
+        interior = grid.enter_cost.reshape(grid.height + 2, grid.row_stride)[1:-1, 1:-1]
+
+        def query(start, goal):
+            began = time.perf_counter()
+            interior[...] = predict_costs(network, context.occupancy, start, goal)
+            model_ms = (time.perf_counter() - began) * 1e3
+            outcome = search(grid, start, goal, w_h=HEURISTIC_WEIGHT)
+            return Attempt(outcome.found, outcome.path, outcome.expanded, model_ms=model_ms)
+
+        return query
+
+
 #: Every planner, in the order tables list them (the paper's column order).
 PLANNERS: dict[str, type[Baseline]] = {
-    cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, FdwAStar, ApfAStar, VikPath,
+    cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, Sail, BBAStar, FdwAStar, ApfAStar, VikPath,
                               VikPathNoProximity, VikPathNoSmoothing, ImprovedAStar)
 }
 
 #: The planners of the paper's Table 1 that we have, and those of Table 3.
-TABLE1_PLANNERS = ("wastar", "jps-safe", "fdw-astar", "apf-astar", "vikpath")
+TABLE1_PLANNERS = ("wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath")
 ABLATION_PLANNERS = ("improved-astar", "vikpath-no-proximity", "vikpath-no-smoothing", "vikpath")
 #: Planners that need no learned model of any kind.
 NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar")

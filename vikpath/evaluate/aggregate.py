@@ -43,7 +43,8 @@ def planner_order(rows: list[dict]) -> list[str]:
 
 def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
     """``{planner: {metric: mean}}`` for every metric of :data:`TABLE_METRICS`,
-    plus ``queries``, ``solvable`` and ``scanned`` (JPS cells scanned)."""
+    plus ``queries``, ``solvable``, ``scanned`` (JPS cells scanned) and
+    ``model_ms`` (BB-A*'s per-query CNN time, not in the latency)."""
     summary = {}
     for name in planner_order(rows):
         mine = [row for row in rows if row["planner"] == name]
@@ -54,7 +55,8 @@ def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
             values = np.array([float(row[key]) for row, ok in zip(mine, found) if ok])
             entry[key] = float(values.mean()) if values.size else float("nan")
         entry["scanned"] = float(np.mean([float(row["scanned"]) for row in mine]))
-        entry["search_latency_ms"] = float(np.mean([float(row["search_latency_ms"]) for row in mine]))
+        for key in ("search_latency_ms", "model_ms"):
+            entry[key] = float(np.mean([float(row[key]) for row in mine]))
         entry["success_rate"] = (100.0 * float((found & solvable).sum()) / solvable.sum()
                                  if solvable.any() else float("nan"))
         summary[name] = entry

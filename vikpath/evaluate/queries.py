@@ -3,7 +3,8 @@
 
 This is the part each worker process runs. The caller has validated the maps,
 P and tasks; here we only prepare each map once, answer its queries, and time
-the search call alone (``search_latency_ms``).
+the search call alone (``search_latency_ms``; a per-query network, BB-A*'s
+CNN, is timed apart in ``model_ms``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ ROW_COLUMNS = (
     "path_length", "shortest_path_length", "length_ratio",
     "path_safety_score", "average_obstacle_distance", "angular_deviation", "average_obstacle_cost",
     "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
-    "search_latency_ms",
+    "search_latency_ms", "model_ms",
 )
 
 
@@ -68,14 +69,14 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
             for planner, query in zip(planners, queries):
                 began = time.perf_counter()
                 attempt = query(start, goal)
-                latency_ms = (time.perf_counter() - began) * 1e3
+                latency_ms = (time.perf_counter() - began) * 1e3 - attempt.model_ms
                 row = {"task": int(chunk.task_ids[k]), "map_index": int(chunk.map_ids[local_map]),
                        "start_x": sx, "start_y": sy, "goal_x": gx, "goal_y": gy,
                        "planner": planner.name, "found": bool(attempt.found),
                        "shortest_path_length": shortest_length,
                        "expanded": attempt.expanded, "reference_expanded": shortest.expanded,
                        "scanned": attempt.scanned, "fell_back": bool(attempt.fell_back),
-                       "search_latency_ms": latency_ms}
+                       "search_latency_ms": latency_ms, "model_ms": attempt.model_ms}
                 row.update(_path_columns(attempt, distance, metric_p, shortest, shortest_length))
                 rows.append(row)
     rows.sort(key=lambda row: row["task"])  # stable: planner order kept within a task

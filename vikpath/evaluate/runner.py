@@ -201,6 +201,14 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                       "shard": None if shard is None else str(shard),
                       "first_task": int(task_ids[0]), "last_task": int(task_ids[-1])}
     warnings: list[str] = []
+    for planner in list(planners):  # e.g. a learned baseline whose weights are not there
+        reason = planner.unavailable_reason()
+        if reason is None:
+            continue
+        if planner.name in explicit_names:
+            raise InputError(f"planner {planner.name!r} cannot run: {reason}")
+        warnings.append(f"skipped {planner.name}: {reason}")
+        planners.remove(planner)
     prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps,
                                   needed=any(p.needs_learned_p for p in planners))
     settings["learned_p"] = p_settings
@@ -218,6 +226,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
         raise InputError("no planner left to run")
     settings["cost_metric_p"] = "learned" if prob is not None else "geometric (no learned P)"
     settings["planners"] = {p.name: p.params for p in planners}
+    settings["planner_weights"] = {p.name: {"file": str(p._weights_path()),
+                                            "sha256": file_sha256(p._weights_path())}
+                                   for p in planners if hasattr(p, "_weights_path")}
     settings["skipped"] = warnings
 
     planner_specs = tuple((p.name, p.params) for p in planners)

@@ -1,0 +1,91 @@
+"""BB-A* (Vlastelica et al. 2020, as used by Neural A*): a small CNN predicts
+a cost map from the map and the query, and A* searches it.
+
+Input: three channels, (H, W) each: the occupancy (1 = obstacle), a one-hot
+start and a one-hot goal. Output: a cost ``c`` in (0, 1) per cell (sigmoid).
+The search is the shared A* kernel with entry cost ``c``: a step costs
+``1 + c``, the priority is ``g + 2·h`` with h Manhattan (see
+:data:`HEURISTIC_WEIGHT`). Unlike VikPath's P, ``c`` depends on the start and
+goal, so the CNN runs once per query; ``vikpath eval`` reports that time in
+``model_ms`` and keeps it out of the search latency.
+
+This baseline is **supervised**: it is trained against expert shortest paths
+(:mod:`vikpath.baselines.bbastar_training`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+WEIGHTS_FORMAT = "vikpath-bbastar"
+CHANNELS = (16, 32, 32)
+#: The search's heuristic weight. A step costs 1 + c with c in (0, 1), so
+#: Manhattan h underestimates by up to 2x; Neural A* balances g (sum of c)
+#: and h equally. w_h = 2 puts h on the scale of the costs, so costs near 0
+#: along a corridor let the search run straight down it (our choice).
+HEURISTIC_WEIGHT = 2.0
+
+
+def encoder():
+    """The CNN: three 3x3 convolutions with ReLU, a 1x1 to one channel, sigmoid."""
+    import torch
+
+    layers, previous = [], 3
+    for width in CHANNELS:
+        layers += [torch.nn.Conv2d(previous, width, 3, padding=1), torch.nn.ReLU()]
+        previous = width
+    layers += [torch.nn.Conv2d(previous, 1, 1), torch.nn.Sigmoid()]
+    return torch.nn.Sequential(*layers)
+
+
+def query_inputs(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """(B, 3, H, W) float32 inputs for B queries; ``starts``/``goals`` (B, 2) ``(x, y)``."""
+    maps = np.asarray(maps, dtype=np.float32)
+    batch = np.zeros((len(maps), 3) + maps.shape[1:], dtype=np.float32)
+    batch[:, 0] = maps
+    rows = np.arange(len(maps))
+    batch[rows, 1, starts[:, 1], starts[:, 0]] = 1.0
+    batch[rows, 2, goals[:, 1], goals[:, 0]] = 1.0
+    return batch
+
+
+_LOADED: dict[str, object] = {}
+
+
+def bundled_weights_path() -> Path:
+    from importlib import resources
+
+    return Path(str(resources.files("vikpath") / "bundled" / "bbastar-mp.pt"))
+
+
+def load_encoder(path: str | None = None):
+    """The trained CNN (``None``/"bundled": the package's), cached per process."""
+    resolved = str(bundled_weights_path() if path in (None, "bundled") else Path(path))
+    if resolved not in _LOADED:
+        if not Path(resolved).is_file():
+            raise InputError(f"no BB-A* weights at {resolved} (train them with "
+                             "vikpath train-baseline bbastar DATA.h5 --out FILE.pt)")
+        import torch
+
+        torch.set_num_threads(1)  # one thread per worker process; also safe to fork after
+        content = torch.load(resolved, map_location="cpu", weights_only=True)
+        if not isinstance(content, dict) or content.get("format") != WEIGHTS_FORMAT:
+            raise InputError(f"{resolved} is not a BB-A* weights file")
+        network = encoder()
+        network.load_state_dict(content["state_dict"])
+        network.eval()
+        _LOADED[resolved] = network
+    return _LOADED[resolved]
+
+
+def predict_costs(network, occupancy: np.ndarray, start, goal) -> np.ndarray:
+    """The predicted cost map (H, W) float64 for one query."""
+    import torch
+
+    inputs = query_inputs(occupancy[None], np.array([start]), np.array([goal]))
+    with torch.no_grad():
+        return network(torch.from_numpy(inputs))[0, 0].double().numpy()
