@@ -240,3 +240,50 @@ def test_bad_training_input_is_a_clear_error(tmp_path):
         if torch.cuda.is_available():
             raise InputError("cuda present: nothing to check")
         training.resolve_device("cuda")
+
+
+def test_the_vit_backbone_trains_too(store, tmp_path):
+    preset = Preset(replace(MICRO, backbone="vit"), replace(MICRO_TRAIN, epochs=1))
+    result = training.train(store, tmp_path / "vit.pt", preset, preset_name="micro", device="cpu",
+                            download=False, log=lambda *_: None)
+    saved = read_checkpoint(result.best_path)
+    assert saved["model_config"]["backbone"] == "vit"
+    assert not any("kan" in key for key in saved["model_state"] if key.startswith("encoder."))
+
+
+def test_export_keeps_what_inference_needs(store, tmp_path):
+    from vikpath.model.checkpoint import export_for_inference
+    from vikpath.model.inference import load_model, predict_prob_maps
+
+    result = run(store, tmp_path / "model.pt", 1)
+    export_for_inference(result.best_path, tmp_path / "small.pt")
+    small = read_checkpoint(tmp_path / "small.pt")
+    assert "optimizer_state" not in small and small["epoch"] == 1
+    assert (tmp_path / "small.pt").stat().st_size < result.best_path.stat().st_size
+    maps = random_maps(2)
+    np.testing.assert_array_equal(predict_prob_maps(load_model(result.best_path), maps),
+                                  predict_prob_maps(load_model(tmp_path / "small.pt"), maps))
+
+
+@pytest.mark.skipif(not torch.distributed.is_available(), reason="torch built without distributed support")
+def test_two_processes_train_through_torchrun(store, tmp_path):
+    """DistributedDataParallel on CPU (gloo): two processes share the batch
+    and rank 0 writes one checkpoint that records the world size."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from dataclasses import replace; from vikpath.model import training; "
+            "from vikpath.model.presets import Preset; "
+            "sys.path.insert(0, 'tests'); from test_model_training import MICRO, MICRO_TRAIN; "
+            f"training.train({str(store)!r}, {str(tmp_path / 'ddp.pt')!r}, Preset(MICRO, replace(MICRO_TRAIN, epochs=1)), "
+            "preset_name='micro', device='cpu', download=False, log=print)")
+    script = tmp_path / "ddp_run.py"
+    script.write_text(code)
+    env = {**__import__("os").environ, "OMP_NUM_THREADS": "1"}
+    done = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port",
+                           "29731", str(script)], capture_output=True, text=True, env=env, timeout=120,
+                          cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+    assert done.returncode == 0, done.stderr[-2000:]
+    saved = read_checkpoint(tmp_path / "ddp.pt")
+    assert saved["world_size"] == 2 and saved["epoch"] == 1
+    assert saved["step"] == 4            # 32 maps / (4 per rank x 2 ranks)

@@ -68,3 +68,18 @@ def last_checkpoint_path(out: str | os.PathLike) -> Path:
     ``MODEL.pt`` -> ``MODEL.last.pt``."""
     out = Path(out)
     return out.with_name(out.stem + ".last" + (out.suffix or ".pt"))
+
+
+#: What an inference-only copy keeps from a training checkpoint.
+EXPORTED_KEYS = ("model_config", "model_state", "train_config", "epoch", "step", "best", "history",
+                 "losses_active", "notes", "data", "seed", "preset", "command", "versions", "device", "world_size")
+
+
+def export_for_inference(source: str | os.PathLike, target: str | os.PathLike) -> dict:
+    """Copy a training checkpoint without its optimiser state (a third of
+    the size, nothing needed to predict), e.g. for ``vikpath/bundled/``."""
+    content = read_checkpoint(source)
+    kept = {key: content[key] for key in EXPORTED_KEYS if key in content}
+    kept["exported_from"] = str(source)
+    save_checkpoint(target, kept)
+    return kept

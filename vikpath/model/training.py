@@ -323,7 +323,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
                             ratio=train_config.mask_ratio, group=train_config.mask_group)
     val_targets = proximity_targets(val_maps)
     per_rank = max(1, train_config.batch_size // group.world_size)
-    steps_per_epoch = len(maps) // (per_rank * group.world_size) or 1
+    epoch_maps = min(len(maps), train_config.maps_per_epoch) if train_config.maps_per_epoch else len(maps)
+    steps_per_epoch = epoch_maps // (per_rank * group.world_size) or 1
     total_steps = steps_per_epoch * train_config.epochs
 
     def checkpoint(epoch: int) -> dict:
@@ -340,6 +341,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             "versions": {"torch": str(torch.__version__), "python": platform.python_version()},
         }
 
+    # without a live progress bar (a log file), report progress in lines
+    interactive = progress is not None and progress.console.is_terminal
     stopped_early = False
     run_started = time.perf_counter()
     epoch_task = progress.add_task("epochs", total=train_config.epochs, completed=first_epoch,
@@ -349,7 +352,7 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
         order_rng = np.random.default_rng([train_config.seed, epoch])
         mask_rng = np.random.default_rng([train_config.seed, epoch, group.rank, 1])
         torch.manual_seed(train_config.seed * 100_003 + epoch * 1_009 + group.rank)
-        order = order_rng.permutation(len(maps))
+        order = order_rng.permutation(len(maps))[:epoch_maps]
         step_task = progress.add_task(f"epoch {epoch + 1}/{train_config.epochs}", total=steps_per_epoch,
                                       loss=float("nan"), rate=0.0) if progress else None
         started, seen, running = time.perf_counter(), 0, 0.0
@@ -364,7 +367,7 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             loss = terms["total"]
             if not torch.isfinite(loss):
                 kept = f"{last_path} (after epoch {epoch})" if epoch > first_epoch or state else "none (first epoch)"
-                raise TrainingStopped(f"training stopped: the loss became {float(loss)} at epoch {epoch + 1}, "
+                raise TrainingStopped(f"training stopped: the loss became {float(loss.detach())} at epoch {epoch + 1}, "
                                       f"step {batch_index + 1}; last good checkpoint: {kept}")
             optimizer.zero_grad(set_to_none=True)
             scaler.scale(loss).backward()
@@ -377,9 +380,12 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             seen += len(chosen) * group.world_size
             value = float(loss.detach())
             running = value if batch_index == 0 else 0.98 * running + 0.02 * value
+            rate = seen / (time.perf_counter() - started)
             if progress:
-                rate = seen / (time.perf_counter() - started)
                 progress.update(step_task, advance=1, loss=running, rate=rate)
+            if not interactive and (batch_index + 1) % max(1, steps_per_epoch // 5) == 0:
+                log(f"  epoch {epoch + 1}: step {batch_index + 1}/{steps_per_epoch}, loss {running:.4f}, "
+                    f"{rate:.0f} maps/s")
         seconds = time.perf_counter() - started
         figures = validate(network, val_maps, val_masks, val_targets, torch_device, per_rank * 2)
         figures = {k: distributed.average(v, group, torch_device) for k, v in figures.items()}
