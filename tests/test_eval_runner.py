@@ -135,6 +135,12 @@ def test_shards_merged_equal_one_run(store, tmp_path):
     document = json.loads((tmp_path / "merged.json").read_text())
     assert set(document["summary"]) == {"astar", "jps-safe", "vikpath"}
 
+    subset = runner.invoke(app, ["eval", "--merge", *shards, "--planners", "jps-safe",
+                                 "--out", str(tmp_path / "jps.csv")])
+    assert subset.exit_code == 0, subset.output
+    assert without_latency(read_csv(tmp_path / "jps.csv").rows) == without_latency(
+        [row for row in one.rows if row["planner"] == "jps-safe"])
+
     missing = runner.invoke(app, ["eval", "--merge", *shards[:2]])
     assert missing.exit_code == 2 and "missing task" in missing.output
     twice = runner.invoke(app, ["eval", "--merge", shards[0], shards[0], shards[1], shards[2]])

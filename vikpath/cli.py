@@ -285,7 +285,8 @@ def evaluate(
     inputs: list[str] = typer.Argument(..., metavar="DATA.h5 | SHARD.csv...",
                                        help="A map store; with --merge, the shard CSVs to combine."),
     split: str = typer.Option("test", help="Split of DATA.h5 to evaluate."),
-    probmap: Optional[str] = typer.Option(None, help="P store (from vikpath probmap) for the learned P."),
+    probmap: Optional[str] = typer.Option(None, help="P store (from vikpath probmap) for the learned P, or "
+                                                     "'geometric' for the geometric P as a labelled stand-in."),
     model: Optional[str] = typer.Option(None, help="Vision Kansformer MODEL.pt (or 'bundled') to compute P."),
     planners: str = typer.Option("all", help="Comma list of planners, or all, table1, ablation, non-learned."),
     assignments: list[str] = typer.Option([], "--set", metavar="PLANNER.PARAM=VALUE",

@@ -28,6 +28,12 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
         if shard is not None:
             raise InputError("--merge combines shard CSVs; it takes no --shard")
         result = merge([read_csv(path) for path in inputs], inputs)
+        if planners != "all":  # re-tabulate a subset, e.g. the ablation's four columns
+            keep = [name for name in parse_planner_list(planners) if name in result.settings["planners"]]
+            if not keep:
+                raise InputError(f"--planners {planners!r}: none of them is in the shards")
+            result.rows = [row for row in result.rows if row["planner"] in keep]
+            result.settings["planners"] = {k: result.settings["planners"][k] for k in keep}
     else:
         if len(inputs) != 1:
             raise InputError(f"expected one DATA.h5, got {len(inputs)} arguments "

@@ -243,6 +243,12 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
 def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool):
     if probmap_path is not None and use_model:
         raise InputError("give either --probmap or --model, not both")
+    if probmap_path == "geometric":  # a stand-in for the learned P, labelled as such
+        from ..costmaps import geometric_prob_map
+
+        prob = np.stack([geometric_prob_map(m) for m in maps]).astype(np.float32)
+        return prob, {"source": "geometric stand-in (not a learned P)", "file": None,
+                      "sha256": None, "p_inference_ms_per_map": None}
     if probmap_path is not None:
         prob = load_prob_store(probmap_path, split, maps)
         return prob, {"source": "probmap", "file": str(probmap_path),
