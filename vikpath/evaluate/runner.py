@@ -224,7 +224,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
             planners = [p for p in planners if not p.needs_learned_p]
     if not planners:
         raise InputError("no planner left to run")
-    settings["cost_metric_p"] = "learned" if prob is not None else "geometric (no learned P)"
+    settings["cost_metric_p"] = ("geometric (no learned P)" if prob is None
+                                 else "learned" if p_settings["source"] in ("probmap", "model")
+                                 else p_settings["source"])
     settings["planners"] = {p.name: p.params for p in planners}
     settings["planner_weights"] = {p.name: {"file": str(p._weights_path()),
                                             "sha256": file_sha256(p._weights_path())}
