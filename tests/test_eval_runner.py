@@ -244,3 +244,42 @@ def test_shard_spec_splits_tasks_into_contiguous_blocks():
     assert blocks == [[0, 1, 2, 3], [4, 5, 6], [7, 8, 9]]
     with pytest.raises(InputError):
         ShardSpec.parse("1-3")
+
+
+def test_model_p_is_computed_once_timed_and_recorded(store, monkeypatch):
+    """--model goes through vikpath.model.inference (faked here: P = geometric)."""
+    folder, maps, _ = store
+    calls = []
+
+    def fake_predict(model, batch):
+        calls.append(len(batch))
+        return np.stack([geometric_prob_map(m) for m in batch]).astype(np.float32)
+
+    monkeypatch.setattr("vikpath.model.inference.load_model", lambda path: "a model")
+    monkeypatch.setattr("vikpath.model.inference.model_attributes", lambda model: {"name": model})
+    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps", fake_predict)
+    (folder / "m.pt").write_bytes(b"weights")
+    result = run_evaluation(folder / "maps.h5", planner_names=["vikpath"], model_path=str(folder / "m.pt"),
+                            use_model=True, workers=1, progress=False)
+    assert calls == [len(maps)]
+    p = result.settings["learned_p"]
+    assert p["source"] == "model" and p["model"] == {"name": "a model"}
+    assert p["p_inference_ms_per_map"] > 0
+    assert p["sha256"] == hashlib.sha256(b"weights").hexdigest()
+    assert result.settings["cost_metric_p"] == "learned"
+
+    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps", lambda model, batch: batch[:, :4])
+    with pytest.raises(InputError, match="the model returned P of shape"):
+        run_evaluation(folder / "maps.h5", planner_names=["vikpath"], model_path=str(folder / "m.pt"),
+                       use_model=True, workers=1, progress=False)
+
+
+def test_a_learned_baseline_without_weights_is_skipped_from_a_group_and_refused_by_name(store, tmp_path):
+    folder, _, _ = store
+    missing = f"sail.weights={tmp_path / 'none.pt'}"
+    grouped = run_cli(folder / "maps.h5", "--planners", "table1", "--probmap", folder / "p.h5",
+                      "--set", missing, "--limit", "2")
+    assert grouped.exit_code == 0, grouped.output
+    assert "skipped sail: no trained weights" in grouped.output
+    named = run_cli(folder / "maps.h5", "--planners", "sail", "--set", missing)
+    assert named.exit_code == 2 and "planner 'sail' cannot run" in named.output

@@ -65,6 +65,8 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
     from rich.console import Console
 
     console = Console()
+    if not console.is_terminal:  # a file or pipe: do not squeeze the table into 80 columns
+        console = Console(width=240)
     console.print(terminal_table(summary, title or _default_title(result), paper))
     p = result.settings["learned_p"]
     console.print(f"learned P: {p.get('source')} {p.get('file') or ''}".rstrip()

@@ -114,7 +114,7 @@ def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
 def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarray, dict]:
     """P from the Vision Kansformer (``None`` = the bundled model) and how long it took."""
     try:
-        from ..model.inference import load_model, predict_prob_maps
+        from ..model.inference import load_model, model_attributes, predict_prob_maps
     except ImportError as error:
         raise InputError(f"the Vision Kansformer is not available here ({error}); "
                          "pass a P store with --probmap") from None
@@ -127,7 +127,7 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarra
     if prob.shape != maps.shape:
         raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")
     return prob, {"p_inference_ms_per_map": elapsed_ms / max(len(maps), 1),
-                  "p_inference_device": "cpu"}
+                  "p_inference_device": "cpu", "model": model_attributes(model)}
 
 
 def bundled_model_available() -> bool:
