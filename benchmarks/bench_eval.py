@@ -19,14 +19,12 @@ import platform
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from vikpath.baselines.planners import NON_LEARNED_PLANNERS
 from vikpath.data.synthetic import synthetic_maps
-from vikpath.evaluate.aggregate import summarize
 from vikpath.store import write_map_store
 
 TARGET_S = 5.0

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .bundled import BBASTAR_WEIGHTS, weights_path
 
 WEIGHTS_FORMAT = "vikpath-bbastar"
 CHANNELS = (16, 32, 32)
@@ -56,15 +57,9 @@ def query_inputs(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.
 _LOADED: dict[str, object] = {}
 
 
-def bundled_weights_path() -> Path:
-    from importlib import resources
-
-    return Path(str(resources.files("vikpath") / "bundled" / "bbastar-mp.pt"))
-
-
 def load_encoder(path: str | None = None):
     """The trained CNN (``None``/"bundled": the package's), cached per process."""
-    resolved = str(bundled_weights_path() if path in (None, "bundled") else Path(path))
+    resolved = str(weights_path(path, BBASTAR_WEIGHTS))
     if resolved not in _LOADED:
         if not Path(resolved).is_file():
             raise InputError(f"no BB-A* weights at {resolved} (train them with "

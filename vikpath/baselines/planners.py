@@ -40,6 +40,7 @@ from ..search.fdw import dynamic_weighted_search
 from ..search.grid import prepare_grid
 from ..search.jps import jump_point_search, padded_distance
 from .apf import repulsive_potential
+from .bundled import BBASTAR_WEIGHTS, SAIL_WEIGHTS, weights_path
 
 
 @dataclass
@@ -87,10 +88,6 @@ class Baseline:
     needs_learned_p: bool = False  # True: cannot run without a learned P
     description: str = ""
 
-    def unavailable_reason(self) -> str | None:
-        """Why this planner cannot run here (e.g. no trained weights), or None."""
-        return None
-
     def __init__(self, **overrides) -> None:
         unknown = sorted(set(overrides) - set(self.defaults))
         if unknown:
@@ -101,9 +98,9 @@ class Baseline:
             params[key] = _coerce(self.name, key, value, self.defaults[key])
         self.params = params
 
-    @property
-    def settings(self) -> dict:
-        return {"planner": self.name, **self.params}
+    def unavailable_reason(self) -> str | None:
+        """Why this planner cannot run here (e.g. no trained weights), or None."""
+        return None
 
     def prepare(self, context: MapContext) -> QueryFunction:
         raise NotImplementedError
@@ -262,34 +259,31 @@ class ImprovedAStar(VikPath):
     description = "'Improved A*': step 1 + w_o*P on the geometric P, no turning term"
 
 
-class _Learned(Baseline):
-    """A baseline with trained weights: ``weights`` is a file or "bundled"."""
+class LearnedBaseline(Baseline):
+    """A baseline with trained weights: parameter ``weights`` is a file or
+    "bundled" (the package's, trained on the MP training split)."""
 
     defaults = {"weights": "bundled"}
+    bundled_name = ""  # the file in vikpath/bundled/
 
-    def _weights_path(self) -> Path:
-        raise NotImplementedError
+    def weights_file(self) -> Path:
+        return weights_path(self.params["weights"], self.bundled_name)
 
     def unavailable_reason(self):
-        if not self._weights_path().is_file():
-            return f"no trained weights at {self._weights_path()}"
+        if not self.weights_file().is_file():
+            return f"no trained weights at {self.weights_file()}"
         return None
 
 
-class Sail(_Learned):
+class Sail(LearnedBaseline):
     name = "sail"
+    bundled_name = SAIL_WEIGHTS
     description = "SAIL-SL: greedy search on an MLP's cost-to-go estimate (17 features)"
-
-    def _weights_path(self):
-        from .sail import bundled_weights_path
-
-        weights = self.params["weights"]
-        return bundled_weights_path() if weights == "bundled" else Path(weights)
 
     def prepare(self, context):
         from .sail import greedy_search, load_weights, obstacle_features
 
-        weights = load_weights(str(self._weights_path()))
+        weights = load_weights(str(self.weights_file()))
         grid = prepare_grid(context.occupancy)
         obstacle = obstacle_features(context.occupancy)
 
@@ -300,21 +294,16 @@ class Sail(_Learned):
         return query
 
 
-class BBAStar(_Learned):
+class BBAStar(LearnedBaseline):
     name = "bbastar"
+    bundled_name = BBASTAR_WEIGHTS
     description = ("BB-A*: A* (f = g + 2h) on a cost map a CNN predicts from the map, start "
                    "and goal; trained on expert paths by black-box differentiation")
-
-    def _weights_path(self):
-        from .bbastar import bundled_weights_path
-
-        weights = self.params["weights"]
-        return bundled_weights_path() if weights == "bundled" else Path(weights)
 
     def prepare(self, context):
         from .bbastar import HEURISTIC_WEIGHT, load_encoder, predict_costs
 
-        network = load_encoder(str(self._weights_path()))
+        network = load_encoder(str(self.weights_file()))
         grid = prepare_grid(context.occupancy, np.zeros(context.occupancy.shape))
         interior = grid.enter_cost.reshape(grid.height + 2, grid.row_stride)[1:-1, 1:-1]
 

@@ -27,6 +27,7 @@ from numba import njit
 from scipy import ndimage
 
 from ..errors import InputError
+from .bundled import SAIL_WEIGHTS, weights_path
 from ..search.astar import _trace_back
 from ..search.grid import SearchGrid
 from ..search.heap import heap_pop, heap_push_or_decrease
@@ -195,16 +196,10 @@ class SailWeights:
 _LOADED: dict[str, SailWeights] = {}
 
 
-def bundled_weights_path() -> Path:
-    from importlib import resources
-
-    return Path(str(resources.files("vikpath") / "bundled" / "sail-mp.pt"))
-
-
 def load_weights(path: str | None = None) -> SailWeights:
     """Weights saved by ``vikpath train-baseline sail`` (``None``/"bundled": the
     package's), cached per process so forked workers share them."""
-    resolved = str(bundled_weights_path() if path in (None, "bundled") else Path(path))
+    resolved = str(weights_path(path, SAIL_WEIGHTS))
     if resolved not in _LOADED:
         if not Path(resolved).is_file():
             raise InputError(f"no SAIL weights at {resolved} (train them with "

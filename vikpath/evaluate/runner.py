@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..baselines.planners import make_planner
+from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
 from ..store import read_maps, read_tasks
 from .queries import Chunk, evaluate_chunk
@@ -228,9 +228,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                                  else "learned" if p_settings["source"] in ("probmap", "model")
                                  else p_settings["source"])
     settings["planners"] = {p.name: p.params for p in planners}
-    settings["planner_weights"] = {p.name: {"file": str(p._weights_path()),
-                                            "sha256": file_sha256(p._weights_path())}
-                                   for p in planners if hasattr(p, "_weights_path")}
+    settings["planner_weights"] = {p.name: {"file": str(p.weights_file()),
+                                            "sha256": file_sha256(p.weights_file())}
+                                   for p in planners if isinstance(p, LearnedBaseline)}
     settings["skipped"] = warnings
 
     planner_specs = tuple((p.name, p.params) for p in planners)
