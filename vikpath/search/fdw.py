@@ -54,18 +54,17 @@ def _open_move(passable, cell, move, offsets, corner_a, corner_b):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # allocates nothing; see astar._search_kernel for why
 def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, move_dx, move_dy,
-                step_length, start, goal, epsilon, goal_facing_only,
+                step_length, start, goal, epsilon, goal_facing_only, use,
                 g, parent, stamp, generation, heap_items, heap_keys, heap_position):
-    """Returns ``(goal cell or -1, expanded)``."""
+    """Returns ``(goal cell or -1, expanded)``. ``use``: scratch, one bool per move."""
     n_moves = offsets.shape[0]
     octile = n_moves == 8
     goal_row = goal // row_stride
     goal_col = goal - goal_row * row_stride
     h_start = _heuristic(start, goal_row, goal_col, row_stride, octile)
     scale = epsilon / h_start if h_start > 0 else 0.0
-    use = np.zeros(n_moves, dtype=np.bool_)
 
     stamp[start] = generation
     g[start] = 0.0
@@ -122,7 +121,8 @@ def dynamic_weighted_search(grid: SearchGrid, start: tuple[int, int], goal: tupl
         goal_cell, expanded = _fdw_kernel(
             grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.corner_a,
             grid.corner_b, moves[:, 0], moves[:, 1], STEP_LENGTH, grid.cell(start),
-            grid.cell(goal), float(epsilon), pruned, ws.g, ws.parent, ws.stamp, generation,
+            grid.cell(goal), float(epsilon), pruned, np.zeros(grid.n_moves, dtype=np.bool_),
+            ws.g, ws.parent, ws.stamp, generation,
             ws.heap_items, ws.heap_keys, ws.heap_position)
         total_expanded += int(expanded)
         if goal_cell >= 0:

@@ -99,11 +99,11 @@ def _manhattan(a, b, row_stride):
     return float(abs(row_a - row_b) + abs((a - row_a * row_stride) - (b - row_b * row_stride)))
 
 
-@njit(cache=True)
-def _jps_kernel(passable, distance, row_stride, start, goal, safety_radius, safety_weight,
+@njit(cache=True, _nrt=False)  # allocates nothing; see astar._search_kernel for why
+def _jps_kernel(passable, distance, row_stride, steps, start, goal, safety_radius, safety_weight,
                 g, parent, stamp, generation, heap_items, heap_keys, heap_position):
-    """Returns ``(goal_cell or -1, jump points expanded, cells scanned)``."""
-    steps = np.array([1, row_stride, -1, -row_stride])
+    """Returns ``(goal_cell or -1, jump points expanded, cells scanned)``.
+    ``steps``: the flat offsets of the moves E, S, W, N."""
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
@@ -196,7 +196,7 @@ def jump_point_search(grid: SearchGrid, distance_flat: np.ndarray, start: tuple[
     ws = workspace if workspace is not None else default_workspace()
     generation = ws.begin(grid.passable.shape[0])
     goal_cell, expanded, scanned = _jps_kernel(
-        grid.passable, distance_flat, grid.row_stride, grid.cell(start), grid.cell(goal),
+        grid.passable, distance_flat, grid.row_stride, grid.offsets, grid.cell(start), grid.cell(goal),
         float(safety_radius), float(safety_weight), ws.g, ws.parent, ws.stamp, generation,
         ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_cell < 0:
