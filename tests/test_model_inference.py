@@ -165,3 +165,17 @@ def test_importing_the_command_line_does_not_import_torch():
     code = "import sys, vikpath.cli; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_a_single_map_runs_on_one_thread_and_the_setting_is_restored(model_file, monkeypatch):
+    model = inference.load_model(model_file)
+    seen = []
+    real_forward = type(model).forward
+    monkeypatch.setattr(type(model), "forward", lambda self, *a, **k: (seen.append(torch.get_num_threads()),
+                                                                       real_forward(self, *a, **k))[1])
+    before = torch.get_num_threads()
+    inference.predict_prob_maps(model, np.zeros((16, 16), dtype=np.uint8))
+    inference.predict_prob_maps(model, np.zeros((3, 16, 16), dtype=np.uint8), threads=2)
+    assert seen == [1, 2] and torch.get_num_threads() == before
+    with pytest.raises(InputError, match="threads"):
+        inference.predict_prob_maps(model, np.zeros((16, 16), dtype=np.uint8), threads=0)

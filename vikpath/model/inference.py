@@ -91,24 +91,41 @@ def _checked_maps(maps) -> np.ndarray:
 
 
 def predict_prob_maps(model: ProbabilityMapNetwork, maps: np.ndarray, *, batch_size: int = 64,
-                      device: str = "cpu", progress=None) -> np.ndarray:
+                      device: str = "cpu", threads: int | None = None, progress=None) -> np.ndarray:
     """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
     occupancy, 1 = obstacle. Any H x W. ``progress(done)`` is called after
-    each batch with the number of maps done so far."""
+    each batch with the number of maps done so far.
+
+    ``threads``: CPU threads for this call, restored afterwards. By default
+    a single map runs on one thread (its tensors are too small to gain from
+    more, and a second thread that has to wait for a busy core can slow a
+    call down a hundredfold); batches use torch's setting.
+    """
     maps = _checked_maps(maps)
     if batch_size < 1:
         raise InputError(f"batch size must be >= 1, got {batch_size}")
-    single = maps.ndim == 2
-    stack = maps[None] if single else maps
+    if threads is not None and threads < 1:
+        raise InputError(f"threads must be >= 1, got {threads}")
+    single = maps.ndim == 2 or len(maps) == 1
+    stack = maps[None] if maps.ndim == 2 else maps
     target = torch.device(device)
     if next(model.parameters()).device != target:
         model.to(target)
+    if threads is None and single and target.type == "cpu":
+        threads = 1
+    previous = torch.get_num_threads()
     out = np.empty(stack.shape, dtype=np.float32)
-    with torch.inference_mode():
-        for begin in range(0, len(stack), batch_size):
-            chunk = torch.from_numpy(np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32))
-            prob = model(chunk[:, None].to(target))
-            out[begin:begin + len(chunk)] = prob.clamp_(0.0, 1.0).cpu().numpy()
-            if progress is not None:
-                progress(begin + len(chunk))
-    return out[0] if single else out
+    try:
+        if threads is not None:
+            torch.set_num_threads(threads)
+        with torch.inference_mode():
+            for begin in range(0, len(stack), batch_size):
+                chunk = torch.from_numpy(np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32))
+                prob = model(chunk[:, None].to(target))
+                out[begin:begin + len(chunk)] = prob.clamp_(0.0, 1.0).cpu().numpy()
+                if progress is not None:
+                    progress(begin + len(chunk))
+    finally:
+        if threads is not None:
+            torch.set_num_threads(previous)
+    return out[0] if maps.ndim == 2 else out

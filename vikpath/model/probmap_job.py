@@ -32,7 +32,8 @@ def _stores_splits(source: str) -> list[str]:
 
 
 def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu", batch_size: int = 64,
-                       splits=None, invert: bool = False, threshold: int = 128, progress=None) -> dict:
+                       threads: int | None = None, splits=None, invert: bool = False, threshold: int = 128,
+                       progress=None) -> dict:
     """Compute P for ``source`` and write the P store ``out``.
 
     ``source``: a map store (every split, or those in ``splits``) or any one
@@ -58,7 +59,8 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
         def advance(count, offset=done):
             if progress:
                 progress.update(task, completed=offset + count)
-        fields[split] = predict_prob_maps(model, stack, batch_size=batch_size, device=device, progress=advance)
+        fields[split] = predict_prob_maps(model, stack, batch_size=batch_size, device=device, threads=threads,
+                                          progress=advance)
         done += len(stack)
     attrs = {**model_attributes(model), "source": str(source), "command": " ".join(sys.argv),
              "vikpath_version": __version__, "batch_size": int(batch_size), "device": str(device)}
