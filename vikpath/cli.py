@@ -264,6 +264,7 @@ def probmap(
     model: Optional[Path] = typer.Option(None, help="Model file (default: the bundled model)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     batch_size: int = typer.Option(64, help="Maps per forward pass."),
+    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default; 1 is best on a busy machine)."),
     split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
@@ -274,7 +275,8 @@ def probmap(
 
     with _model_progress() as progress:
         counts = compute_prob_store(source, out, model_path=model, device=str(resolve_device(device)),
-                                    batch_size=batch_size, splits=split, invert=invert, threshold=threshold,
+                                    batch_size=batch_size, threads=threads or None, splits=split,
+                                    invert=invert, threshold=threshold,
                                     progress=progress)
     typer.echo(f"wrote {out}: " + ", ".join(f"{split} {n} maps" for split, n in counts.items()))
 
