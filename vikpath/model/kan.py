@@ -8,10 +8,12 @@ Output j is ``sum_i phi_ji(x_i)``. The spline grid can be re-placed from data
 (eq. adaptive_grid), ``g = eps * g_uniform + (1 - eps) * g_adaptive``, and the
 coefficients are refitted by least squares so the function is kept.
 
-Memory: the basis tensor is (tokens, in_features, G + k). We never form a
-(tokens, in, out) tensor; the spline term is one matrix product of the
-flattened basis with the flattened coefficients, so a layer costs about
-``G + k + 1`` times a plain linear layer.
+Memory: the basis tensor is (tokens, in_features, G + k). The forward pass
+never forms a (tokens, in, out) tensor: the spline term is one matrix product
+of the flattened basis with the flattened coefficients, so a layer costs
+about ``G + k + 1`` times a plain linear layer, and the rows go through in
+chunks of about a megabyte of basis values. Only ``update_grid`` forms the
+per-edge values (tokens, in, out), once, without gradients.
 """
 
 from __future__ import annotations
@@ -106,9 +108,10 @@ class KANLinear(nn.Module):
         return self.grid_size + self.spline_order
 
     def _grid_is_uniform(self) -> bool:
-        # Cached on the buffer's version counter, which every in-place write
-        # (update_grid, load_state_dict) bumps, so no device sync per call.
-        version = self.grid._version
+        # Cached on the buffer's storage and version counter (every in-place
+        # write, as in update_grid and load_state_dict, bumps the counter),
+        # so a GPU is not synchronised on every call.
+        version = (self.grid.data_ptr(), self.grid._version)
         if getattr(self, "_uniform_version", None) != version:
             steps = self.grid[:, 1:] - self.grid[:, :-1]
             self._uniform = bool(torch.allclose(steps, steps[:, :1].expand_as(steps), rtol=1e-4, atol=1e-7))
@@ -130,8 +133,8 @@ class KANLinear(nn.Module):
         weights = (self.spline_coefficients * self.spline_scale.unsqueeze(-1)).reshape(self.out_features, -1)
         weights = weights.to(x.dtype)
         # Rows in chunks of about a megabyte of basis values: the elementwise
-        # basis work then stays in cache, several times faster on CPU, and
-        # the full basis tensor never exists at once.
+        # basis work then stays in cache (several times faster on CPU), and
+        # without autograd the full basis tensor never exists at once.
         rows = max(64, 2 ** 18 // (self.in_features * self.n_basis))
         outputs = []
         for chunk in x.split(rows):
