@@ -160,7 +160,15 @@ def test_all_three_loss_terms_train_with_teacher_weights(tmp_path):
 def run(store, out, epochs, **kwargs):
     preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=epochs))
     return training.train(store, out, preset, preset_name="micro", device="cpu", download=False,
-                          log=lambda *_: None, **kwargs)
+                          log=lambda *_: None, epochs=epochs, **kwargs)
+
+
+def test_resume_without_epochs_keeps_the_checkpoints_schedule(store, tmp_path):
+    run(store, tmp_path / "model.pt", 2)
+    preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=7))      # e.g. the preset's default epochs
+    result = training.train(store, tmp_path / "model.pt", preset, preset_name="micro", device="cpu",
+                            download=False, log=lambda *_: None, resume=True)
+    assert result.epochs_done == 2 and read_checkpoint(result.last_path)["train_config"]["epochs"] == 2
 
 
 def test_resume_continues_exactly(store, tmp_path, monkeypatch):

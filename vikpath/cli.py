@@ -77,8 +77,11 @@ def plan(
                                    help="PNG/JPEG, .npy/.npz, MovingAI .map, FILE.h5[:SPLIT/]INDEX, or - for a PNG on stdin."),
     start: str = typer.Option(..., help="Start cell X,Y (x = column, y = row, origin top-left)."),
     goal: str = typer.Option(..., help="Goal cell X,Y."),
-    cost: str = typer.Option("geometric", help="P source: 'geometric' (from obstacle distance), "
-                                               "or a P store FILE.h5[:SPLIT/INDEX] / .npy array."),
+    cost: str = typer.Option("model", help="P source: 'model' (the learned P from --model, by default "
+                                           "the bundled Vision Kansformer), 'geometric' (from obstacle "
+                                           "distance, no torch), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
+    model: Optional[Path] = typer.Option(None, help="Vision Kansformer model file for --cost model "
+                                                    "(default: the bundled one)."),
     w_h: float = typer.Option(1.0, "--w-h", help="Heuristic weight w_h."),
     w_o: float = typer.Option(0.5, "--w-o", help="Obstacle-proximity weight w_o."),
     w_s: float = typer.Option(0.2, "--w-s", help="Smoothness (turning) weight w_s."),
@@ -92,7 +95,7 @@ def plan(
     from .plan_job import plan_on_map
 
     result = plan_on_map(map_spec, parse_xy("--start", start), parse_xy("--goal", goal),
-                                  cost=cost, w_h=w_h, w_o=w_o, w_s=w_s,
+                                  cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                   connectivity=int(connectivity.value), render=render,
                                   invert=invert, threshold=threshold)
     if output_format is OutputFormat.json:
@@ -215,7 +218,8 @@ def train(
     preset: str = typer.Option("tiny", help="paper (Section 4.2) or tiny (CPU-sized)."),
     epochs: Optional[int] = typer.Option(None, help="Epochs (default: the preset's)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
-    resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint."),
+    resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint, with its settings "
+                                            "(only --epochs can change)."),
     backbone: Optional[str] = typer.Option(None, help="kansformer (default) or vit (MLP feed-forward)."),
     teacher: str = typer.Option("auto", help="auto: use ImageNet weights if found; imagenet: require them; none."),
     teacher_weights: Optional[Path] = typer.Option(None, help="torchvision vit_b_16-c867db91.pth."),
@@ -247,7 +251,8 @@ def train(
         try:
             result = run_training(data, out, chosen, preset_name=preset, device=device, resume=resume,
                                   teacher=teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights,
-                                  progress=progress, log=progress.console.print, max_minutes=max_minutes)
+                                  progress=progress, log=progress.console.print, max_minutes=max_minutes,
+                                  epochs=epochs)
         except TrainingStopped as error:
             typer.echo(f"vikpath: {error}", err=True)
             raise typer.Exit(1)

@@ -252,8 +252,11 @@ class TrainResult:
 def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", resume: bool = False,
           teacher: str = "auto", teacher_weights=None, vgg_weights=None, download: bool = True,
           progress=None, log=print, command: str | None = None, teacher_configs: dict | None = None,
-          max_minutes: float = 0.0) -> TrainResult:
+          max_minutes: float = 0.0, epochs: int | None = None) -> TrainResult:
     """Train on the map store ``data``; the best model goes to ``out``.
+
+    With ``resume`` every setting comes from the checkpoint, except
+    ``epochs`` when given (extending a run changes its cosine schedule).
 
     ``max_minutes`` (0 = no limit) ends the run after the last epoch that
     is expected to finish inside that wall-clock budget.
@@ -280,8 +283,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             raise InputError(f"--resume: {source} holds no training state (a bundled/exported model?)")
         model_config = ModelConfig.from_dict(state["model_config"])
         train_config = TrainConfig.from_dict(state["train_config"])
-        if preset.train.epochs != train_config.epochs:   # --epochs may extend a finished run
-            train_config = replace(train_config, epochs=preset.train.epochs)
+        if epochs is not None and epochs != train_config.epochs:
+            train_config = replace(train_config, epochs=epochs)
         preset_name = state.get("preset", preset_name)
         log(f"resuming from {source} after epoch {state['epoch']}")
     else:
