@@ -20,3 +20,28 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"public data not found at {SHARED_DATA} (set VIKPATH_SHARED_DATA)")
     return SHARED_DATA
+
+
+def _micro_config():
+    from vikpath.model.presets import ModelConfig
+
+    return ModelConfig(image_size=16, patch_size=4, dim=16, depth=2, heads=2, head_hidden=32,
+                       head_out=16, conv_channels=(8, 4, 3), student_dim=32)
+
+
+@pytest.fixture
+def model_file(tmp_path):
+    """A tiny, untrained Vision Kansformer saved as a vikpath model file."""
+    import torch
+
+    from vikpath.model.checkpoint import save_checkpoint
+    from vikpath.model.network import ProbabilityMapNetwork
+
+    config = _micro_config()
+    torch.manual_seed(0)
+    network = ProbabilityMapNetwork(config)
+    path = tmp_path / "micro.pt"
+    save_checkpoint(path, {"model_config": config.to_dict(), "model_state": network.state_dict(),
+                           "preset": "micro", "epoch": 3, "seed": 39,
+                           "losses_active": {"reconstruction": True}})
+    return path

@@ -22,7 +22,11 @@ OCCUPANCY[0:5, 3] = 1
 
 
 def run(*args):
-    return runner.invoke(app, ["plan", *map(str, args)])
+    """``vikpath plan`` with the geometric P unless the test names a --cost."""
+    args = list(map(str, args))
+    if "--cost" not in args and "--model" not in args:
+        args += ["--cost", "geometric"]
+    return runner.invoke(app, ["plan", *args])
 
 
 def assert_bad_input(result, *fragments):
@@ -97,7 +101,7 @@ def test_npy_npz_movingai_and_hdf5_inputs_agree(tmp_path, png):
 def test_png_from_stdin_via_the_checkout_script(png):
     completed = subprocess.run(
         [sys.executable, str(REPO / "cli.py"), "plan", "-", "--start", "0,0", "--goal", "7,0",
-         "--format", "text"],
+         "--format", "text", "--cost", "geometric"],
         input=png.read_bytes(), capture_output=True, check=False)
     assert completed.returncode == 0, completed.stderr
     assert completed.stdout.decode().split()[-1] == "7,0"
@@ -178,8 +182,34 @@ def test_bad_files(tmp_path):
         assert_bad_input(run(spec, "--start", "0,0", "--goal", "1,0"), *fragments)
 
 
-def test_commands_not_built_yet_say_so():
-    for command in ("prepare", "train", "probmap", "eval"):
-        result = runner.invoke(app, [command, "x.h5"])
-        if "not built yet" in result.stderr:
-            assert result.exit_code == 2
+def test_default_cost_is_the_bundled_model(png):
+    answer = json.loads(runner.invoke(app, ["plan", str(png), "--start", "0,0", "--goal", "7,0"]).stdout)
+    assert answer["found"] and answer["settings"]["cost"].startswith("model vikpath-tiny-mp.pt")
+    assert answer["metrics"]["prob_map_ms"] > 0
+
+
+def test_model_option_uses_that_model(png, model_file):
+    result = run(png, "--start", "0,0", "--goal", "7,0", "--model", model_file)
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["settings"]["cost"].startswith("model micro.pt sha256:")
+
+
+def test_model_errors(png, tmp_path, model_file):
+    assert_bad_input(run(png, "--start", "0,0", "--goal", "7,0", "--model", tmp_path / "none.pt"),
+                     "no such model file")
+    (tmp_path / "junk.pt").write_bytes(b"junk")
+    assert_bad_input(run(png, "--start", "0,0", "--goal", "7,0", "--model", tmp_path / "junk.pt"),
+                     "junk.pt")
+    assert_bad_input(run(png, "--start", "0,0", "--goal", "7,0", "--model", model_file,
+                         "--cost", "geometric"), "--model needs --cost model")
+
+
+def test_the_geometric_path_never_imports_torch(png):
+    code = ("import sys, runpy\n"
+            f"sys.argv = ['vikpath', 'plan', {str(png)!r}, '--start', '0,0', '--goal', '7,0', "
+            "'--cost', 'geometric']\n"
+            "try:\n    runpy.run_module('vikpath.cli', run_name='__main__')\n"
+            "except SystemExit:\n    pass\n"
+            "print('torch' in sys.modules, file=sys.stderr)\n")
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert completed.stderr.strip().splitlines()[-1] == "False", completed.stderr

@@ -15,22 +15,8 @@ from vikpath.cli import app
 from vikpath.errors import InputError
 from vikpath.model import inference
 from vikpath.model.checkpoint import read_checkpoint, save_checkpoint
-from vikpath.model.network import ProbabilityMapNetwork
-from vikpath.model.presets import ModelConfig
 from vikpath.store import write_map_store
 
-MICRO = ModelConfig(image_size=16, patch_size=4, dim=16, depth=2, heads=2, head_hidden=32, head_out=16,
-                    conv_channels=(8, 4, 3), student_dim=32)
-
-
-@pytest.fixture
-def model_file(tmp_path):
-    torch.manual_seed(0)
-    network = ProbabilityMapNetwork(MICRO)
-    path = tmp_path / "micro.pt"
-    save_checkpoint(path, {"model_config": MICRO.to_dict(), "model_state": network.state_dict(), "preset": "micro",
-                           "epoch": 3, "seed": 39, "losses_active": {"reconstruction": True}})
-    return path
 
 
 @pytest.mark.parametrize("shape", [(16, 16), (64, 64), (37, 50), (5, 130), (3, 3)])

@@ -18,7 +18,7 @@ def corridor():
 
 
 def test_plan_returns_the_documented_fields(corridor):
-    result = vikpath.plan(corridor, (0, 0), (11, 0))
+    result = vikpath.plan(corridor, (0, 0), (11, 0), prob_map="geometric")
     assert result.found
     assert result.path.dtype.kind == "i" and result.path.shape[1] == 2
     assert result.path[0].tolist() == [0, 0] and result.path[-1].tolist() == [11, 0]
@@ -26,15 +26,15 @@ def test_plan_returns_the_documented_fields(corridor):
     assert result.expanded > 0 and result.latency_ms >= 0
     for key in ("path_safety_score", "average_obstacle_distance", "angular_deviation",
                 "average_obstacle_cost", "node_exploration_reduction", "search_latency_ms",
-                "shortest_path_length", "length_ratio"):
+                "prob_map_ms", "shortest_path_length", "length_ratio"):
         assert key in result.metrics
     assert result.metrics["length_ratio"] >= 1.0
     assert result.settings == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "connectivity": 4,
                                "cost": "geometric"}
 
 
-def test_default_cost_is_the_geometric_map_and_the_cost_is_optimal(corridor):
-    result = vikpath.plan(corridor, (0, 6), (11, 6))
+def test_geometric_cost_is_optimal_and_equals_passing_the_map(corridor):
+    result = vikpath.plan(corridor, (0, 6), (11, 6), prob_map="geometric")
     prob_map = geometric_prob_map(corridor)
     expected = optimal_cost(corridor, prob_map, (0, 6), (11, 6), w_o=0.5, w_s=0.2, connectivity=4)
     assert result.cost == pytest.approx(expected)
@@ -46,8 +46,8 @@ def test_default_cost_is_the_geometric_map_and_the_cost_is_optimal(corridor):
 def test_obstacle_weight_keeps_the_path_further_from_obstacles():
     occupancy = np.zeros((15, 30), dtype=np.uint8)
     occupancy[0, :] = 1  # a wall along the top; the goal is along it
-    plain = vikpath.plan(occupancy, (0, 1), (29, 1), w_o=0.0, w_s=0.0)
-    careful = vikpath.plan(occupancy, (0, 1), (29, 1), w_o=3.0, w_s=0.0)
+    plain = vikpath.plan(occupancy, (0, 1), (29, 1), prob_map="geometric", w_o=0.0, w_s=0.0)
+    careful = vikpath.plan(occupancy, (0, 1), (29, 1), prob_map="geometric", w_o=3.0, w_s=0.0)
     assert careful.metrics["average_obstacle_distance"] > plain.metrics["average_obstacle_distance"]
     assert careful.length >= plain.length
 
@@ -55,14 +55,14 @@ def test_obstacle_weight_keeps_the_path_further_from_obstacles():
 def test_unreachable_goal_is_not_found_not_an_error():
     occupancy = np.zeros((5, 5), dtype=np.uint8)
     occupancy[:, 2] = 1
-    result = vikpath.plan(occupancy, (0, 0), (4, 4))
+    result = vikpath.plan(occupancy, (0, 0), (4, 4), prob_map="geometric")
     assert not result.found and result.path is None
     assert result.cost == math.inf and result.length == math.inf
     assert result.to_dict()["cost"] is None and result.to_dict()["path"] is None
 
 
 def test_planner_answers_many_queries_on_one_map(corridor):
-    planner = vikpath.Planner(corridor, w_s=0.0, w_o=0.0)
+    planner = vikpath.Planner(corridor, prob_map="geometric", w_s=0.0, w_o=0.0)
     distance = euclidean_distance(corridor)
     for goal in [(11, 0), (11, 6), (6, 3)]:
         result = planner.plan((0, 0), goal)
@@ -90,12 +90,26 @@ def test_planner_answers_many_queries_on_one_map(corridor):
     (dict(w_h=float("inf")), "w_h"),
     (dict(w_s="x"), "w_s"),
     (dict(connectivity=6), "connectivity"),
+    (dict(prob_map="learned"), "'geometric'"),
+    (dict(prob_map=np.zeros((7, 12)), model="m.pt"), "not both"),
+    (dict(prob_map=None, model="missing-model.pt"), "no such model file"),
 ])
 def test_bad_arguments_raise_value_error_naming_the_value(corridor, kwargs, message):
-    arguments = dict(occupancy=corridor, start=(0, 0), goal=(11, 0))
+    arguments = dict(occupancy=corridor, start=(0, 0), goal=(11, 0), prob_map="geometric")
     arguments.update(kwargs)
     occupancy = arguments.pop("occupancy")
     start, goal = arguments.pop("start"), arguments.pop("goal")
     with pytest.raises(ValueError) as caught:
         vikpath.plan(occupancy, start, goal, **arguments)
     assert message in str(caught.value)
+
+
+def test_default_p_is_the_bundled_model(corridor):
+    result = vikpath.plan(corridor, (0, 6), (11, 6))
+    assert result.found
+    assert result.settings["cost"].startswith("model vikpath-tiny-mp.pt sha256:")
+    assert result.metrics["prob_map_ms"] > 0
+    # Obstacles weigh more than open space in the learned P too.
+    planner = vikpath.Planner(corridor)
+    assert planner.prob_map[corridor == 1].mean() > planner.prob_map[corridor == 0].mean()
+    assert planner.prob_map.min() >= 0 and planner.prob_map.max() <= 1

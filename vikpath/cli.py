@@ -110,16 +110,6 @@ def plan(
         raise typer.Exit(EXIT_NO_PATH)
 
 
-_NOT_BUILT = dict(context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
-                  add_help_option=False)
-
-
-def _not_built(command: str, issue: int) -> None:
-    typer.echo(f"vikpath {command}: not built yet (tracked as issue #{issue}); "
-               "nothing was done.", err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
-
-
 def _numbers(name: str, text: str | None, count: int) -> tuple[float, ...] | None:
     """``"0.8,0.1,0.1"`` -> ``(0.8, 0.1, 0.1)``."""
     if text is None:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import InputError
 from .maps import HDF5_SUFFIXES, MapSpec, load_map
-from .planner import Planner, PlanResult
+from .planner import GEOMETRIC, Planner, PlanResult
 
 
 def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
@@ -20,7 +20,7 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
     spec = MapSpec.parse(cost_spec)
     suffix = Path(spec.path).suffix.lower()
     if not Path(spec.path).is_file():
-        raise InputError(f"--cost: no such file: {spec.path} (or use --cost geometric)")
+        raise InputError(f"--cost: no such file: {spec.path} (or use --cost model or geometric)")
     if suffix in HDF5_SUFFIXES:
         from .store import read_prob_map
 
@@ -36,16 +36,27 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
         except (OSError, ValueError) as error:
             raise InputError(f"cannot read {spec.path} as a numpy file: {error}") from None
         return field if spec.index is None else field[spec.index]
-    raise InputError(f"--cost {cost_spec!r}: expected 'geometric', a P store .h5 or a .npy file")
+    raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', a P store .h5 or a .npy file")
 
 
-def plan_on_map(map_spec: str, start, goal, *, cost: str = "geometric", w_h: float, w_o: float,
-                w_s: float, connectivity: int, render: Path | None = None,
-                invert: bool = False, threshold: int = 128) -> PlanResult:
-    """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render."""
+def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
+                w_h: float, w_o: float, w_s: float, connectivity: int,
+                render: Path | None = None, invert: bool = False, threshold: int = 128) -> PlanResult:
+    """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
+
+    ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
+    or a P file (see :func:`load_prob_map`).
+    """
+    if model is not None and cost != "model":
+        raise InputError(f"--model needs --cost model (got --cost {cost})")
     occupancy = load_map(map_spec, invert=invert, threshold=threshold)
-    prob_map = None if cost == "geometric" else load_prob_map(cost, MapSpec.parse(map_spec))
-    planner = Planner(occupancy, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
+    if cost == "model":
+        prob_map = None
+    elif cost == GEOMETRIC:
+        prob_map = GEOMETRIC
+    else:
+        prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
+    planner = Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                       connectivity=connectivity)
     result = planner.plan(start, goal)
     if render is not None:

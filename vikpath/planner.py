@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -129,16 +130,41 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     return x, y
 
 
+GEOMETRIC = "geometric"
+
+
+def learned_prob_map(occupancy: np.ndarray, model=None) -> tuple[np.ndarray, str, float]:
+    """P from a trained Vision Kansformer (``model``: a file, or None for the
+    bundled one), with a label naming the model and the inference time in ms.
+    torch is imported here, on first use, and the model is cached."""
+    from .model.inference import load_model, model_attributes, predict_prob_maps
+
+    network = load_model(model)
+    began = time.perf_counter()
+    prob_map = predict_prob_maps(network, occupancy)
+    elapsed_ms = (time.perf_counter() - began) * 1e3
+    info = model_attributes(network)
+    name = Path(info.get("model_path", "model")).name
+    return prob_map, f"model {name} sha256:{info['model_sha256'][:12]}", elapsed_ms
+
+
 class Planner:
     """VikPath's obstacle- and smoothness-aware weighted A* on one map.
 
-    ``prob_map``: the obstacle probability map P, shape of the map, in [0, 1];
-    ``None`` uses the geometric P (:func:`vikpath.costmaps.geometric_prob_map`).
+    ``prob_map``, the obstacle probability map P:
+
+    - ``None`` (the default): the learned P from ``model``, a trained Vision
+      Kansformer file, or the model bundled with vikpath when ``model`` is
+      ``None`` too;
+    - ``"geometric"``: the analytic P from the obstacle distance
+      (:func:`vikpath.costmaps.geometric_prob_map`; no torch involved);
+    - an array of the map's shape with values in [0, 1].
+
     Move cost ``d_step + w_o·P(next) + w_s·turn angle``; priority
     ``g + w_h·h0`` (Manhattan for 4-connected, octile for 8-connected).
     """
 
-    def __init__(self, occupancy, *, prob_map=None, w_h: float = DEFAULT_W_H,
+    def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
                  w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY,
                  workspace: SearchWorkspace | None = None) -> None:
@@ -150,9 +176,17 @@ class Planner:
         self.w_s = _check_weight("w_s", w_s)
         self.connectivity = connectivity
         self.distance = obstacle_distance(self.occupancy)
-        if prob_map is None:
+        self.prob_map_ms = 0.0  # time to infer a learned P (not part of the search latency)
+        if model is not None and prob_map is not None:
+            raise InputError("give either prob_map or model, not both")
+        if isinstance(prob_map, str):
+            if prob_map != GEOMETRIC:
+                raise InputError(f"prob_map must be an array, None or {GEOMETRIC!r}, got {prob_map!r}")
             self.prob_map = geometric_prob_map(self.occupancy, distance=self.distance)
-            self.cost_source = "geometric"
+            self.cost_source = GEOMETRIC
+        elif prob_map is None:
+            learned, self.cost_source, self.prob_map_ms = learned_prob_map(self.occupancy, model)
+            self.prob_map = validate_prob_map(learned, self.occupancy.shape)
         else:
             self.prob_map = validate_prob_map(prob_map, self.occupancy.shape)
             self.cost_source = "prob_map"
@@ -176,7 +210,7 @@ class Planner:
         outcome = search(self._grid, start, goal, w_h=self.w_h, w_s=self.w_s,
                          workspace=self._workspace)
         latency_ms = (time.perf_counter() - began) * 1e3
-        metrics = {"search_latency_ms": latency_ms}
+        metrics = {"search_latency_ms": latency_ms, "prob_map_ms": self.prob_map_ms}
         length = float("inf")
         if outcome.found:
             path_values = path_metrics(outcome.path, self.distance, self.prob_map)
@@ -199,21 +233,22 @@ class Planner:
         }
 
 
-def plan(occupancy, start, goal, *, prob_map=None, w_h: float = DEFAULT_W_H,
+def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
          connectivity: int = DEFAULT_CONNECTIVITY) -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
-    to ``goal``, both ``(x, y)``. See :class:`Planner` for the options.
+    to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
+    default P comes from the bundled Vision Kansformer.
 
     >>> import numpy as np
     >>> occupancy = np.zeros((3, 5), dtype=np.uint8); occupancy[0:2, 2] = 1
-    >>> result = plan(occupancy, (0, 0), (4, 0))
+    >>> result = plan(occupancy, (0, 0), (4, 0), prob_map="geometric")
     >>> result.found, result.path.tolist()
     (True, [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2], [3, 2], [4, 2], [4, 1], [4, 0]])
-    >>> plan(occupancy, (2, 0), (4, 0))
+    >>> plan(occupancy, (2, 0), (4, 0), prob_map="geometric")
     Traceback (most recent call last):
     ...
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
-    return Planner(occupancy, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
+    return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity).plan(start, goal)
