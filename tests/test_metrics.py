@@ -32,13 +32,23 @@ def test_metrics_equal_numpy(walk):
     metrics = path_metrics(path, distance, prob_map)
     clearance = distance[path[:, 1], path[:, 0]]
     steps = np.diff(path, axis=0)
-    angles = np.arctan2(steps[:, 1], steps[:, 0])
+    angles = np.unwrap(np.arctan2(steps[:, 1], steps[:, 0]))
     assert metrics["path_safety_score"] == pytest.approx(clearance.sum())
     assert metrics["average_obstacle_distance"] == pytest.approx(clearance.mean())
     assert metrics["average_obstacle_cost"] == pytest.approx(prob_map[path[:, 1], path[:, 0]].mean())
     assert metrics["path_length"] == pytest.approx(np.hypot(steps[:, 0], steps[:, 1]).sum())
     expected_deviation = np.std(angles) if len(angles) >= 2 else 0.0
     assert metrics["angular_deviation"] == pytest.approx(expected_deviation, abs=1e-9)
+
+
+def test_angular_deviation_does_not_depend_on_the_direction_of_travel():
+    occupancy = np.zeros((8, 8), np.uint8); occupancy[0, 0] = 1
+    staircase = np.array([[1, 1], [2, 1], [2, 2], [3, 2], [3, 3], [4, 3], [4, 4]])
+    distance, prob_map = euclidean_distance(occupancy), np.zeros((8, 8))
+    scores = [path_metrics(path, distance, prob_map)["angular_deviation"]
+              for path in (staircase, staircase[::-1], 8 - 1 - staircase, (8 - 1 - staircase)[::-1])]
+    # Alternating 0 and pi/2 (or pi and -pi/2 going back): std pi/4 every way.
+    np.testing.assert_allclose(scores, np.pi / 4)
 
 
 def test_straight_path_has_zero_angular_deviation():

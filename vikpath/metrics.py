@@ -8,8 +8,12 @@ of the map and ``prob_map`` the P the metric is measured on.
   obstacle (eq. path_safety_score);
 - average obstacle distance: the same, averaged (eq. average_obstacle_distance);
 - angular deviation: population standard deviation of the segment
-  orientations ``atan2(dy, dx)`` in (-pi, pi] (eq. angular_deviation; 0 for
-  paths with fewer than two segments);
+  orientations ``atan2(dy, dx)`` (eq. angular_deviation; 0 for paths with
+  fewer than two segments), *unwrapped*: each orientation is taken within pi
+  of the one before, as ``numpy.unwrap`` does. Raw
+  atan2 values jump by 2 pi where a path heading west crosses ±pi, which
+  would make a west-going staircase score three times an east-going one;
+  unwrapped, the score no longer depends on the direction of travel;
 - average obstacle-related cost: mean P over the path's cells
   (eq. average_obstacle_cost);
 - node exploration reduction: ``max(100 (E_A* - E) / E_A*, 0)``
@@ -46,13 +50,25 @@ def _path_metrics_kernel(xs, ys, distance, prob_map):
     angle_sum = 0.0
     angle_sq = 0.0
     n_seg = n - 1
+    previous_raw = 0.0
+    unwrapped = 0.0
     for i in range(n_seg):
         dx = float(xs[i + 1] - xs[i])
         dy = float(ys[i + 1] - ys[i])
         length += math.sqrt(dx * dx + dy * dy)
-        theta = math.atan2(dy, dx)
-        angle_sum += theta
-        angle_sq += theta * theta
+        raw = math.atan2(dy, dx)
+        if i == 0:
+            unwrapped = raw
+        else:  # unwrap: keep the turn from the previous segment within pi
+            turn = raw - previous_raw  # in (-2 pi, 2 pi): atan2 is in (-pi, pi]
+            if turn > math.pi:
+                turn -= 2.0 * math.pi
+            elif turn < -math.pi:
+                turn += 2.0 * math.pi
+            unwrapped += turn
+        previous_raw = raw
+        angle_sum += unwrapped
+        angle_sq += unwrapped * unwrapped
     deviation = 0.0
     if n_seg >= 2:
         mean = angle_sum / n_seg
