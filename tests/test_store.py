@@ -6,7 +6,8 @@ import pytest
 
 from vikpath.errors import InputError
 from vikpath.store import (FORMAT_VERSION, MAP_FORMAT, atomic_path, read_attributes, read_map,
-                           read_maps, read_prob_map, read_tasks, write_map_store, write_prob_store)
+                           read_maps, read_prob_map, read_prob_maps, read_tasks, write_map_store,
+                           write_prob_store)
 
 
 def test_round_trip_layout_and_attributes(tmp_path):
@@ -80,3 +81,20 @@ def test_bad_files_and_requests(tmp_path):
         read_map(path, "test", 2)
     with pytest.raises(ValueError, match="one row per map"):
         write_map_store(path, {"test": {"maps": np.zeros((2, 3, 3)), "origin": np.zeros(3)}})
+
+
+def test_read_prob_maps_whole_split(tmp_path):
+    rng = np.random.default_rng(1)
+    fields = rng.random((7, 5, 6))
+    path = tmp_path / "p.h5"
+    write_prob_store(path, {"test": fields, "val": fields[:2]})
+    prob = read_prob_maps(path, "test")
+    assert prob.dtype == np.float32 and prob.shape == (7, 5, 6)
+    assert np.array_equal(prob, fields.astype(np.float32))
+    assert np.array_equal(read_prob_maps(path, "val"), prob[:2])
+    with pytest.raises(InputError, match="no split 'train' \\(it has: val, test\\)"):
+        read_prob_maps(path, "train")
+    maps = tmp_path / "m.h5"
+    write_map_store(maps, {"test": {"maps": np.zeros((1, 2, 2))}})
+    with pytest.raises(InputError, match="is not a vikpath-probmaps file"):
+        read_prob_maps(maps, "test")

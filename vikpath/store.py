@@ -102,6 +102,12 @@ def read_maps(path, split: str) -> np.ndarray:
         return _dataset(handle, path, split, "maps")[...]
 
 
+def read_prob_maps(path, split: str) -> np.ndarray:
+    """All P fields of a split, (N, H, W) float32, from a P store."""
+    with _open(path, PROB_FORMAT) as handle:
+        return _dataset(handle, path, split, "P")[...]
+
+
 def read_tasks(path, split: str) -> np.ndarray:
     """All tasks of a split, (K, 5) int32 (see :data:`TASK_COLUMNS`)."""
     with _open(path, MAP_FORMAT) as handle:

@@ -99,10 +99,9 @@ def check_tasks(tasks: np.ndarray, maps: np.ndarray, where: str) -> None:
 
 def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
     """The split's P from a P store, checked against the maps."""
-    from ..store import PROB_FORMAT, _dataset, _open
+    from ..store import read_prob_maps
 
-    with _open(path, PROB_FORMAT) as handle:
-        prob = _dataset(handle, path, split, "P")[...]
+    prob = read_prob_maps(path, split)
     if prob.shape != maps.shape:
         raise InputError(f"{path}: split {split!r} P has shape {prob.shape}, "
                          f"the maps have shape {maps.shape}")
