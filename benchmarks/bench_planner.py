@@ -16,7 +16,8 @@ the best of 3 runs), and the ratio of each planner to pyastar2d. vikpath runs
 in two modes: ``plain`` (cell state, w_s = 0: a weighted A* over cells, the
 same problem the peers solve) and ``full`` (the paper's (predecessor, cell)
 state with w_s = 0.2, a harder problem than the peers'). It also times the
-whole ``vikpath plan`` process on an example map, warm numba cache.
+whole ``vikpath plan`` process on an example map, warm numba cache, with the
+geometric P (no torch) and with the bundled model's P.
 """
 
 from __future__ import annotations
@@ -104,34 +105,38 @@ def time_planners(problems) -> dict[str, list[float]]:
     return times
 
 
-def time_whole_process(runs: int = 7) -> dict:
-    """Median wall time of ``vikpath plan`` on an example map (warm numba cache)."""
-    command = [sys.executable, "-m", "vikpath.cli", "plan", str(REPO / "examples" / "forest_64.png"),
-               "--start", "2,2", "--goal", "61,61"]
-    subprocess.run(command, check=True, capture_output=True)  # warm the cache
+def _median_wall(command: list[str], runs: int) -> float:
     walls = []
     for _ in range(runs):
         began = time.perf_counter()
         subprocess.run(command, check=True, capture_output=True)
         walls.append(time.perf_counter() - began)
-    bare = []
-    for _ in range(runs):
-        began = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import numba"], check=True)
-        bare.append(time.perf_counter() - began)
-    empty = []
-    for _ in range(runs):
-        began = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "pass"], check=True)
-        empty.append(time.perf_counter() - began)
-    torch_loaded = subprocess.run(
-        [sys.executable, "-c", "import sys, runpy; sys.argv = " + repr(["vikpath"] + command[3:])
-         + "\ntry:\n    runpy.run_module('vikpath.cli', run_name='__main__')\nexcept SystemExit:\n    pass\n"
-         "print('torch' in sys.modules, file=sys.stderr)"],
-        capture_output=True, text=True).stderr.strip().splitlines()[-1] == "True"
-    return {"command": " ".join(["vikpath"] + command[3:]),
-            "median_s": statistics.median(walls), "python_alone_s": statistics.median(empty),
-            "import_numba_s": statistics.median(bare), "torch_imported": torch_loaded}
+    return statistics.median(walls)
+
+
+def _imports_torch(arguments: list[str]) -> bool:
+    code = ("import sys, runpy\n"
+            f"sys.argv = {['vikpath', *arguments]!r}\n"
+            "try:\n    runpy.run_module('vikpath.cli', run_name='__main__')\n"
+            "except SystemExit:\n    pass\n"
+            "print('torch' in sys.modules, file=sys.stderr)\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    return result.stderr.strip().splitlines()[-1] == "True"
+
+
+def time_whole_process(runs: int = 7) -> dict:
+    """Median wall time of ``vikpath plan`` on an example map (warm numba
+    cache), with the geometric P and with the bundled model's P."""
+    arguments = ["plan", str(REPO / "examples" / "forest_64.png"), "--start", "2,2", "--goal", "61,61"]
+    report = {"python_alone_s": _median_wall([sys.executable, "-c", "pass"], runs),
+              "import_numba_s": _median_wall([sys.executable, "-c", "import numba"], runs)}
+    for cost in ("geometric", "model"):
+        command = [sys.executable, "-m", "vikpath.cli", *arguments, "--cost", cost]
+        subprocess.run(command, check=True, capture_output=True)  # warm the caches
+        report[cost] = {"command": " ".join(["vikpath", *arguments, "--cost", cost]),
+                        "median_s": _median_wall(command, runs),
+                        "torch_imported": _imports_torch([*arguments, "--cost", cost])}
+    return report
 
 
 def main() -> None:
@@ -161,9 +166,11 @@ def main() -> None:
         report["sizes"][f"{side}x{side}"] = rows
     process = time_whole_process()
     report["whole_process"] = process
-    print(f"\nwhole process `{process['command']}`: {process['median_s']:.3f} s median "
-          f"(python alone {process['python_alone_s']:.3f} s, python + import numba "
-          f"{process['import_numba_s']:.3f} s; torch imported: {process['torch_imported']})")
+    print(f"\npython alone {process['python_alone_s']:.3f} s, python + import numba "
+          f"{process['import_numba_s']:.3f} s")
+    for cost in ("geometric", "model"):
+        print(f"whole process `{process[cost]['command']}`: {process[cost]['median_s']:.3f} s median "
+              f"(torch imported: {process[cost]['torch_imported']})")
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
 
