@@ -37,13 +37,14 @@ def _check_path(path, occupancy, start, goal, connectivity):
         assert step in ((1, 0), (0, 1)) or (connectivity == 8 and step == (1, 1))
 
 
+@pytest.mark.parametrize("prune_dominated", [True, False])
 @pytest.mark.parametrize("connectivity", [4, 8])
 @settings(max_examples=60, deadline=None)
 @given(problem=problems(), w_o=st.sampled_from([0.0, 0.5, 2.0]), w_s=st.sampled_from([0.0, 0.2, 1.0]))
-def test_cost_is_optimal_with_unit_heuristic_weight(problem, w_o, w_s, connectivity):
+def test_cost_is_optimal_with_unit_heuristic_weight(problem, w_o, w_s, connectivity, prune_dominated):
     occupancy, prob_map, start, goal = problem
     grid = prepare_grid(occupancy, w_o * prob_map, connectivity=connectivity)
-    outcome = search(grid, start, goal, w_h=1.0, w_s=w_s)
+    outcome = search(grid, start, goal, w_h=1.0, w_s=w_s, prune_dominated=prune_dominated)
     expected = optimal_cost(occupancy, prob_map, start, goal, w_o=w_o, w_s=w_s,
                             connectivity=connectivity)
     assert outcome.found == math.isfinite(expected)
@@ -138,6 +139,24 @@ def test_cell_state_and_directional_state_agree_without_turn_cost():
     if cell.found:
         assert cell.cost == pytest.approx(state.cost)
         assert state.expanded >= cell.expanded
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_dominance_pruning_keeps_the_cost_and_expands_fewer_states(connectivity):
+    rng = np.random.default_rng(39)
+    pruned_total = full_total = 0
+    for _ in range(20):
+        occupancy = (rng.random((24, 24)) < 0.2).astype(np.uint8)
+        occupancy[0, 0] = occupancy[23, 23] = 0
+        grid = prepare_grid(occupancy, 0.5 * rng.random((24, 24)), connectivity=connectivity)
+        pruned = search(grid, (0, 0), (23, 23), w_s=0.2, prune_dominated=True)
+        full = search(grid, (0, 0), (23, 23), w_s=0.2, prune_dominated=False)
+        assert pruned.found == full.found
+        if full.found:
+            assert pruned.cost == pytest.approx(full.cost)
+            pruned_total += pruned.expanded
+            full_total += full.expanded
+    assert pruned_total < 0.8 * full_total
 
 
 def test_workspace_reuse_gives_the_same_answers_as_a_fresh_one():

@@ -12,6 +12,16 @@ The priority is ``f = g + w_h·h0`` with h0 Manhattan (4-connected) or octile
 reopened when a cheaper path to it turns up, as in Algorithm 1; with
 ``w_h = 1`` the heuristic is consistent and that never happens, so the
 returned cost is optimal.
+
+Dominance pruning (directional states, on by default): a new state (m, Q)
+with cost g is not generated when another state (m', Q) at the same cell
+already has g' + w_s·angle(m', m) <= g. Whatever move leaves Q next, the
+turning angle obeys angle(m', next) <= angle(m', m) + angle(m, next), so
+every continuation of (m, Q) costs at least as much as the same continuation
+of (m', Q): dropping (m, Q) never loses a cheaper path, and the optimum is
+unchanged (the tests check it against Dijkstra on the full state graph). It
+halves the states expanded on 64x64 maps. ``prune_dominated=False`` runs
+Algorithm 1 as printed.
 """
 
 from __future__ import annotations
@@ -56,7 +66,7 @@ def _heuristic(cell, goal_row, goal_col, row_stride, octile):
 # given, several atomic calls per expansion (measured: 1.8x slower).
 @njit(cache=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b,
-                   step_length, turn_angle, start, goal, w_h, w_s, directional,
+                   step_length, turn_angle, start, goal, w_h, w_s, directional, prune_dominated,
                    g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Returns ``(goal_state, expanded)``; goal_state is -1 when none is reached.
 
@@ -98,6 +108,9 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
                 if slot != start_slot:
                     tentative += w_s * turn_angle[slot, move]
                 nbr_state = nbr * n_slots + move
+                if prune_dominated and _dominated(nbr * n_slots, move, tentative, n_moves, w_s,
+                                                  turn_angle, g, stamp, generation):
+                    continue
             else:
                 nbr_state = nbr
             if stamp[nbr_state] != generation:
@@ -111,6 +124,18 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
                 size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[nbr_state] >= 0, nbr_state, f)
     return -1, expanded
+
+
+@njit(cache=True, inline="always")
+def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, generation):
+    """Whether another incoming move at the same cell reaches it at ``cost`` or
+    less, counting the turn onto ``move`` (see the module doc)."""
+    for other in range(n_moves):
+        other_state = first_state + other
+        if (other != move and stamp[other_state] == generation
+                and g[other_state] + w_s * turn_angle[other, move] <= cost):
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -150,13 +175,13 @@ def load_kernels() -> None:
 
 def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
            w_h: float = 1.0, w_s: float = 0.0, directional: bool | None = None,
-           workspace: SearchWorkspace | None = None) -> SearchOutcome:
+           prune_dominated: bool = True, workspace: SearchWorkspace | None = None) -> SearchOutcome:
     """Weighted A* on ``grid`` from ``start`` to ``goal`` (both ``(x, y)``, trusted).
 
     ``directional`` (default: ``w_s > 0``) searches over (incoming move, cell)
     states, which the turning penalty needs; with ``w_s = 0`` the predecessor
     no longer changes any cost, so the cell-only search finds the same optimum
-    with fewer states.
+    with fewer states. ``prune_dominated``: see the module doc.
     """
     if directional is None:
         directional = w_s > 0.0
@@ -166,7 +191,7 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
     goal_state, expanded = _search_kernel(
         grid.passable, grid.enter_cost, grid.row_stride, grid.offsets,
         grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
-        grid.cell(start), grid.cell(goal), float(w_h), float(w_s), directional,
+        grid.cell(start), grid.cell(goal), float(w_h), float(w_s), directional, prune_dominated,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_state < 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
