@@ -13,6 +13,7 @@ place, so an interrupted run never leaves a half-written file.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from contextlib import contextmanager
@@ -27,6 +28,15 @@ PROB_FORMAT = "vikpath-probmaps"
 FORMAT_VERSION = 1
 SPLITS = ("train", "val", "test")
 TASK_COLUMNS = ("map_index", "start_x", "start_y", "goal_x", "goal_y")
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The SHA-256 of a file's bytes, as hex (outputs record their inputs by it)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        while block := handle.read(1 << 20):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 @contextmanager

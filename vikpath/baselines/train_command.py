@@ -14,7 +14,8 @@ KINDS = ("sail", "bbastar")
 
 def train_baseline_command(kind: str, data, out, *, split: str = "train", n_tasks: int = 1000,
                            seed: int = 39, epochs: int | None = None, log=print) -> dict:
-    from ..evaluate.runner import check_tasks, file_sha256
+    from ..evaluate.runner import check_tasks
+    from ..store import file_sha256
 
     if kind not in KINDS:
         raise InputError(f"unknown baseline {kind!r} to train (known: {', '.join(KINDS)})")

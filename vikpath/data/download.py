@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ..errors import InputError
+from ..store import file_sha256
 from .mp_original import MP_TYPES
 
 TIMEOUT_S = 20
@@ -101,7 +102,7 @@ def download_source(name: str, destination: Path | None = None, *, progress: boo
     destination = Path(destination) if destination is not None else Path("datasets") / "sources" / name
     for remote in SOURCES[name]:
         target = destination / remote.name
-        if not target.is_file() or (remote.sha256 and _sha256(target) != remote.sha256):
+        if not target.is_file() or (remote.sha256 and file_sha256(target) != remote.sha256):
             _fetch(remote, target, progress)
         if remote.unzip:
             _unzip(target, destination)
@@ -190,13 +191,7 @@ def mp_content_sha256(root: Path) -> str:
 
     paths = sorted(path for kind in MP_TYPES for folder in SPLIT_FOLDERS.values()
                    for path in (Path(root) / kind / folder).glob("*.png"))
-    lines = [f"{path.relative_to(root).as_posix()} {_sha256(path)}\n" for path in paths]
+    lines = [f"{path.relative_to(root).as_posix()} {file_sha256(path)}\n" for path in paths]
     return hashlib.sha256("".join(lines).encode()).hexdigest()
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        while chunk := handle.read(1 << 20):
-            digest.update(chunk)
-    return digest.hexdigest()

@@ -15,7 +15,6 @@ Order of events in :func:`run_evaluation`:
 
 from __future__ import annotations
 
-import hashlib
 import multiprocessing
 import os
 import time
@@ -28,7 +27,7 @@ import numpy as np
 from .. import __version__
 from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
-from ..store import read_maps, read_tasks
+from ..store import file_sha256, read_maps, read_tasks
 from .queries import Chunk, evaluate_chunk
 
 
@@ -65,14 +64,6 @@ class ShardSpec:
 
     def __str__(self) -> str:
         return f"{self.index}/{self.count}"
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def check_tasks(tasks: np.ndarray, maps: np.ndarray, where: str) -> None:

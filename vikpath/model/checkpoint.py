@@ -11,7 +11,6 @@ the same dict without the optimizer state.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 
@@ -53,14 +52,6 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
         if key not in content:
             raise InputError(f"{path} is not a complete vikpath model file (no {key!r})")
     return content
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def last_checkpoint_path(out: str | os.PathLike) -> Path:

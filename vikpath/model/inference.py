@@ -16,7 +16,8 @@ import numpy as np
 import torch
 
 from ..errors import InputError
-from .checkpoint import file_sha256, read_checkpoint
+from ..store import file_sha256
+from .checkpoint import read_checkpoint
 from .network import ProbabilityMapNetwork
 from .presets import ModelConfig
 
