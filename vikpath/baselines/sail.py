@@ -28,7 +28,7 @@ from scipy import ndimage
 
 from ..errors import InputError
 from .bundled import SAIL_WEIGHTS, weights_path
-from ..search.astar import _trace_back
+from ..search.astar import trace_path
 from ..search.grid import SearchGrid
 from ..search.heap import heap_pop, heap_push_or_decrease
 from ..search.workspace import SearchWorkspace, default_workspace
@@ -232,5 +232,5 @@ def greedy_search(grid: SearchGrid, obstacle: np.ndarray, weights: SailWeights,
         1.0 / max(grid.height, grid.width), weights.w1, weights.b1, weights.w2, weights.b2,
         weights.w3, weights.b3, oracle if use_oracle else np.zeros(1), use_oracle,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
-    path = _trace_back(ws.parent, goal_cell, 1, grid.row_stride) if goal_cell >= 0 else None
+    path = trace_path(ws.parent, goal_cell, 1, grid.row_stride) if goal_cell >= 0 else None
     return path, int(expanded), generation

@@ -51,7 +51,8 @@ class SearchOutcome:
 
 
 @njit(cache=True, inline="always")
-def _heuristic(cell, goal_row, goal_col, row_stride, octile):
+def grid_heuristic(cell, goal_row, goal_col, row_stride, octile):
+    """h0 from padded flat ``cell`` to the goal: Manhattan, or octile."""
     row = cell // row_stride
     col = cell - row * row_stride
     dr = abs(row - goal_row)
@@ -86,7 +87,7 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
     g[first] = 0.0
     parent[first] = -1
     size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False, first,
-                                 w_h * _heuristic(start, goal_row, goal_col, row_stride, octile))
+                                 w_h * grid_heuristic(start, goal_row, goal_col, row_stride, octile))
     expanded = 0
     while size > 0:
         state, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
@@ -120,7 +121,7 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
             if tentative < g[nbr_state]:
                 g[nbr_state] = tentative
                 parent[nbr_state] = state
-                f = tentative + w_h * _heuristic(nbr, goal_row, goal_col, row_stride, octile)
+                f = tentative + w_h * grid_heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[nbr_state] >= 0, nbr_state, f)
     return -1, expanded
@@ -139,9 +140,10 @@ def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, gene
 
 
 @njit(cache=True)
-def _trace_back(parent, goal_state, n_slots, row_stride):
+def trace_path(parent, goal_state, n_slots, row_stride):
     """The path as (N, 2) ``(x, y)`` from start to goal, following ``parent``
-    back from ``goal_state`` (padded flat cells -> map coordinates)."""
+    back from ``goal_state`` (padded flat cells -> map coordinates). Shared by
+    every kernel that keeps a ``parent`` array of states."""
     length = 0
     state = goal_state
     while state >= 0:
@@ -195,5 +197,5 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_state < 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
-    path = _trace_back(ws.parent, goal_state, n_slots, grid.row_stride)
+    path = trace_path(ws.parent, goal_state, n_slots, grid.row_stride)
     return SearchOutcome(True, path, float(ws.g[goal_state]), int(expanded))

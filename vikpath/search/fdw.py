@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .astar import _heuristic, _trace_back
+from .astar import grid_heuristic, trace_path
 from .grid import MOVES, STEP_LENGTH, SearchGrid
 from .heap import heap_pop, heap_push_or_decrease
 from .workspace import SearchWorkspace, default_workspace
@@ -63,7 +63,7 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     octile = n_moves == 8
     goal_row = goal // row_stride
     goal_col = goal - goal_row * row_stride
-    h_start = _heuristic(start, goal_row, goal_col, row_stride, octile)
+    h_start = grid_heuristic(start, goal_row, goal_col, row_stride, octile)
     scale = epsilon / h_start if h_start > 0 else 0.0
 
     stamp[start] = generation
@@ -101,7 +101,7 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
             if tentative < g[nbr]:
                 g[nbr] = tentative
                 parent[nbr] = cell
-                h = _heuristic(nbr, goal_row, goal_col, row_stride, octile)
+                h = grid_heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 f = tentative + (1.0 + scale * h) * h
                 size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
                                              heap_position[nbr] >= 0, nbr, f)
@@ -126,7 +126,7 @@ def dynamic_weighted_search(grid: SearchGrid, start: tuple[int, int], goal: tupl
             ws.heap_items, ws.heap_keys, ws.heap_position)
         total_expanded += int(expanded)
         if goal_cell >= 0:
-            path = _trace_back(ws.parent, goal_cell, 1, grid.row_stride)
+            path = trace_path(ws.parent, goal_cell, 1, grid.row_stride)
             return DynamicWeightedOutcome(True, path, float(ws.g[goal_cell]),
                                           total_expanded, fell_back=goal_facing_only and not pruned)
     return DynamicWeightedOutcome(False, None, float("inf"), total_expanded,

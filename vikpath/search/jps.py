@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .astar import _trace_back
+from .astar import trace_path
 from .grid import SearchGrid
 from .heap import heap_pop, heap_push_or_decrease
 from .workspace import SearchWorkspace, default_workspace
@@ -201,6 +201,6 @@ def jump_point_search(grid: SearchGrid, distance_flat: np.ndarray, start: tuple[
         ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_cell < 0:
         return JumpOutcome(False, None, float("inf"), int(expanded), int(scanned))
-    jump_points = _trace_back(ws.parent, goal_cell, 1, grid.row_stride)
+    jump_points = trace_path(ws.parent, goal_cell, 1, grid.row_stride)
     return JumpOutcome(True, _fill_segments(jump_points), float(ws.g[goal_cell]), int(expanded),
                        int(scanned))
