@@ -38,6 +38,7 @@ def test_metrics_equal_numpy(walk):
     assert metrics["average_obstacle_cost"] == pytest.approx(prob_map[path[:, 1], path[:, 0]].mean())
     assert metrics["path_length"] == pytest.approx(np.hypot(steps[:, 0], steps[:, 1]).sum())
     expected_deviation = np.std(angles) if len(angles) >= 2 else 0.0
+    assert metrics["turns"] == np.count_nonzero(np.any(np.diff(steps, axis=0) != 0, axis=1))
     assert metrics["angular_deviation"] == pytest.approx(expected_deviation, abs=1e-9)
 
 
@@ -55,7 +56,7 @@ def test_straight_path_has_zero_angular_deviation():
     occupancy = np.zeros((3, 5), np.uint8); occupancy[0, :] = 1
     path = np.array([[0, 2], [1, 2], [2, 2], [3, 2]])
     metrics = path_metrics(path, euclidean_distance(occupancy), np.zeros((3, 5)))
-    assert metrics["angular_deviation"] == 0.0
+    assert metrics["angular_deviation"] == 0.0 and metrics["turns"] == 0
     assert metrics["path_safety_score"] == 8.0 and metrics["average_obstacle_distance"] == 2.0
 
 

@@ -18,7 +18,11 @@ of the map and ``prob_map`` the P the metric is measured on.
   (eq. average_obstacle_cost);
 - node exploration reduction: ``max(100 (E_A* - E) / E_A*, 0)``
   (eq. node_reduction);
-- path length: sum of the segment lengths (1 or sqrt 2).
+- path length: sum of the segment lengths (1 or sqrt 2);
+- turns: how many times the direction changes along the path (ours, not the
+  paper's: on a 4-connected grid the angular deviation is set mostly by the
+  start–goal displacement, so a path with two turns and a staircase with
+  twenty can score alike; the turn count tells them apart).
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ PATH_METRICS = (
     "angular_deviation",
     "average_obstacle_cost",
     "path_length",
+    "turns",
 )
 
 
@@ -52,9 +57,12 @@ def _path_metrics_kernel(xs, ys, distance, prob_map):
     n_seg = n - 1
     previous_raw = 0.0
     unwrapped = 0.0
+    turns = 0
     for i in range(n_seg):
         dx = float(xs[i + 1] - xs[i])
         dy = float(ys[i + 1] - ys[i])
+        if i > 0 and (xs[i + 1] - xs[i] != xs[i] - xs[i - 1] or ys[i + 1] - ys[i] != ys[i] - ys[i - 1]):
+            turns += 1
         length += math.sqrt(dx * dx + dy * dy)
         raw = math.atan2(dy, dx)
         if i == 0:
@@ -73,7 +81,7 @@ def _path_metrics_kernel(xs, ys, distance, prob_map):
     if n_seg >= 2:
         mean = angle_sum / n_seg
         deviation = math.sqrt(max(angle_sq / n_seg - mean * mean, 0.0))
-    return clearance, clearance / n, deviation, cost / n, length
+    return clearance, clearance / n, deviation, cost / n, length, turns
 
 
 def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:

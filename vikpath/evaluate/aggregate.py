@@ -19,6 +19,7 @@ TABLE_METRICS = (
     ("path_safety_score", "Path Safety Score", "higher"),
     ("average_obstacle_distance", "Average Obstacle Distance", "higher"),
     ("angular_deviation", "Angular Deviation Score", "lower"),
+    ("turns", "Turns (ours)", "lower"),
     ("average_obstacle_cost", "Average Obstacle-Related Cost", "lower"),
     ("node_exploration_reduction", "Node Exploration Reduction (%)", "higher"),
     ("search_latency_ms", "Search Latency (ms)", "lower"),
@@ -28,7 +29,7 @@ TABLE_METRICS = (
     ("expanded", "Expanded States", None),
 )
 
-_SOLVED_MEANS = ("path_safety_score", "average_obstacle_distance", "angular_deviation",
+_SOLVED_MEANS = ("path_safety_score", "average_obstacle_distance", "angular_deviation", "turns",
                  "average_obstacle_cost", "node_exploration_reduction", "path_length",
                  "length_ratio", "expanded")
 

@@ -22,7 +22,7 @@ from ..metrics import PATH_METRICS, exploration_reduction, path_metrics
 ROW_COLUMNS = (
     "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
     "path_length", "shortest_path_length", "length_ratio",
-    "path_safety_score", "average_obstacle_distance", "angular_deviation", "average_obstacle_cost",
+    "path_safety_score", "average_obstacle_distance", "angular_deviation", "turns", "average_obstacle_cost",
     "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
     "search_latency_ms", "model_ms",
 )
