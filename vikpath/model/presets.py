@@ -97,7 +97,7 @@ PRESETS = {
     "tiny": Preset(
         ModelConfig(patch_size=8, dim=64, depth=4, heads=4, head_hidden=256, head_out=128,
                     conv_channels=(16, 8, 3), student_dim=768),
-        TrainConfig(batch_size=64, epochs=12, patience=4, lr=1e-3, min_lr=1e-5, warmup_epochs=0.5,
+        TrainConfig(batch_size=64, epochs=20, patience=4, lr=1e-3, min_lr=1e-5, warmup_epochs=0.5,
                     maps_per_epoch=14400, weight_decay=0.02, weight_decay_end=0.1, max_val_maps=2000),
     ),
 }
