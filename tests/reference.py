@@ -4,6 +4,7 @@ Nothing here imports vikpath's kernels: plain Python/numpy and scipy only.
 """
 
 import math
+from collections import deque
 
 import numpy as np
 from scipy import ndimage
@@ -45,6 +46,23 @@ def reachable(occupancy, start, goal, connectivity):
                     nxt.append((x + dx, y + dy))
         frontier = nxt
     return False
+
+
+def bfs_length(occupancy, start, goal):
+    """Shortest 4-connected path length (steps), or None when unreachable."""
+    h, w = occupancy.shape
+    seen = {start: 0}
+    queue = deque([start])
+    while queue:
+        x, y = queue.popleft()
+        if (x, y) == goal:
+            return seen[(x, y)]
+        for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+            nx, ny = x + dx, y + dy
+            if 0 <= nx < w and 0 <= ny < h and not occupancy[ny, nx] and (nx, ny) not in seen:
+                seen[(nx, ny)] = seen[(x, y)] + 1
+                queue.append((nx, ny))
+    return None
 
 
 def turn_angle(a, b):

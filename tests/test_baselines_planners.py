@@ -3,13 +3,12 @@
 maps. SAIL and BB-A*: tests/test_baselines_learned.py."""
 
 import math
-from collections import deque
 
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from reference import allowed, euclidean_distance, optimal_cost, reachable
+from reference import allowed, bfs_length, euclidean_distance, optimal_cost, reachable
 from vikpath.baselines.apf import repulsive_potential
 from vikpath.baselines.planners import (PLANNERS, MapContext, make_planner, parse_overrides,
                                         parse_planner_list)
@@ -18,23 +17,6 @@ from vikpath.errors import InputError
 from vikpath.search.fdw import dynamic_weighted_search
 from vikpath.search.grid import prepare_grid
 from vikpath.search.jps import jump_point_search, padded_distance
-
-
-def bfs_length(occupancy, start, goal):
-    """Shortest 4-connected path length (steps), or None when unreachable."""
-    h, w = occupancy.shape
-    seen = {start: 0}
-    queue = deque([start])
-    while queue:
-        x, y = queue.popleft()
-        if (x, y) == goal:
-            return seen[(x, y)]
-        for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
-            nx, ny = x + dx, y + dy
-            if 0 <= nx < w and 0 <= ny < h and not occupancy[ny, nx] and (nx, ny) not in seen:
-                seen[(nx, ny)] = seen[(x, y)] + 1
-                queue.append((nx, ny))
-    return None
 
 
 def context_for(occupancy, learned_p=None):

@@ -5,12 +5,12 @@ against one run, the recorded settings, and bad input."""
 import csv
 import hashlib
 import json
-from collections import deque
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from reference import bfs_length
 from vikpath import __version__
 from vikpath.cli import app
 from vikpath.costmaps import geometric_prob_map
@@ -22,20 +22,6 @@ from vikpath.evaluate.tables import latex_table, markdown_table
 from vikpath.store import write_map_store, write_prob_store
 
 NON_LEARNED = ["astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar"]
-
-
-def bfs_length(occupancy, start, goal):
-    h, w = occupancy.shape
-    seen = {start: 0}
-    queue = deque([start])
-    while queue:
-        x, y = queue.popleft()
-        for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
-            nx, ny = x + dx, y + dy
-            if 0 <= nx < w and 0 <= ny < h and not occupancy[ny, nx] and (nx, ny) not in seen:
-                seen[(nx, ny)] = seen[(x, y)] + 1
-                queue.append((nx, ny))
-    return seen.get(goal)
 
 
 def random_store(path, n_maps=6, side=16, per_map=4, seed=3):
