@@ -7,25 +7,20 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InputError
-from ..store import read_maps, read_tasks
 
 KINDS = ("sail", "bbastar")
 
 
 def train_baseline_command(kind: str, data, out, *, split: str = "train", n_tasks: int = 1000,
                            seed: int = 39, epochs: int | None = None, log=print) -> dict:
-    from ..evaluate.runner import check_tasks
+    from ..evaluate.runner import load_split_tasks
     from ..store import file_sha256
 
     if kind not in KINDS:
         raise InputError(f"unknown baseline {kind!r} to train (known: {', '.join(KINDS)})")
     if n_tasks < 1:
         raise InputError(f"--tasks must be >= 1, got {n_tasks}")
-    maps = read_maps(data, split)
-    tasks = read_tasks(data, split).astype(np.int64)
-    if len(tasks) == 0:
-        raise InputError(f"{data}: split {split!r} holds no tasks")
-    check_tasks(tasks, maps, f"{data} split {split!r}")
+    maps, tasks = load_split_tasks(data, split)
     rng = np.random.default_rng(seed)
     chosen = np.sort(rng.choice(len(tasks), min(n_tasks, len(tasks)), replace=False))
     log(f"training {kind} on {len(chosen)} of {len(tasks)} {split} tasks of {data}")

@@ -66,6 +66,16 @@ class ShardSpec:
         return f"{self.index}/{self.count}"
 
 
+def load_split_tasks(data_path, split: str) -> tuple[np.ndarray, np.ndarray]:
+    """The maps and the checked tasks (int64) of one split of a map store."""
+    maps = read_maps(data_path, split)
+    tasks = read_tasks(data_path, split).astype(np.int64)
+    if len(tasks) == 0:
+        raise InputError(f"{data_path}: split {split!r} holds no tasks")
+    check_tasks(tasks, maps, f"{data_path} split {split!r}")
+    return maps, tasks
+
+
 def check_tasks(tasks: np.ndarray, maps: np.ndarray, where: str) -> None:
     """Every task's map index in range and start and goal on free cells, or
     :class:`InputError` naming the first bad task."""
@@ -170,11 +180,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
         if name not in planner_names:
             raise InputError(f"--set names planner {name!r}, which is not in --planners")
 
-    maps = read_maps(data_path, split)
-    tasks = read_tasks(data_path, split).astype(np.int64)
-    if len(tasks) == 0:
-        raise InputError(f"{data_path}: split {split!r} holds no tasks")
-    check_tasks(tasks, maps, f"{data_path} split {split!r}")
+    maps, tasks = load_split_tasks(data_path, split)
     task_ids = np.arange(len(tasks))
     if shard is not None:
         task_ids = shard.select(len(tasks))
