@@ -29,6 +29,9 @@ DEFAULT_W_O = 0.5
 DEFAULT_W_S = 0.2
 DEFAULT_CONNECTIVITY = 4
 
+#: ``prob_map=GEOMETRIC`` asks for the analytic P (no model, no torch).
+GEOMETRIC = "geometric"
+
 
 @dataclass(frozen=True)
 class PlanResult:
@@ -128,9 +131,6 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     if occupancy[y, x]:
         raise InputError(f"{name} ({x}, {y}) is on an obstacle")
     return x, y
-
-
-GEOMETRIC = "geometric"
 
 
 def learned_prob_map(occupancy: np.ndarray, model=None) -> tuple[np.ndarray, str, float]:
