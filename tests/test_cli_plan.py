@@ -153,8 +153,11 @@ def test_render_writes_a_scaled_png(tmp_path, png):
     (["--start", "0,0,1", "--goal", "7,0"], ["bad --start"]),
     (["--start", "0,0", "--goal", "7,0", "--w-o", "-1"], ["w_o"]),
     (["--start", "0,0", "--goal", "7,0", "--cost", "missing.h5"], ["no such file", "missing.h5"]),
+    (["--start", "0,0", "--goal", "7,0", "--cost", "P_STACK:5"], ["index 5 out of range", "2 P fields"]),
 ])
-def test_bad_arguments(png, args, fragments):
+def test_bad_arguments(png, tmp_path, args, fragments):
+    np.save(tmp_path / "stack.npy", np.zeros((2,) + OCCUPANCY.shape))
+    args = [a.replace("P_STACK", str(tmp_path / "stack.npy")) for a in args]
     assert_bad_input(run(png, *args), *fragments)
 
 

@@ -71,7 +71,7 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128) -> np.nda
         occupancy = read_map(parsed.path, parsed.split or "test",
                              0 if parsed.index is None else parsed.index)
     elif suffix in (".npy", ".npz"):
-        occupancy = _read_array(parsed)
+        occupancy = read_array(parsed)
     elif suffix == ".map":
         occupancy = read_movingai_map(parsed.path)
     else:
@@ -106,7 +106,10 @@ def read_image(path: str, *, invert: bool = False, threshold: int = 128) -> np.n
     return obstacle.astype(np.uint8)
 
 
-def _read_array(spec: MapSpec) -> np.ndarray:
+def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> np.ndarray:
+    """One 2-D array from a ``.npy``/``.npz`` spec: the file's array, or
+    ``[INDEX]`` of an (N, H, W) stack; an ``.npz`` holds one array or one named
+    ``key``. ``what`` names the stack's items in error messages."""
     try:
         loaded = np.load(spec.path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as error:
@@ -114,23 +117,23 @@ def _read_array(spec: MapSpec) -> np.ndarray:
     if isinstance(loaded, np.lib.npyio.NpzFile):
         with loaded:
             keys = list(loaded.keys())
-            key = "occupancy" if "occupancy" in keys else (keys[0] if len(keys) == 1 else None)
-            if key is None:
+            chosen = key if key in keys else (keys[0] if len(keys) == 1 else None)
+            if chosen is None:
                 raise InputError(f"{spec.path} holds {len(keys)} arrays ({', '.join(keys[:6])}); "
-                                 "name the map 'occupancy' or keep one array")
-            array = loaded[key]
+                                 f"name the one to use {key!r} or keep one array")
+            array = loaded[chosen]
     else:
         array = loaded
     if array.ndim == 3:
         if spec.index is None:
-            raise InputError(f"{spec.path} holds {array.shape[0]} maps; pick one with "
+            raise InputError(f"{spec.path} holds {array.shape[0]} {what}; pick one with "
                              f"{spec.path}:INDEX")
         if not 0 <= spec.index < array.shape[0]:
             raise InputError(f"{spec.path}: index {spec.index} out of range "
-                             f"(it holds {array.shape[0]} maps)")
+                             f"(it holds {array.shape[0]} {what})")
         return array[spec.index]
     if spec.index is not None:
-        raise InputError(f"{spec.path} holds a single map; drop ':{spec.index}'")
+        raise InputError(f"{spec.path} holds a single array; drop ':{spec.index}'")
     return array
 
 

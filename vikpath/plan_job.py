@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .maps import HDF5_SUFFIXES, MapSpec, load_map
+from .maps import HDF5_SUFFIXES, MapSpec, load_map, read_array
 from .planner import GEOMETRIC, Planner, PlanResult
 
 
 def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
-    """P from a P store ``FILE.h5[:SPLIT/INDEX]`` or a ``.npy`` array.
+    """P from a P store ``FILE.h5[:SPLIT/INDEX]`` or a ``.npy``/``.npz`` array
+    (``FILE.npy:INDEX`` for one field of a stack).
 
     A store spec with no index takes the map's own split and index when the
     map came from a store too.
@@ -30,12 +31,8 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
                 raise InputError(f"--cost {cost_spec}: say which P field, e.g. {spec.path}:0")
             split, index = map_spec.split, map_spec.index
         return read_prob_map(spec.path, split or "test", index)
-    if suffix == ".npy":
-        try:
-            field = np.load(spec.path, allow_pickle=False)
-        except (OSError, ValueError) as error:
-            raise InputError(f"cannot read {spec.path} as a numpy file: {error}") from None
-        return field if spec.index is None else field[spec.index]
+    if suffix in (".npy", ".npz"):
+        return read_array(spec, what="P fields", key="P")
     raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', a P store .h5 or a .npy file")
 
 
