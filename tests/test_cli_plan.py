@@ -207,12 +207,28 @@ def test_model_errors(png, tmp_path, model_file):
                          "--cost", "geometric"), "--model needs --cost model")
 
 
-def test_the_geometric_path_never_imports_torch(png):
+def test_the_geometric_path_imports_neither_torch_nor_scipy_linalg(png):
     code = ("import sys, runpy\n"
             f"sys.argv = ['vikpath', 'plan', {str(png)!r}, '--start', '0,0', '--goal', '7,0', "
             "'--cost', 'geometric']\n"
             "try:\n    runpy.run_module('vikpath.cli', run_name='__main__')\n"
             "except SystemExit:\n    pass\n"
-            "print('torch' in sys.modules, file=sys.stderr)\n")
+            "print('torch' in sys.modules, 'scipy.linalg' in sys.modules, file=sys.stderr)\n")
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert completed.stderr.strip().splitlines()[-1] == "False", completed.stderr
+    assert completed.stderr.strip().splitlines()[-1] == "False False", completed.stderr
+
+
+def test_skipping_numba_blas_probe_leaves_blas_for_code_that_needs_it():
+    """After vikpath.startup's skip, numba still compiles np.dot with BLAS
+    (importing scipy.linalg then, not before)."""
+    code = ("import sys\n"
+            "from vikpath.startup import skip_numba_blas_probe\n"
+            "skip_numba_blas_probe()\n"
+            "import numpy as np, numba\n"
+            "before = 'scipy.linalg' in sys.modules\n"
+            "dot = numba.njit(lambda a, b: np.dot(a, b))\n"
+            "a = np.arange(6.0).reshape(2, 3)\n"
+            "assert np.allclose(dot(a, a.T), a @ a.T)\n"
+            "print(before, 'scipy.linalg' in sys.modules)\n")
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert completed.stdout.split() == ["False", "True"], completed.stderr

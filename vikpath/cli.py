@@ -92,12 +92,15 @@ def plan(
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal."""
+    from .startup import skip_numba_blas_probe
+
+    skip_numba_blas_probe()
     from .plan_job import plan_on_map
 
     result = plan_on_map(map_spec, parse_xy("--start", start), parse_xy("--goal", goal),
-                                  cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                                  connectivity=int(connectivity.value), render=render,
-                                  invert=invert, threshold=threshold)
+                         cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                         connectivity=int(connectivity.value), render=render,
+                         invert=invert, threshold=threshold)
     if output_format is OutputFormat.json:
         typer.echo(json.dumps(result.to_dict()))
     elif result.found:
