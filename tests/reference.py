@@ -66,8 +66,10 @@ def bfs_length(occupancy, start, goal):
 
 
 def turn_angle(a, b):
-    cos = (a[0] * b[0] + a[1] * b[1]) / (math.hypot(*a) * math.hypot(*b))
-    return math.acos(max(-1.0, min(1.0, cos)))
+    """The angle between moves a and b: the paper's arccos(cos), written as
+    atan2(|cross|, dot), which is exactly 0 for a straight diagonal (arccos
+    of the rounded cosine gives 2e-8 there)."""
+    return math.atan2(abs(a[0] * b[1] - a[1] * b[0]), a[0] * b[0] + a[1] * b[1])
 
 
 def optimal_cost(occupancy, prob_map, start, goal, *, w_o, w_s, connectivity):

@@ -1,9 +1,9 @@
-"""The array binary heap against a plain dict of keys (pop = the smallest)."""
+"""The open list (4-ary heap plus stack) against a plain dict of keys (pop = the smallest)."""
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from vikpath.search.heap import heap_pop, heap_push_or_decrease
+from vikpath.search.heap import heap_pop, heap_push_or_decrease, open_pop, open_push
 
 N_ITEMS = 40
 
@@ -43,3 +43,36 @@ def test_heap_pops_in_key_order_with_decrease_key(ops):
         assert size == len(reference)
         for slot in range(size):  # positions stay in sync with slots
             assert position[items[slot]] == slot
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, N_ITEMS - 1), st.integers(0, 3).map(float)), max_size=30),
+       st.booleans())
+def test_open_list_pops_a_minimum_when_keys_never_fall(increments, stack_on):
+    """A search with a consistent heuristic: each expanded item generates
+    items whose keys are at least its own. Whether it sits on the stack or in
+    the heap, every popped item must be a minimum of what is open, and the
+    stack must take exactly the items that tie with the expanded key."""
+    items, keys, position = _new_heap()
+    size, depth = open_push(items, keys, position, TIE_BREAK, 0, 0, 0, 0.0, -np.inf)
+    reference = {0: 0.0}
+    closed = set()
+    steps = iter(increments)
+    while size + depth:
+        popped, key, size, depth = open_pop(items, keys, position, TIE_BREAK, size, depth)
+        assert key == reference[popped] == min(reference.values())
+        assert position[popped] == -1
+        del reference[popped]
+        closed.add(popped)
+        for item, increment in [next(steps, (None, 0.0)), next(steps, (None, 0.0))]:
+            if item is None or item in closed or (item in reference and reference[item] <= key + increment):
+                continue
+            new_key = key + increment
+            was_open = item in reference
+            size, depth = open_push(items, keys, position, TIE_BREAK, size, depth, item, new_key,
+                                    key if stack_on else -np.inf)
+            reference[item] = new_key
+            if stack_on and not was_open and increment == 0.0:
+                assert position[item] == -2
+        assert size + depth == len(reference)
+        assert all(position[items[slot]] == slot for slot in range(size))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from reference import allowed, optimal_cost, path_cost, reachable
-from vikpath.search.astar import search
-from vikpath.search.grid import prepare_grid
+from reference import allowed, optimal_cost, path_cost, reachable, turn_angle
+from vikpath.search.astar import goal_sector, search
+from vikpath.search.grid import MOVES, TURN_BOUND, prepare_grid
 from vikpath.search.workspace import SearchWorkspace
 
 
@@ -37,14 +37,17 @@ def _check_path(path, occupancy, start, goal, connectivity):
         assert step in ((1, 0), (0, 1)) or (connectivity == 8 and step == (1, 1))
 
 
-@pytest.mark.parametrize("prune_dominated", [True, False])
+@pytest.mark.parametrize("prune_dominated, turn_aware", [(True, True), (False, False),
+                                                         (True, False), (False, True)])
 @pytest.mark.parametrize("connectivity", [4, 8])
 @settings(max_examples=60, deadline=None)
 @given(problem=problems(), w_o=st.sampled_from([0.0, 0.5, 2.0]), w_s=st.sampled_from([0.0, 0.2, 1.0]))
-def test_cost_is_optimal_with_unit_heuristic_weight(problem, w_o, w_s, connectivity, prune_dominated):
+def test_cost_is_optimal_with_unit_heuristic_weight(problem, w_o, w_s, connectivity, prune_dominated,
+                                                    turn_aware):
     occupancy, prob_map, start, goal = problem
     grid = prepare_grid(occupancy, w_o * prob_map, connectivity=connectivity)
-    outcome = search(grid, start, goal, w_h=1.0, w_s=w_s, prune_dominated=prune_dominated)
+    outcome = search(grid, start, goal, w_h=1.0, w_s=w_s, prune_dominated=prune_dominated,
+                     turn_aware_heuristic=turn_aware)
     expected = optimal_cost(occupancy, prob_map, start, goal, w_o=w_o, w_s=w_s,
                             connectivity=connectivity)
     assert outcome.found == math.isfinite(expected)
@@ -142,21 +145,22 @@ def test_cell_state_and_directional_state_agree_without_turn_cost():
 
 
 @pytest.mark.parametrize("connectivity", [4, 8])
-def test_dominance_pruning_keeps_the_cost_and_expands_fewer_states(connectivity):
+@pytest.mark.parametrize("speed_up", ["prune_dominated", "turn_aware_heuristic"])
+def test_each_speed_up_keeps_the_cost_and_expands_fewer_states(connectivity, speed_up):
     rng = np.random.default_rng(39)
     pruned_total = full_total = 0
     for _ in range(20):
         occupancy = (rng.random((24, 24)) < 0.2).astype(np.uint8)
         occupancy[0, 0] = occupancy[23, 23] = 0
         grid = prepare_grid(occupancy, 0.5 * rng.random((24, 24)), connectivity=connectivity)
-        pruned = search(grid, (0, 0), (23, 23), w_s=0.2, prune_dominated=True)
-        full = search(grid, (0, 0), (23, 23), w_s=0.2, prune_dominated=False)
+        pruned = search(grid, (0, 0), (23, 23), w_s=0.2, **{speed_up: True})
+        full = search(grid, (0, 0), (23, 23), w_s=0.2, **{speed_up: False})
         assert pruned.found == full.found
         if full.found:
             assert pruned.cost == pytest.approx(full.cost)
             pruned_total += pruned.expanded
             full_total += full.expanded
-    assert pruned_total < 0.8 * full_total
+    assert pruned_total < (0.8 if speed_up == "prune_dominated" else 0.99) * full_total
 
 
 def test_workspace_reuse_gives_the_same_answers_as_a_fresh_one():
@@ -184,3 +188,44 @@ def test_generation_counter_wraps_cleanly():
         again = search(grid, (0, 0), (4, 4), workspace=workspace)
         assert (again.cost, again.expanded) == (first.cost, first.expanded)
     assert workspace.generation < 10
+
+
+def _least_turning(connectivity, side=9):
+    """Brute force: the least total turning angle from the centre of an open
+    ``side`` x ``side`` grid to every cell, for each initial heading (the
+    last row: no heading yet), by Dijkstra over (heading, cell)."""
+    import heapq
+
+    moves = MOVES[:connectivity]
+    centre = side // 2
+    least = np.full((connectivity + 1, side, side), np.inf)
+    for first_heading in range(connectivity + 1):
+        best = {}
+        queue = [(0.0, first_heading, centre, centre)]
+        while queue:
+            turned, heading, x, y = heapq.heappop(queue)
+            if best.get((heading, x, y), np.inf) <= turned:
+                continue
+            best[heading, x, y] = turned
+            least[first_heading, y, x] = min(least[first_heading, y, x], turned)
+            for move, (dx, dy) in enumerate(moves):
+                if 0 <= x + dx < side and 0 <= y + dy < side:
+                    turn = 0.0 if heading == connectivity else turn_angle(moves[heading], (dx, dy))
+                    heapq.heappush(queue, (turned + turn, move, x + dx, y + dy))
+    return least, centre
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_turn_bound_is_the_least_turning_on_open_ground(connectivity):
+    """The directional search adds w_s x TURN_BOUND to h0. It must never exceed
+    the turning any path needs (else the optimum could be missed); on open
+    ground it is exactly that least turning, so it is as tight as it can be."""
+    least, centre = _least_turning(connectivity)
+    table = TURN_BOUND[connectivity]
+    side = least.shape[1]
+    for heading in range(connectivity + 1):
+        for y in range(side):
+            for x in range(side):
+                sector = goal_sector(y - centre, x - centre)
+                assert table[heading, sector] == pytest.approx(least[heading, y, x], abs=1e-12), \
+                    (heading, x - centre, y - centre)

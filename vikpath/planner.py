@@ -161,16 +161,18 @@ class Planner:
     - an array of the map's shape with values in [0, 1].
 
     Move cost ``d_step + w_o·P(next) + w_s·turn angle``; priority
-    ``g + w_h·h0`` (Manhattan for 4-connected, octile for 8-connected).
-    ``prune_dominated=False`` turns off the exact dominance pruning of
-    :mod:`vikpath.search.astar` (Algorithm 1 as printed: same cost, more
-    states expanded).
+    ``g + w_h·h`` with h the paper's h0 (Manhattan for 4-connected, octile
+    for 8-connected) plus, by default, a lower bound on the turning still needed.
+    ``prune_dominated=False`` and ``turn_aware_heuristic=False`` turn off
+    the two exact speed-ups of :mod:`vikpath.search.astar` (both off:
+    Algorithm 1 as printed, with the paper's h0; same cost, more states
+    expanded).
     """
 
     def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
                  w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
-                 workspace: SearchWorkspace | None = None) -> None:
+                 turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None) -> None:
         self.occupancy = validate_occupancy(occupancy)
         if connectivity not in (4, 8):
             raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -179,6 +181,7 @@ class Planner:
         self.w_s = _check_weight("w_s", w_s)
         self.connectivity = connectivity
         self.prune_dominated = bool(prune_dominated)
+        self.turn_aware_heuristic = bool(turn_aware_heuristic)
         self.distance = obstacle_distance(self.occupancy)
         self.prob_map_ms = 0.0  # time to infer a learned P (not part of the search latency)
         if model is not None and prob_map is not None:
@@ -205,7 +208,8 @@ class Planner:
     def settings(self) -> dict:
         return {"w_h": self.w_h, "w_o": self.w_o, "w_s": self.w_s,
                 "connectivity": self.connectivity, "cost": self.cost_source,
-                "prune_dominated": self.prune_dominated}
+                "prune_dominated": self.prune_dominated,
+                "turn_aware_heuristic": self.turn_aware_heuristic}
 
     def plan(self, start, goal, *, with_metrics: bool = True) -> PlanResult:
         """Plan from ``start`` to ``goal`` (``(x, y)`` each, free cells of the map)."""
@@ -213,7 +217,8 @@ class Planner:
         goal = _check_point("goal", goal, self.occupancy)
         began = time.perf_counter()
         outcome = search(self._grid, start, goal, w_h=self.w_h, w_s=self.w_s,
-                         prune_dominated=self.prune_dominated, workspace=self._workspace)
+                         prune_dominated=self.prune_dominated,
+                         turn_aware_heuristic=self.turn_aware_heuristic, workspace=self._workspace)
         latency_ms = (time.perf_counter() - began) * 1e3
         metrics = {"search_latency_ms": latency_ms, "prob_map_ms": self.prob_map_ms}
         length = float("inf")

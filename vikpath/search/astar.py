@@ -7,39 +7,49 @@ One kernel serves three planners:
 - weighted A* (cell state, no turning term), ``f = g + w_h·h``;
 - standard A* (the same with ``w_h = 1`` and no entry cost).
 
-The priority is ``f = g + w_h·h0`` with h0 Manhattan (4-connected) or octile
-(8-connected). A state already expanded is
-reopened when a cheaper path to it turns up, as in Algorithm 1; with
+The priority is ``f = g + w_h·h`` with ``h = h0``, Manhattan (4-connected)
+or octile (8-connected), in the cell-state search. A state already expanded
+is reopened when a cheaper path to it turns up, as in Algorithm 1; with
 ``w_h = 1`` the heuristic is consistent and that never happens, so the
 returned cost is optimal.
 
-Dominance pruning (directional states, on by default): a new state (m, Q)
-with cost g is not generated when another state (m', Q) at the same cell
-already has g' + w_s·angle(m', m) <= g. Whatever move leaves Q next, the
-turning angle obeys angle(m', next) <= angle(m', m) + angle(m, next), so
-every continuation of (m, Q) costs at least as much as the same continuation
-of (m', Q): dropping (m, Q) never loses a cheaper path, and the optimum is
-unchanged (the tests check it against Dijkstra on the full state graph). It
-halves the states expanded on 64x64 maps. ``prune_dominated=False`` runs
-Algorithm 1 as printed.
+Three exact speed-ups for the directional search, none of which changes the
+optimal cost (the tests check each against Dijkstra on the full state graph):
+
+- *Turn-aware heuristic* (``turn_aware_heuristic=True``, the default):
+  ``h = h0 + w_s·T`` with T the least total turning any path needs from the
+  state's heading to the goal's direction (``grid.TURN_BOUND``): a heading
+  away from the goal must turn before it gets there. T never overestimates,
+  and the sum stays consistent, since each move's turning cost is at least
+  the drop in T. ``False`` gives the paper's h0.
+- *Dominance pruning* (``prune_dominated=True``, the default): a new state
+  (m, Q) with cost g is not generated when another state (m', Q) at the same
+  cell already has g' + w_s·angle(m', m) <= g. Whatever move leaves Q next,
+  the turning angle obeys angle(m', next) <= angle(m', m) + angle(m, next),
+  so every continuation of (m, Q) costs at least as much as the same
+  continuation of (m', Q): dropping (m, Q) never loses a cheaper path. A
+  U-turn is always dominated this way (it returns to the cell it came from,
+  where the state it left is cheaper even after turning) and is not tried
+  at all. ``prune_dominated=False`` runs Algorithm 1 as printed.
+- The open list's stack (:mod:`vikpath.search.heap`) for states whose f ties
+  with the state being expanded, used whenever ``w_h <= 1``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid
-from .heap import heap_pop, heap_push_or_decrease
+from .heap import open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
 _SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
 
 
-@dataclass(frozen=True)
-class SearchOutcome:
+class SearchOutcome(NamedTuple):
     """What a search returns. ``path`` is an (N, 2) int array of ``(x, y)``
     from start to goal, or ``None`` when the goal cannot be reached (then
     ``cost`` is ``inf``)."""
@@ -51,24 +61,50 @@ class SearchOutcome:
 
 
 @njit(cache=True, inline="always")
-def grid_heuristic(cell, goal_row, goal_col, row_stride, octile):
-    """h0 from padded flat ``cell`` to the goal: Manhattan, or octile."""
-    row = cell // row_stride
-    col = cell - row * row_stride
-    dr = abs(row - goal_row)
-    dc = abs(col - goal_col)
+def offset_heuristic(d_row, d_col, octile):
+    """h0 for a goal ``d_row`` rows and ``d_col`` columns away: Manhattan, or octile."""
+    dr = abs(d_row)
+    dc = abs(d_col)
     if octile:
         return max(dr, dc) + _SQRT2_MINUS_1 * min(dr, dc)
     return float(dr + dc)
+
+
+@njit(cache=True, inline="always")
+def grid_heuristic(cell, goal_row, goal_col, row_stride, octile):
+    """h0 from padded flat ``cell`` to the goal: Manhattan, or octile."""
+    row = cell // row_stride
+    return offset_heuristic(goal_row - row, goal_col - (cell - row * row_stride), octile)
+
+
+@njit(cache=True, inline="always")
+def goal_sector(d_row, d_col):
+    """Where a goal ``d_row`` rows and ``d_col`` columns away lies, as a column
+    of the ``TURN_BOUND`` tables: the signs of the two offsets, and whether
+    |d_col| is below, equal to or above |d_row|."""
+    relation = 0 if abs(d_col) < abs(d_row) else (1 if abs(d_col) == abs(d_row) else 2)
+    return (np.sign(d_row) + 1) * 9 + (np.sign(d_col) + 1) * 3 + relation
+
+
+@njit(cache=True, inline="always")
+def _state_cell(state, n_slots):
+    """``state // n_slots`` with the divisor spelled out, so that the compiler
+    turns the division into a multiplication (measured: 10-15% of the plain
+    search's time went into dividing by a run-time value)."""
+    if n_slots == 1:
+        return state
+    if n_slots == 5:
+        return state // 5
+    return state // 9
 
 
 # No NRT (numba's reference counting) in the kernel: it allocates nothing, and
 # with NRT on, every inlined heap call increfs and decrefs each array it is
 # given, several atomic calls per expansion (measured: 1.8x slower).
 @njit(cache=True, _nrt=False)
-def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b,
-                   step_length, turn_angle, start, goal, w_h, w_s, directional, prune_dominated,
-                   g, parent, stamp, generation, heap_items, heap_keys, heap_position):
+def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
+                   step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
+                   prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Returns ``(goal_state, expanded)``; goal_state is -1 when none is reached.
 
     State index: ``cell * n_slots + slot``. Directional: slot = the move that
@@ -86,17 +122,26 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
     stamp[first] = generation
     g[first] = 0.0
     parent[first] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False, first,
-                                 w_h * grid_heuristic(start, goal_row, goal_col, row_stride, octile))
+    heap_position[first] = -1
+    start_row = start // row_stride
+    d_row, d_col = goal_row - start_row, goal_col - (start - start_row * row_stride)
+    h_start = offset_heuristic(d_row, d_col, octile)
+    if directional:
+        h_start += w_bound * turn_bound[start_slot, goal_sector(d_row, d_col)]
+    size, depth = open_push(heap_items, heap_keys, heap_position, g, 0, 0, first, w_h * h_start, -np.inf)
+    consistent = w_h <= 1.0  # then f never falls along a path, and the open list's stack is safe
     expanded = 0
-    while size > 0:
-        state, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
+    while size > 0 or depth > 0:
+        state, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, g, size, depth)
         expanded += 1
-        cell = state // n_slots
+        cell = _state_cell(state, n_slots)
         if cell == goal:
             return state, expanded
         slot = state - cell * n_slots
         g_here = g[state]
+        row = cell // row_stride
+        goal_d_row = goal_row - row
+        goal_d_col = goal_col - (cell - row * row_stride)
         for move in range(n_moves):
             nbr = cell + offsets[move]
             if passable[nbr] == 0:
@@ -106,6 +151,10 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
                 continue
             tentative = g_here + step_length[move] + enter_cost[nbr]
             if directional:
+                # A U-turn leads back to the cell this state came from, where the
+                # state it came from is cheaper even after turning: dominated.
+                if prune_dominated and move == slot ^ 2:
+                    continue
                 if slot != start_slot:
                     tentative += w_s * turn_angle[slot, move]
                 nbr_state = nbr * n_slots + move
@@ -121,9 +170,14 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b
             if tentative < g[nbr_state]:
                 g[nbr_state] = tentative
                 parent[nbr_state] = state
-                f = tentative + w_h * grid_heuristic(nbr, goal_row, goal_col, row_stride, octile)
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
-                                             heap_position[nbr_state] >= 0, nbr_state, f)
+                d_row = goal_d_row - move_rows[move]
+                d_col = goal_d_col - move_cols[move]
+                h = offset_heuristic(d_row, d_col, octile)
+                if directional:
+                    h += w_bound * turn_bound[move, goal_sector(d_row, d_col)]
+                f = tentative + w_h * h
+                size, depth = open_push(heap_items, heap_keys, heap_position, g, size, depth,
+                                        nbr_state, f, f_here if consistent else -np.inf)
     return -1, expanded
 
 
@@ -177,23 +231,26 @@ def load_kernels() -> None:
 
 def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
            w_h: float = 1.0, w_s: float = 0.0, directional: bool | None = None,
-           prune_dominated: bool = True, workspace: SearchWorkspace | None = None) -> SearchOutcome:
+           prune_dominated: bool = True, turn_aware_heuristic: bool = True,
+           workspace: SearchWorkspace | None = None) -> SearchOutcome:
     """Weighted A* on ``grid`` from ``start`` to ``goal`` (both ``(x, y)``, trusted).
 
     ``directional`` (default: ``w_s > 0``) searches over (incoming move, cell)
     states, which the turning penalty needs; with ``w_s = 0`` the predecessor
     no longer changes any cost, so the cell-only search finds the same optimum
-    with fewer states. ``prune_dominated``: see the module doc.
+    with fewer states. ``prune_dominated`` and ``turn_aware_heuristic``: see
+    the module doc (they matter for the directional search only).
     """
     if directional is None:
         directional = w_s > 0.0
-    n_slots = grid.n_moves + 1 if directional else 1
+    n_slots = grid.connectivity + 1 if directional else 1
     ws = workspace if workspace is not None else default_workspace()
     generation = ws.begin(grid.passable.shape[0] * n_slots)
     goal_state, expanded = _search_kernel(
-        grid.passable, grid.enter_cost, grid.row_stride, grid.offsets,
-        grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
-        grid.cell(start), grid.cell(goal), float(w_h), float(w_s), directional, prune_dominated,
+        grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.move_rows, grid.move_cols,
+        grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound,
+        grid.cell(start), grid.cell(goal),
+        float(w_h), float(w_s), float(w_s) if turn_aware_heuristic else 0.0, directional, prune_dominated,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if goal_state < 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))

@@ -15,7 +15,7 @@ The pruning can still strand the search (every goal-facing move of every open
 cell leads into explored ground); :func:`dynamic_weighted_search` then runs
 the unpruned search with the same weights, and says it did.
 
-Cell states, unit-or-sqrt(2) steps plus ``grid.enter_cost``; the heap,
+Cell states, unit-or-sqrt(2) steps plus ``grid.enter_cost``; the open list,
 workspace, heuristic and path trace are the shared ones.
 """
 
@@ -28,7 +28,7 @@ from numba import njit
 
 from .astar import grid_heuristic, trace_path
 from .grid import MOVES, STEP_LENGTH, SearchGrid
-from .heap import heap_pop, heap_push_or_decrease
+from .heap import open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
 
@@ -69,11 +69,13 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False,
-                                 start, (1.0 + scale * h_start) * h_start)
+    heap_position[start] = -1
+    size, depth = open_push(heap_items, heap_keys, heap_position, g, 0, 0,
+                            start, (1.0 + scale * h_start) * h_start, -np.inf)
+    consistent = epsilon == 0.0  # a dynamic weight makes f fall towards the goal
     expanded = 0
-    while size > 0:
-        cell, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
+    while size > 0 or depth > 0:
+        cell, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, g, size, depth)
         expanded += 1
         if cell == goal:
             return cell, expanded
@@ -103,8 +105,8 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
                 parent[nbr] = cell
                 h = grid_heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 f = tentative + (1.0 + scale * h) * h
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
-                                             heap_position[nbr] >= 0, nbr, f)
+                size, depth = open_push(heap_items, heap_keys, heap_position, g, size, depth,
+                                        nbr, f, f_here if consistent else -np.inf)
     return -1, expanded
 
 

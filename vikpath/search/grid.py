@@ -26,11 +26,56 @@ MOVES = np.array(
 def _turn_angles(moves: np.ndarray) -> np.ndarray:
     """``angles[a, b]``: the turning angle (radians) from move a into move b."""
     unit = moves / np.linalg.norm(moves, axis=1, keepdims=True)
-    return np.arccos(np.clip(unit @ unit.T, -1.0, 1.0))
+    angles = np.arccos(np.clip(unit @ unit.T, -1.0, 1.0))
+    # Grid moves turn by multiples of pi/4; snapping removes arccos's rounding
+    # (going straight on a diagonal would otherwise "turn" by 2e-8 rad).
+    return np.round(angles / (np.pi / 4)) * (np.pi / 4)
 
 
 STEP_LENGTH = np.linalg.norm(MOVES, axis=1)  # 1 or sqrt(2)
 TURN_ANGLE = _turn_angles(MOVES)
+
+
+def _turn_bound_table(connectivity: int) -> np.ndarray:
+    """``table[slot, sector]``: a lower bound on the total turning angle of any
+    path that leaves a cell heading ``slot`` (a move index, or ``connectivity``
+    for the start, which has no heading) and reaches a goal lying in
+    ``sector`` from it (see :func:`vikpath.search.astar.goal_sector`).
+
+    A path reaches the goal only if the goal's direction lies in the cone of
+    the moves it uses. When the goal lies exactly along a move d, the path
+    uses d or moves on both sides of d, and turning from the heading m onto
+    them costs at least angle(m, d). When it lies strictly between two
+    neighbouring moves d1 and d2, the path needs moves on both sides, at
+    least min(angle(m, d1), angle(m, d2)) + angle(d1, d2). Turning the other
+    way round the circle costs more than pi, above both bounds.
+    """
+    moves = MOVES[:connectivity]
+    angles = TURN_ANGLE[:connectivity, :connectivity]
+    table = np.zeros((connectivity + 1, 27))
+    for sector in range(27):
+        sy, sx, relation = sector // 9 - 1, (sector // 3) % 3 - 1, sector % 3
+        if sx == 0 and sy == 0:
+            continue  # at the goal: no more turning
+        # A representative offset: |dx| < |dy|, |dx| = |dy| or |dx| > |dy|.
+        ax, ay = ((1, 2), (1, 1), (2, 1))[relation]
+        offset = np.array([sx * ax, sy * ay])
+        along = [d for d, move in enumerate(moves)
+                 if move[0] * offset[1] == move[1] * offset[0] and move @ offset > 0]
+        if along:
+            table[:connectivity, sector] = angles[:, along[0]]
+            continue
+        # The two neighbouring moves whose cone holds the goal direction.
+        side = np.sign(moves[:, 0] * offset[1] - moves[:, 1] * offset[0])  # cross product
+        cosine = moves @ offset / np.linalg.norm(moves, axis=1)
+        d1 = max(np.flatnonzero(side < 0), key=lambda d: cosine[d])
+        d2 = max(np.flatnonzero(side > 0), key=lambda d: cosine[d])
+        table[:connectivity, sector] = np.minimum(angles[:, d1], angles[:, d2]) + angles[d1, d2]
+        table[connectivity, sector] = angles[d1, d2]
+    return table
+
+
+TURN_BOUND = {4: _turn_bound_table(4), 8: _turn_bound_table(8)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,8 +92,11 @@ class SearchGrid:
     passable: np.ndarray
     enter_cost: np.ndarray
     offsets: np.ndarray  # flat index step of each move
+    move_rows: np.ndarray  # the row and column step of each move
+    move_cols: np.ndarray
     corner_a: np.ndarray  # for a diagonal move: the offsets of the two
     corner_b: np.ndarray  # orthogonal cells it passes between (unused otherwise)
+    turn_bound: np.ndarray  # TURN_BOUND[connectivity]
 
     @property
     def row_stride(self) -> int:
@@ -88,4 +136,5 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
     corner_a = moves[:, 0].copy()  # the horizontal part of the move
     corner_b = moves[:, 1] * stride  # the vertical part
     return SearchGrid(height, width, connectivity, passable.ravel(), cost.ravel(),
-                      offsets, corner_a, corner_b)
+                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), corner_a, corner_b,
+                      TURN_BOUND[connectivity])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 _GENERATION_LIMIT = np.iinfo(np.int32).max
+_STATE_LIMIT = np.iinfo(np.int32).max  # states are int32 indices
 
 
 class SearchWorkspace:
@@ -37,7 +38,7 @@ class SearchWorkspace:
 
     def begin(self, n_states: int) -> int:
         """Make room for ``n_states`` states and return a fresh generation."""
-        if n_states > np.iinfo(np.int32).max:
+        if n_states > _STATE_LIMIT:
             raise ValueError(f"map too large for one search: {n_states} states")
         if n_states > self.capacity:
             self._allocate(n_states)
