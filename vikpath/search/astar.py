@@ -111,6 +111,24 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
     entered the cell, and slot ``n_moves`` marks the start (no predecessor).
     Cell-only: one slot.
     """
+    # One copy of the search per state layout: with ``directional`` a
+    # constant, the compiler drops the other layout's branches from the inner
+    # loop (measured: 5-7% faster in both modes).
+    if directional:
+        return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
+                       corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
+                       True, prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
+                       heap_position)
+    return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
+                   corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
+                   False, prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
+                   heap_position)
+
+
+@njit(cache=True, inline="always")
+def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
+            step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
+            prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     n_moves = offsets.shape[0]
     n_slots = n_moves + 1 if directional else 1
     start_slot = n_slots - 1
@@ -185,6 +203,15 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
 def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, generation):
     """Whether another incoming move at the same cell reaches it at ``cost`` or
     less, counting the turn onto ``move`` (see the module doc)."""
+    # A constant trip count, so that the compiler unrolls the loop (measured:
+    # 5% on the directional search).
+    if n_moves == 4:
+        return _dominated_among(4, first_state, move, cost, w_s, turn_angle, g, stamp, generation)
+    return _dominated_among(8, first_state, move, cost, w_s, turn_angle, g, stamp, generation)
+
+
+@njit(cache=True, inline="always")
+def _dominated_among(n_moves, first_state, move, cost, w_s, turn_angle, g, stamp, generation):
     for other in range(n_moves):
         other_state = first_state + other
         if (other != move and stamp[other_state] == generation
