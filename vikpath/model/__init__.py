@@ -3,7 +3,8 @@ Section 3.2). Everything here needs torch; nothing outside this package
 imports it at module level, so the geometric planner never loads torch.
 
 Read in this order: ``kan`` (the KAN layer), ``kansformer`` (encoder),
-``head`` (reconstruction head -> P), ``network`` (the two joined),
+``mamba`` (the Vision Mamba encoder, for Table 4), ``head``
+(reconstruction head -> P), ``network`` (encoder and head joined),
 ``presets``, ``masking``, ``losses``, ``teachers``, ``checkpoint``,
 ``training``, ``inference``.
 """

@@ -9,6 +9,11 @@ positional embedding is added (eq. initial_embedding), and each block is
 The ``vit`` backbone is the same network with the usual two-layer MLP in
 place of the KAN layer (the paper's Table 4 comparison). Drop-path rises
 linearly over the blocks from 0 to ``drop_path``.
+
+``PatchTokenEncoder`` is what every encoder backbone shares (this one and
+the Vision Mamba of ``mamba.py``): the patch embedding, the learned
+positional embedding with its bicubic resize, the drop-path schedule and
+the outer loop (blocks, then the final LayerNorm).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from torch import nn
 
 from .kan import KANLinear
 
-BACKBONES = ("kansformer", "vit")
+BACKBONES = ("kansformer", "vit")   # what VisionKansformer builds; presets.BACKBONES lists all
 
 
 class DropPath(nn.Module):
@@ -87,16 +92,22 @@ class Block(nn.Module):
         return x + self.drop_path(self.feed_forward(self.norm2(x)))
 
 
-class VisionKansformer(nn.Module):
-    """Occupancy (B, 1, H, W) with H, W multiples of ``patch_size`` ->
-    tokens (B, H/p * W/p, dim) after the final LayerNorm."""
+def drop_path_rates(depth: int, drop_path: float) -> list[float]:
+    """Stochastic-depth rate of each block: linear from 0 to ``drop_path``."""
+    return torch.linspace(0.0, drop_path, depth).tolist() if depth > 1 else [0.0]
 
-    def __init__(self, *, image_size: int, patch_size: int, dim: int, depth: int, heads: int,
-                 backbone: str = "kansformer", mlp_ratio: float = 4.0, grid_size: int = 5,
-                 spline_order: int = 3, drop_path: float = 0.1):
+
+class PatchTokenEncoder(nn.Module):
+    """The part every encoder backbone shares: occupancy (B, 1, H, W) with
+    H, W multiples of ``patch_size`` -> patch tokens plus the positional
+    embedding (B, H/p * W/p, dim), in row-major patch order; then
+    ``self.blocks`` and ``self.norm``, which a subclass sets after calling
+    this ``__init__`` (so parameters are created, and drawn from torch's
+    random stream, in the order patch embedding, positional embedding,
+    blocks, norm)."""
+
+    def __init__(self, *, image_size: int, patch_size: int, dim: int):
         super().__init__()
-        if backbone not in BACKBONES:
-            raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
         if image_size % patch_size:
             raise ValueError(f"image size {image_size} is not a multiple of patch size {patch_size}")
         self.patch_size = patch_size
@@ -104,15 +115,6 @@ class VisionKansformer(nn.Module):
         self.patch_embed = nn.Conv2d(1, dim, kernel_size=patch_size, stride=patch_size)
         self.pos_embed = nn.Parameter(torch.zeros(1, self.grid_shape[0] * self.grid_shape[1], dim))
         nn.init.trunc_normal_(self.pos_embed, std=0.02)
-        rates = torch.linspace(0.0, drop_path, depth).tolist() if depth > 1 else [0.0]
-
-        def feed_forward() -> nn.Module:
-            if backbone == "kansformer":
-                return KANLinear(dim, dim, grid_size=grid_size, spline_order=spline_order)
-            return MLP(dim, int(dim * mlp_ratio))
-
-        self.blocks = nn.ModuleList(Block(dim, heads, feed_forward(), rate) for rate in rates)
-        self.norm = nn.LayerNorm(dim)
 
     def positional_embedding(self, grid_h: int, grid_w: int) -> torch.Tensor:
         """The learned embedding, bicubically resized when the map is not the
@@ -124,10 +126,35 @@ class VisionKansformer(nn.Module):
         table = F.interpolate(table, size=(grid_h, grid_w), mode="bicubic", align_corners=False)
         return table.permute(0, 2, 3, 1).reshape(1, grid_h * grid_w, dim)
 
-    def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
+    def embed_patches(self, occupancy: torch.Tensor) -> torch.Tensor:
+        """Z_0 = X + E_pos (eq. initial_embedding), (B, N, dim)."""
         patches = self.patch_embed(occupancy)                     # (B, D, H/p, W/p)
         grid_h, grid_w = patches.shape[-2:]
-        tokens = patches.flatten(2).transpose(1, 2) + self.positional_embedding(grid_h, grid_w)
+        return patches.flatten(2).transpose(1, 2) + self.positional_embedding(grid_h, grid_w)
+
+    def forward(self, occupancy: torch.Tensor) -> torch.Tensor:
+        tokens = self.embed_patches(occupancy)
         for block in self.blocks:
             tokens = block(tokens)
         return self.norm(tokens)
+
+
+class VisionKansformer(PatchTokenEncoder):
+    """Occupancy (B, 1, H, W) with H, W multiples of ``patch_size`` ->
+    tokens (B, H/p * W/p, dim) after the final LayerNorm."""
+
+    def __init__(self, *, image_size: int, patch_size: int, dim: int, depth: int, heads: int,
+                 backbone: str = "kansformer", mlp_ratio: float = 4.0, grid_size: int = 5,
+                 spline_order: int = 3, drop_path: float = 0.1):
+        if backbone not in BACKBONES:
+            raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
+        super().__init__(image_size=image_size, patch_size=patch_size, dim=dim)
+
+        def feed_forward() -> nn.Module:
+            if backbone == "kansformer":
+                return KANLinear(dim, dim, grid_size=grid_size, spline_order=spline_order)
+            return MLP(dim, int(dim * mlp_ratio))
+
+        self.blocks = nn.ModuleList(Block(dim, heads, feed_forward(), rate)
+                                    for rate in drop_path_rates(depth, drop_path))
+        self.norm = nn.LayerNorm(dim)

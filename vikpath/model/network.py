@@ -1,4 +1,7 @@
 """The whole P network: Vision Kansformer encoder + reconstruction head.
+The encoder is the ``backbone`` of the settings: ``kansformer`` (the
+paper's), ``vit`` (MLP instead of KAN) or ``mamba`` (Vision Mamba,
+``mamba.py``); the head and everything else are the same for all three.
 
 ``forward`` takes occupancy (B, 1, H, W) of any size: it pads to a multiple
 of the patch size with free cells (outside the map counts as free
@@ -17,18 +20,27 @@ from torch import nn
 
 from .head import ReconstructionHead, min_max_normalise
 from .kansformer import VisionKansformer
+from .mamba import VisionMamba
 from .presets import ModelConfig
+
+
+def build_encoder(config: ModelConfig) -> nn.Module:
+    """The encoder named by ``config.backbone``."""
+    if config.backbone == "mamba":
+        return VisionMamba(image_size=config.image_size, patch_size=config.patch_size, dim=config.dim,
+                           depth=config.depth, drop_path=config.drop_path)
+    return VisionKansformer(
+        image_size=config.image_size, patch_size=config.patch_size, dim=config.dim,
+        depth=config.depth, heads=config.heads, backbone=config.backbone,
+        mlp_ratio=config.mlp_ratio, grid_size=config.grid_size,
+        spline_order=config.spline_order, drop_path=config.drop_path)
 
 
 class ProbabilityMapNetwork(nn.Module):
     def __init__(self, config: ModelConfig):
         super().__init__()
         self.config = config
-        self.encoder = VisionKansformer(
-            image_size=config.image_size, patch_size=config.patch_size, dim=config.dim,
-            depth=config.depth, heads=config.heads, backbone=config.backbone,
-            mlp_ratio=config.mlp_ratio, grid_size=config.grid_size,
-            spline_order=config.spline_order, drop_path=config.drop_path)
+        self.encoder = build_encoder(config)
         self.head = ReconstructionHead(
             dim=config.dim, patch_size=config.patch_size, hidden=config.head_hidden,
             out=config.head_out, conv_channels=config.conv_channels,

@@ -12,6 +12,9 @@ from dataclasses import asdict, dataclass, field, fields, replace
 
 from ..errors import InputError
 
+#: The encoder backbones ``ModelConfig.backbone`` can name (Table 4).
+BACKBONES = ("kansformer", "vit", "mamba")
+
 
 @dataclass(frozen=True)
 class ModelConfig:
@@ -19,8 +22,8 @@ class ModelConfig:
     patch_size: int = 16
     dim: int = 384
     depth: int = 12
-    heads: int = 6
-    backbone: str = "kansformer"    # or "vit": an MLP instead of the KAN layer
+    heads: int = 6                  # attention backbones only
+    backbone: str = "kansformer"    # or "vit": an MLP instead of the KAN layer; or "mamba": Vision Mamba
     mlp_ratio: float = 4.0          # vit backbone only
     grid_size: int = 5
     spline_order: int = 3
@@ -110,8 +113,8 @@ def get_preset(name: str, *, backbone: str | None = None, epochs: int | None = N
     preset = PRESETS[name]
     model, train = preset.model, preset.train
     if backbone is not None:
-        if backbone not in ("kansformer", "vit"):
-            raise InputError(f"unknown backbone {backbone!r}; use kansformer or vit")
+        if backbone not in BACKBONES:
+            raise InputError(f"unknown backbone {backbone!r}; use {', '.join(BACKBONES[:-1])} or {BACKBONES[-1]}")
         model = replace(model, backbone=backbone)
     if epochs is not None:
         if epochs < 1:
