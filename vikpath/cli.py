@@ -213,7 +213,8 @@ def train(
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint, with its settings "
                                             "(only --epochs can change)."),
-    backbone: Optional[str] = typer.Option(None, help="kansformer (default) or vit (MLP feed-forward)."),
+    backbone: Optional[str] = typer.Option(None, help="kansformer (default), vit (MLP feed-forward) or mamba "
+                                                      "(Vision Mamba: bidirectional selective state-space blocks)."),
     teacher: str = typer.Option("auto", help="auto: use ImageNet weights if found; imagenet: require them; none."),
     teacher_weights: Optional[Path] = typer.Option(None, help="torchvision vit_b_16-c867db91.pth."),
     vgg_weights: Optional[Path] = typer.Option(None, help="torchvision vgg16-397923af.pth."),
@@ -311,6 +312,41 @@ def evaluate(
                  assignments=assignments, out=out, json_path=json_path, markdown=markdown,
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo)
+
+
+@app.command()
+@user_errors
+def reconstruction(
+    data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with the split to score."),
+    models: list[Path] = typer.Argument(..., metavar="MODEL.pt...", help="Trained model files to compare."),
+    split: str = typer.Option("val", help="Split to score (val: maps no model trained on)."),
+    limit: int = typer.Option(0, help="Only the first N maps of the split (0: all)."),
+    seed: int = typer.Option(39, help="Seed of the masks of the masked protocol."),
+    batch_size: int = typer.Option(128, help="Maps per forward pass."),
+    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
+    device: str = typer.Option("cpu", help="cpu or cuda."),
+    markdown: Optional[Path] = typer.Option(None, help="The table as Markdown."),
+    json_path: Optional[Path] = typer.Option(None, "--json", help="Settings and scores as JSON."),
+    paper: Optional[str] = typer.Option(None, help="Show the paper's Table 4 values: MP, BF or TMP."),
+) -> None:
+    """Score trained backbones on reconstructing R(I), as the paper's Table 4."""
+    from .evaluate.reconstruction import check_paper, markdown_table, score_models, write_json, write_markdown
+
+    check_paper(paper)  # before the slow part
+    if threads:
+        import torch
+
+        torch.set_num_threads(threads)
+    rows, settings = score_models(data, list(models), split=split, limit=limit, seed=seed,
+                                  batch_size=batch_size, device=device)
+    table = markdown_table(rows, paper)
+    if markdown is not None:
+        write_markdown(rows, markdown, paper)
+    if json_path is not None:
+        write_json(rows, settings, json_path)
+    typer.echo(f"{Path(data).name} [{split}], {settings['n_maps']} maps; masked: seed {seed}, "
+               f"{settings['mask_ratio'][0]:.0%}-{settings['mask_ratio'][1]:.0%} of each map hidden")
+    typer.echo(table, nl=False)
 
 
 @app.command(name="train-baseline")
