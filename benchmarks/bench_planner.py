@@ -11,8 +11,14 @@ Per map, each planner does its once-per-map set-up outside the timer
 timer covers one query: the call that returns the path. pyastar2d has no
 per-map object, so its time includes its own per-query allocation.
 
-Reported: median µs per query over all queries of a size (each query timed as
-the best of 3 runs), and the ratio of each planner to pyastar2d. vikpath runs
+Reported: median µs per query over all queries of a size, each query timed as
+the best of 3 runs, and the ratio of each planner to pyastar2d; and beside
+it the median of each query's *first* run. The two differ by 2-3x for
+vikpath (1.3-1.5x for pyastar2d): a repeated query runs faster as the CPU's
+branch predictor learns its branches, and the search's branches (heap
+order, which neighbour improves) depend on the map. The first run is what a
+batch of fresh queries sees; the best of 3 is the protocol the targets in
+RESULTS.md are stated for. vikpath runs
 in two modes: ``plain`` (cell state, w_s = 0: a weighted A* over cells, the
 same problem the peers solve) and ``full`` (the paper's (predecessor, cell)
 state with w_s = 0.2, a harder problem than the peers'). It also times the
@@ -60,22 +66,25 @@ def make_problems(side: int, n_maps: int, seed: int = 39):
     return problems
 
 
-def best_of(call) -> tuple[float, object]:
-    best, value = float("inf"), None
+def first_and_best(call) -> tuple[float, float, object]:
+    """(µs of the first run, µs of the best of ``REPEATS`` runs, the answer)."""
+    times, value = [], None
     for _ in range(REPEATS):
         began = time.perf_counter_ns()
         value = call()
-        best = min(best, (time.perf_counter_ns() - began) / 1e3)
-    return best, value
+        times.append((time.perf_counter_ns() - began) / 1e3)
+    return times[0], min(times), value
 
 
-def time_planners(problems) -> dict[str, list[float]]:
+def time_planners(problems) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """Per planner, the best-of-3 and the first-run µs of every query."""
     import pyastar2d
     import tcod.path
     from skimage.graph import MCP
 
-    times: dict[str, list[float]] = {name: [] for name in
-                                     ("vikpath plain", "vikpath full", "pyastar2d", "tcod", "skimage MCP")}
+    names = ("vikpath plain", "vikpath full", "pyastar2d", "tcod", "skimage MCP")
+    times: dict[str, list[float]] = {name: [] for name in names}
+    first_times: dict[str, list[float]] = {name: [] for name in names}
     for occupancy, prob_map, start, goal in problems:
         entry_cost = 1.0 + W_O * prob_map
         grid = prepare_grid(occupancy, W_O * prob_map, connectivity=4)
@@ -97,12 +106,13 @@ def time_planners(problems) -> dict[str, list[float]]:
             "skimage MCP": run_mcp,
         }
         for name, call in runs.items():
-            elapsed, answer = best_of(call)
+            first, best, answer = first_and_best(call)
             path = answer.path if hasattr(answer, "path") else answer
             if path is None or len(path) == 0:
                 raise RuntimeError(f"{name} found no path on a connected map")
-            times[name].append(elapsed)
-    return times
+            times[name].append(best)
+            first_times[name].append(first)
+    return times, first_times
 
 
 def _median_wall(command: list[str], runs: int) -> float:
@@ -153,16 +163,20 @@ def main() -> None:
 
     report = {"machine": {"python": platform.python_version(), "cpu": platform.processor() or platform.machine()},
               "cost": f"1 + {W_O}*P (geometric P), 4-connected", "sizes": {}}
-    print(f"{'map':>10} {'planner':>14} {'median us':>11} {'vs pyastar2d':>13}")
+    print(f"{'map':>10} {'planner':>14} {'median us':>11} {'vs pyastar2d':>13} {'first run us':>13} {'vs pyastar2d':>13}")
     for side, n_maps in sizes.items():
-        times = time_planners(make_problems(side, n_maps))
+        times, first_times = time_planners(make_problems(side, n_maps))
         reference = statistics.median(times["pyastar2d"])
+        first_reference = statistics.median(first_times["pyastar2d"])
         rows = {}
         for name, values in times.items():
             median = statistics.median(values)
+            first = statistics.median(first_times[name])
             rows[name] = {"median_us": median, "ratio_to_pyastar2d": median / reference,
+                          "first_run_median_us": first, "first_run_ratio_to_pyastar2d": first / first_reference,
                           "queries": len(values)}
-            print(f"{side:>4}x{side:<5} {name:>14} {median:>11.1f} {median / reference:>12.2f}x")
+            print(f"{side:>4}x{side:<5} {name:>14} {median:>11.1f} {median / reference:>12.2f}x "
+                  f"{first:>13.1f} {first / first_reference:>12.2f}x")
         report["sizes"][f"{side}x{side}"] = rows
     process = time_whole_process()
     report["whole_process"] = process
