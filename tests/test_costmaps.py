@@ -67,6 +67,8 @@ def test_geometric_prob_map_hand_checked():
     lambda: proximity_target(np.zeros((2, 2)), ring_weights=(1.5,)),
     lambda: obstacle_distance(np.zeros(4)),
     lambda: obstacle_distance(np.zeros((0, 3))),
+    lambda: obstacle_distance(np.full((2, 2), 255)),  # an image, not 0/1: refused as by the planner
+    lambda: dilate(np.array([[0, 2], [0, 0]])),
     lambda: geometric_prob_map(np.zeros((2, 2)), radius=0),
 ])
 def test_bad_arguments_raise_value_error(call):

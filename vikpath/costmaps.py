@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .occupancy import validate_occupancy
+
 #: Rings of the proximity target and their weights rho_1..rho_L (rho_0 = 1 on
 #: obstacles). The paper fixes neither L nor rho; a linear fall-off over four
 #: rings is our choice, documented in docs/costmaps.md.
@@ -67,13 +69,6 @@ def _dilation_steps(occupancy, connectivity, max_steps):
     return steps
 
 
-def _check_occupancy(occupancy: np.ndarray) -> np.ndarray:
-    occupancy = np.asarray(occupancy)
-    if occupancy.ndim != 2 or occupancy.size == 0:
-        raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occupancy.shape}")
-    return np.ascontiguousarray(occupancy != 0, dtype=np.uint8)
-
-
 def _check_connectivity(connectivity: int) -> None:
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -91,7 +86,7 @@ def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8)
     _check_connectivity(connectivity)
     if iterations < 0:
         raise ValueError(f"iterations must be >= 0, got {iterations}")
-    steps = _dilation_steps(_check_occupancy(occupancy), connectivity, iterations)
+    steps = _dilation_steps(validate_occupancy(occupancy), connectivity, iterations)
     return steps <= iterations
 
 
@@ -108,7 +103,7 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
     rho = np.asarray(ring_weights, dtype=np.float64)
     if rho.ndim != 1 or np.any(rho < 0) or np.any(rho > 1) or np.any(np.diff(rho) > 0):
         raise ValueError(f"ring_weights must be non-increasing values in [0, 1], got {ring_weights!r}")
-    steps = _dilation_steps(_check_occupancy(occupancy), connectivity, len(rho))
+    steps = _dilation_steps(validate_occupancy(occupancy), connectivity, len(rho))
     table = np.concatenate([[1.0], rho, [0.0]]).astype(np.float32)
     return table[np.minimum(steps, len(rho) + 1)]
 
@@ -183,7 +178,7 @@ def obstacle_distance(occupancy: np.ndarray) -> np.ndarray:
     array([[0.        , 1.        , 2.        ],
            [1.        , 1.41421356, 2.23606798]])
     """
-    return _distance_kernel(_check_occupancy(occupancy))
+    return _distance_kernel(validate_occupancy(occupancy))
 
 
 def geometric_prob_map(occupancy: np.ndarray, *, radius: float = DEFAULT_CLEARANCE_RADIUS,

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .occupancy import validate_occupancy
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
 _INDEXED = re.compile(r"^(?P<path>.+?\.(?:h5|hdf5|npy|npz))(?::(?P<index>[^:]+))?$", re.IGNORECASE)
@@ -80,8 +81,6 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128) -> np.nda
 
 
 def _checked(occupancy: np.ndarray, spec: str) -> np.ndarray:
-    from .planner import validate_occupancy
-
     try:
         return validate_occupancy(occupancy)
     except InputError as error:

@@ -18,6 +18,7 @@ import numpy as np
 
 from .costmaps import geometric_prob_map, obstacle_distance
 from .errors import InputError
+from .occupancy import validate_occupancy
 from .metrics import exploration_reduction, path_metrics
 from .search.astar import load_kernels, search
 from .search.grid import prepare_grid
@@ -82,24 +83,6 @@ def _check_weight(name: str, value, minimum: float = 0.0) -> float:
     if not np.isfinite(number) or number < minimum:
         raise InputError(f"{name} must be a finite number >= {minimum:g}, got {value!r}")
     return number
-
-
-def validate_occupancy(occupancy) -> np.ndarray:
-    """``occupancy`` as a uint8 array of 0/1, or :class:`InputError`."""
-    array = np.asarray(occupancy)
-    if array.ndim != 2:
-        raise InputError(f"occupancy must be a 2-D array, got shape {array.shape}")
-    if array.size == 0:
-        raise InputError(f"occupancy is empty (shape {array.shape})")
-    if array.dtype != bool:
-        if not np.issubdtype(array.dtype, np.number):
-            raise InputError(f"occupancy must be numeric 0/1, got dtype {array.dtype}")
-        bad = (array != 0) & (array != 1)
-        if bad.any():
-            y, x = np.argwhere(bad)[0]
-            raise InputError(f"occupancy must hold only 0 (free) and 1 (obstacle); "
-                             f"found {array[y, x]!r} at x={x}, y={y}")
-    return np.ascontiguousarray(array, dtype=np.uint8)
 
 
 def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:

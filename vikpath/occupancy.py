@@ -1,0 +1,34 @@
+"""The occupancy convention, and its one check.
+
+Everywhere in vikpath an occupancy map is a 2-D array with 1 = obstacle and
+0 = free (booleans are accepted: True = obstacle). Public functions that take
+a map (the planner, the cost maps, the readers) pass it through
+:func:`validate_occupancy` first, so a map with other values (say 0/255 from
+an image) is refused with the same message everywhere instead of being read
+one way here and another way there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+
+def validate_occupancy(occupancy) -> np.ndarray:
+    """``occupancy`` as a C-contiguous uint8 array of 0/1, or :class:`InputError`
+    naming the first bad value."""
+    array = np.asarray(occupancy)
+    if array.ndim != 2:
+        raise InputError(f"occupancy must be a 2-D array, got shape {array.shape}")
+    if array.size == 0:
+        raise InputError(f"occupancy is empty (shape {array.shape})")
+    if array.dtype != bool:
+        if not np.issubdtype(array.dtype, np.number):
+            raise InputError(f"occupancy must be numeric 0/1, got dtype {array.dtype}")
+        bad = (array != 0) & (array != 1)
+        if bad.any():
+            y, x = np.argwhere(bad)[0]
+            raise InputError(f"occupancy must hold only 0 (free) and 1 (obstacle); "
+                             f"found {array[y, x]!r} at x={x}, y={y}")
+    return np.ascontiguousarray(array, dtype=np.uint8)
