@@ -49,7 +49,7 @@ def no_bundled_model(monkeypatch):
 def store(tmp_path):
     maps, tasks = random_store(tmp_path / "maps.h5")
     prob = np.stack([geometric_prob_map(m, radius=3.0) for m in maps])
-    write_prob_store(tmp_path / "p.h5", {"test": prob})
+    write_prob_store(tmp_path / "p.h5", {"test": prob}, attrs={"model_sha256": "ab" * 32, "model_path": "m.pt"})
     return tmp_path, maps, tasks
 
 
@@ -154,6 +154,7 @@ def test_outputs_record_planners_data_hash_and_version(store, tmp_path):
     assert settings["data_sha256"] == digest and settings["vikpath_version"] == __version__
     assert settings["planners"]["wastar"] == {"w": 2.5}
     assert settings["learned_p"]["source"] == "probmap"
+    assert settings["learned_p"]["model_sha256"] == "ab" * 32  # the model behind the P store
     assert read_csv(files["csv"]).settings == settings
     for suffix in ("md", "tex"):
         text = files[suffix].read_text()

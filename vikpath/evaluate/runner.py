@@ -27,7 +27,7 @@ import numpy as np
 from .. import __version__
 from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
-from ..store import file_sha256, read_maps, read_tasks
+from ..store import file_sha256, read_attributes, read_maps, read_tasks
 from .queries import Chunk, evaluate_chunk
 
 
@@ -249,8 +249,10 @@ def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool
                       "sha256": None, "p_inference_ms_per_map": None}
     if probmap_path is not None:
         prob = load_prob_store(probmap_path, split, maps)
+        made_by = read_attributes(probmap_path)  # vikpath probmap records its model there
         return prob, {"source": "probmap", "file": str(probmap_path),
                       "sha256": file_sha256(probmap_path),
+                      "model_sha256": made_by.get("model_sha256"), "model_path": made_by.get("model_path"),
                       "p_inference_ms_per_map": None}
     if use_model or (needed and bundled_model_available()):
         prob, timing = model_prob_maps(model_path, maps)
