@@ -89,8 +89,8 @@ def goal_sector(d_row, d_col):
 @njit(cache=True, inline="always")
 def _state_cell(state, n_slots):
     """``state // n_slots`` with the divisor spelled out, so that the compiler
-    turns the division into a multiplication (measured: 10-15% of the plain
-    search's time went into dividing by a run-time value)."""
+    turns the division into a multiplication (measured: about 10% of the
+    plain search's time went into dividing by a run-time value)."""
     if n_slots == 1:
         return state
     if n_slots == 5:
@@ -109,7 +109,8 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
 
     State index: ``cell * n_slots + slot``. Directional: slot = the move that
     entered the cell, and slot ``n_moves`` marks the start (no predecessor).
-    Cell-only: one slot.
+    Cell-only: one slot. ``w_bound`` weighs the turn bound in h (``w_s``, or
+    0 for the paper's h0).
     """
     # One copy of the search per state layout: with ``directional`` a
     # constant, the compiler drops the other layout's branches from the inner
