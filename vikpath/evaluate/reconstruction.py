@@ -120,7 +120,7 @@ def markdown_table(rows: list, paper: str | None = None) -> str:
     header += [f"{protocol} {metric.upper()}" for protocol in PROTOCOLS for metric in METRICS]
     if paper:
         header.append(f"paper ({paper}): MSE / PSNR / SSIM")
-    cells = [[Path(r.model).name, BACKBONE_NAMES.get(r.backbone, r.backbone), f"{r.parameters / 1e6:.2f} M",
+    cells = [[f"`{r.model}`", BACKBONE_NAMES.get(r.backbone, r.backbone), f"{r.parameters / 1e6:.2f} M",
               f"{r.trained_on}, {r.epochs} epochs"] for r in rows]
     for protocol in PROTOCOLS:
         for metric in METRICS:
