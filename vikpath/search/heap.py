@@ -1,4 +1,4 @@
-"""The open list of the search kernels: an array-based 4-ary min-heap with
+"""The open list of the search kernels: an array-based binary min-heap with
 decrease-key, and beside it a stack for states that need no ordering.
 
 The heap holds integer *items* (search-state indices) ordered by a float key
@@ -21,10 +21,6 @@ queries without allocating:
 ``position`` is indexed by item and is *not* cleared between queries: the
 search validates it with its own generation stamps before calling
 :func:`heap_push_or_decrease`.
-
-Four children per node rather than two: half the levels to sift through on a
-pop, whose every level costs a hard-to-predict branch (measured on 64x64
-maps: 5-10% less time per query than the binary heap).
 
 :func:`open_push` and :func:`open_pop` add the stack. With a consistent
 heuristic f never falls along a path, so a newly generated state whose f is
@@ -54,7 +50,7 @@ def _before(key, item, other_key, other_item, tie_break):
 @njit(cache=True, inline="always")
 def _sift_up(items, keys, position, tie_break, i, item, key):
     while i > 0:
-        parent = (i - 1) >> 2
+        parent = (i - 1) >> 1
         if not _before(key, item, keys[parent], items[parent], tie_break):
             break
         items[i] = items[parent]
@@ -69,20 +65,18 @@ def _sift_up(items, keys, position, tie_break, i, item, key):
 @njit(cache=True, inline="always")
 def _sift_down(items, keys, position, tie_break, size, i, item, key):
     while True:
-        child = 4 * i + 1
+        child = 2 * i + 1
         if child >= size:
             break
-        best = child
-        last = min(child + 4, size)
-        for other in range(child + 1, last):
-            if _before(keys[other], items[other], keys[best], items[best], tie_break):
-                best = other
-        if not _before(keys[best], items[best], key, item, tie_break):
+        right = child + 1
+        if right < size and _before(keys[right], items[right], keys[child], items[child], tie_break):
+            child = right
+        if not _before(keys[child], items[child], key, item, tie_break):
             break
-        items[i] = items[best]
-        keys[i] = keys[best]
+        items[i] = items[child]
+        keys[i] = keys[child]
         position[items[i]] = i
-        i = best
+        i = child
     items[i] = item
     keys[i] = key
     position[item] = i
