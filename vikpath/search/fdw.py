@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from .astar import grid_heuristic, trace_path
-from .grid import MOVES, STEP_LENGTH, SearchGrid
+from .grid import STEP_LENGTH, SearchGrid
 from .heap import open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
@@ -115,14 +115,13 @@ def dynamic_weighted_search(grid: SearchGrid, start: tuple[int, int], goal: tupl
                             workspace: SearchWorkspace | None = None) -> DynamicWeightedOutcome:
     """FDW-A* on ``grid`` from ``start`` to ``goal`` (``(x, y)``, trusted)."""
     ws = workspace if workspace is not None else default_workspace()
-    moves = MOVES[:grid.n_moves]
     total_expanded = 0
     passes = (True, False) if goal_facing_only else (False,)
     for pruned in passes:
         generation = ws.begin(grid.passable.shape[0])
         goal_cell, expanded = _fdw_kernel(
             grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.corner_a,
-            grid.corner_b, moves[:, 0], moves[:, 1], STEP_LENGTH, grid.cell(start),
+            grid.corner_b, grid.move_cols, grid.move_rows, STEP_LENGTH, grid.cell(start),
             grid.cell(goal), float(epsilon), pruned, np.zeros(grid.n_moves, dtype=np.bool_),
             ws.g, ws.parent, ws.stamp, generation,
             ws.heap_items, ws.heap_keys, ws.heap_position)

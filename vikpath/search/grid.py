@@ -96,7 +96,6 @@ class SearchGrid:
     move_cols: np.ndarray
     corner_a: np.ndarray  # for a diagonal move: the offsets of the two
     corner_b: np.ndarray  # orthogonal cells it passes between (unused otherwise)
-    turn_bound: np.ndarray  # TURN_BOUND[connectivity]
 
     @property
     def row_stride(self) -> int:
@@ -105,6 +104,11 @@ class SearchGrid:
     @property
     def n_moves(self) -> int:
         return self.connectivity
+
+    @property
+    def turn_bound(self) -> np.ndarray:
+        """The directional search's turn bound table for this connectivity."""
+        return TURN_BOUND[self.connectivity]
 
     def cell(self, xy: tuple[int, int]) -> int:
         x, y = xy
@@ -136,5 +140,4 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
     corner_a = moves[:, 0].copy()  # the horizontal part of the move
     corner_b = moves[:, 1] * stride  # the vertical part
     return SearchGrid(height, width, connectivity, passable.ravel(), cost.ravel(),
-                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), corner_a, corner_b,
-                      TURN_BOUND[connectivity])
+                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), corner_a, corner_b)
