@@ -330,23 +330,11 @@ def reconstruction(
     paper: Optional[str] = typer.Option(None, help="Show the paper's Table 4 values: MP, BF or TMP."),
 ) -> None:
     """Score trained backbones on reconstructing R(I), as the paper's Table 4."""
-    from .evaluate.reconstruction import check_paper, markdown_table, score_models, write_json, write_markdown
+    from .evaluate.reconstruction import reconstruction_command
 
-    check_paper(paper)  # before the slow part
-    if threads:
-        import torch
-
-        torch.set_num_threads(threads)
-    rows, settings = score_models(data, list(models), split=split, limit=limit, seed=seed,
-                                  batch_size=batch_size, device=device)
-    table = markdown_table(rows, paper)
-    if markdown is not None:
-        write_markdown(rows, markdown, paper)
-    if json_path is not None:
-        write_json(rows, settings, json_path)
-    typer.echo(f"{Path(data).name} [{split}], {settings['n_maps']} maps; masked: seed {seed}, "
-               f"{settings['mask_ratio'][0]:.0%}-{settings['mask_ratio'][1]:.0%} of each map hidden")
-    typer.echo(table, nl=False)
+    reconstruction_command(data, models, split=split, limit=limit, seed=seed, batch_size=batch_size,
+                           threads=threads, device=device, markdown=markdown, json_path=json_path,
+                           paper=paper, echo=typer.echo)
 
 
 @app.command(name="train-baseline")

@@ -139,13 +139,27 @@ def markdown_table(rows: list, paper: str | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_json(rows: list, settings: dict, path) -> None:
-    document = {"settings": settings, "rows": [vars(row) for row in rows]}
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(document, indent=2))
+def reconstruction_command(data, model_paths: list, *, split: str, limit: int, seed: int,
+                           batch_size: int, threads: int, device: str, markdown=None,
+                           json_path=None, paper: str | None = None, echo=print) -> list:
+    """What ``vikpath reconstruction`` does with its options: score, write the
+    requested files, print the table. The CLI only parses."""
+    check_paper(paper)  # before the slow part
+    if threads:
+        import torch
 
-
-def write_markdown(rows: list, path, paper: str | None = None) -> None:
-    text = markdown_table(rows, paper)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(text)
+        torch.set_num_threads(threads)
+    rows, settings = score_models(data, list(model_paths), split=split, limit=limit, seed=seed,
+                                  batch_size=batch_size, device=device)
+    table = markdown_table(rows, paper)
+    if markdown is not None:
+        with atomic_path(markdown) as tmp:
+            Path(tmp).write_text(table)
+    if json_path is not None:
+        document = {"settings": settings, "rows": [vars(row) for row in rows]}
+        with atomic_path(json_path) as tmp:
+            Path(tmp).write_text(json.dumps(document, indent=2))
+    echo(f"{Path(data).name} [{split}], {settings['n_maps']} maps; masked: seed {seed}, "
+         f"{settings['mask_ratio'][0]:.0%}-{settings['mask_ratio'][1]:.0%} of each map hidden")
+    echo(table.rstrip("\n"))
+    return rows
