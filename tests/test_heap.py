@@ -12,9 +12,6 @@ def _new_heap():
     return np.empty(N_ITEMS, np.int32), np.empty(N_ITEMS), np.full(N_ITEMS, -1, np.int32)
 
 
-TIE_BREAK = np.arange(N_ITEMS, dtype=np.float64) % 7  # larger comes first on equal keys
-
-
 operations = st.lists(
     st.tuples(st.sampled_from(["push", "pop"]), st.integers(0, N_ITEMS - 1),
               st.integers(0, 20).map(float)),
@@ -32,12 +29,11 @@ def test_heap_pops_in_key_order_with_decrease_key(ops):
             in_heap = item in reference
             if in_heap and key > reference[item]:
                 continue  # decrease-key only ever lowers a key
-            size = heap_push_or_decrease(items, keys, position, TIE_BREAK, size, in_heap, item, key)
+            size = heap_push_or_decrease(items, keys, position, size, in_heap, item, key)
             reference[item] = key
         elif size:
-            popped, size = heap_pop(items, keys, position, TIE_BREAK, size)
-            best = min((key, -TIE_BREAK[i]) for i, key in reference.items())
-            assert (reference[popped], -TIE_BREAK[popped]) == best
+            popped, size = heap_pop(items, keys, position, size)
+            assert reference[popped] == min(reference.values())
             assert position[popped] == -1
             del reference[popped]
         assert size == len(reference)
@@ -54,12 +50,12 @@ def test_open_list_pops_a_minimum_when_keys_never_fall(increments, stack_on):
     the heap, every popped item must be a minimum of what is open, and the
     stack must take exactly the items that tie with the expanded key."""
     items, keys, position = _new_heap()
-    size, depth = open_push(items, keys, position, TIE_BREAK, 0, 0, 0, 0.0, -np.inf)
+    size, depth = open_push(items, keys, position, 0, 0, 0, 0.0, -np.inf)
     reference = {0: 0.0}
     closed = set()
     steps = iter(increments)
     while size + depth:
-        popped, key, size, depth = open_pop(items, keys, position, TIE_BREAK, size, depth)
+        popped, key, size, depth = open_pop(items, keys, position, size, depth)
         assert key == reference[popped] == min(reference.values())
         assert position[popped] == -1
         del reference[popped]
@@ -69,7 +65,7 @@ def test_open_list_pops_a_minimum_when_keys_never_fall(increments, stack_on):
                 continue
             new_key = key + increment
             was_open = item in reference
-            size, depth = open_push(items, keys, position, TIE_BREAK, size, depth, item, new_key,
+            size, depth = open_push(items, keys, position, size, depth, item, new_key,
                                     key if stack_on else -np.inf)
             reference[item] = new_key
             if stack_on and not was_open and increment == 0.0:

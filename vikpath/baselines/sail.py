@@ -154,10 +154,10 @@ def _greedy_kernel(passable, row_stride, offsets, start, goal, obstacle, inv_sid
     parent[start] = -1
     key = oracle[start] if use_oracle else _priority(start, 0.0, row_stride, goal_x, goal_y, inv_side,
                                                      obstacle, w1, b1, w2, b2, w3, b3, x_in, h1, h2)
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False, start, key)
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False, start, key)
     expanded = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
         expanded += 1
         if cell == goal:
             return cell, expanded
@@ -173,7 +173,7 @@ def _greedy_kernel(passable, row_stride, offsets, start, goal, obstacle, inv_sid
             else:
                 key = _priority(nbr, g[nbr], row_stride, goal_x, goal_y, inv_side, obstacle,
                                 w1, b1, w2, b2, w3, b3, x_in, h1, h2)
-            size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size, False, nbr, key)
+            size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size, False, nbr, key)
     return -1, expanded
 
 

@@ -159,11 +159,11 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     h_start = offset_heuristic(d_row, d_col, octile)
     if directional:
         h_start += w_bound * turn_bound[start_slot, goal_sector(d_row, d_col)]
-    size, depth = open_push(heap_items, heap_keys, heap_position, g, 0, 0, first, w_h * h_start, -np.inf)
+    size, depth = open_push(heap_items, heap_keys, heap_position, 0, 0, first, w_h * h_start, -np.inf)
     consistent = w_h <= 1.0  # then f never falls along a path, and the open list's stack is safe
     expanded = 0
     while size > 0 or depth > 0:
-        state, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, g, size, depth)
+        state, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, size, depth)
         expanded += 1
         cell = _state_cell(state, n_slots)
         if cell == goal:
@@ -209,7 +209,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
                 if directional:
                     h += w_bound * turn_bound[move, goal_sector(d_row, d_col)]
                 f = tentative + w_h * h
-                size, depth = open_push(heap_items, heap_keys, heap_position, g, size, depth,
+                size, depth = open_push(heap_items, heap_keys, heap_position, size, depth,
                                         nbr_state, f, f_here if consistent else -np.inf)
     return -1, expanded
 

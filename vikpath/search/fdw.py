@@ -70,12 +70,12 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     g[start] = 0.0
     parent[start] = -1
     heap_position[start] = -1
-    size, depth = open_push(heap_items, heap_keys, heap_position, g, 0, 0,
+    size, depth = open_push(heap_items, heap_keys, heap_position, 0, 0,
                             start, (1.0 + scale * h_start) * h_start, -np.inf)
     consistent = epsilon == 0.0  # a dynamic weight makes f fall towards the goal
     expanded = 0
     while size > 0 or depth > 0:
-        cell, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, g, size, depth)
+        cell, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, size, depth)
         expanded += 1
         if cell == goal:
             return cell, expanded
@@ -105,7 +105,7 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
                 parent[nbr] = cell
                 h = grid_heuristic(nbr, goal_row, goal_col, row_stride, octile)
                 f = tentative + (1.0 + scale * h) * h
-                size, depth = open_push(heap_items, heap_keys, heap_position, g, size, depth,
+                size, depth = open_push(heap_items, heap_keys, heap_position, size, depth,
                                         nbr, f, f_here if consistent else -np.inf)
     return -1, expanded
 

@@ -107,12 +107,12 @@ def _jps_kernel(passable, distance, row_stride, steps, start, goal, safety_radiu
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, 0, False,
+    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
                                  start, _manhattan(start, goal, row_stride))
     expanded = 0
     scanned = 0
     while size > 0:
-        cell, size = heap_pop(heap_items, heap_keys, heap_position, g, size)
+        cell, size = heap_pop(heap_items, heap_keys, heap_position, size)
         expanded += 1
         if cell == goal:
             return cell, expanded, scanned
@@ -144,7 +144,7 @@ def _jps_kernel(passable, distance, row_stride, steps, start, goal, safety_radiu
                 parent[jump] = cell
                 safety = safety_weight * max(0.0, safety_radius - distance[jump])
                 f = tentative + _manhattan(jump, goal, row_stride) + safety
-                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, g, size,
+                size = heap_push_or_decrease(heap_items, heap_keys, heap_position, size,
                                              heap_position[jump] >= 0, jump, f)
     return -1, expanded, scanned
 
