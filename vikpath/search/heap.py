@@ -5,10 +5,12 @@ The heap holds integer *items* (search-state indices) ordered by a float key
 (the A* priority f). Items of equal key come out in no particular order:
 where ordering ties matters (P is 0 over open ground, so f ties
 everywhere), the stack below takes them. A tie-break by larger g inside the
-heap used to cut expansions on open maps by 4-10x; with the stack it no
-longer changes the expansion counts (64x64 to 1024x1024 benchmark maps, and
-the evaluation's 1,000 queries: within 2%), and its extra comparisons, each
-reading g of two states, cost 17-27% of the plain search's time.
+heap used to cut expansions on open maps by 4-10x; with the stack it barely
+changes them (the 64x64 and 256x256 benchmark maps within 3%, the
+evaluation's 1,000 queries within 2%; without it the full search on the
+three 1024x1024 maps expands fewer, median 2,038 against 58,467), and its
+extra comparisons, each reading g of two states, cost 17-27% of the plain
+search's time.
 
 All state lives in caller-owned arrays so a search can reuse them between
 queries without allocating:
