@@ -86,18 +86,6 @@ def goal_sector(d_row, d_col):
     return (np.sign(d_row) + 1) * 9 + (np.sign(d_col) + 1) * 3 + relation
 
 
-@njit(cache=True, inline="always")
-def _state_cell(state, n_slots):
-    """``state // n_slots`` with the divisor spelled out, so that the compiler
-    turns the division into a multiplication (measured: about 10% of the
-    plain search's time went into dividing by a run-time value)."""
-    if n_slots == 1:
-        return state
-    if n_slots == 5:
-        return state // 5
-    return state // 9
-
-
 # No NRT (numba's reference counting) in the kernel: it allocates nothing, and
 # with NRT on, every inlined heap call increfs and decrefs each array it is
 # given, several atomic calls per expansion (measured: 1.8x slower).
@@ -115,8 +103,10 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
     # One copy of the search per state layout and connectivity: with
     # ``directional`` and the number of moves constants, the compiler drops
     # the other layout's branches and the corner tests of 4-connected grids,
-    # and unrolls the neighbour loop (measured: 5-7% faster for the layout,
-    # 5-12% more for the connectivity, in both modes).
+    # unrolls the neighbour and dominance loops, and turns the division of a
+    # state by its constant number of slots into a multiplication (measured:
+    # 5-7% faster for the layout, 5-12% more for the connectivity, in both
+    # modes; dividing by a run-time value had cost 10% of the plain search).
     four = offsets.shape[0] == 4
     if directional and four:
         return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
@@ -165,7 +155,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     while size > 0 or depth > 0:
         state, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, size, depth)
         expanded += 1
-        cell = _state_cell(state, n_slots)
+        cell = state // n_slots
         if cell == goal:
             return state, expanded
         slot = state - cell * n_slots
@@ -218,15 +208,6 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
 def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, generation):
     """Whether another incoming move at the same cell reaches it at ``cost`` or
     less, counting the turn onto ``move`` (see the module doc)."""
-    # A constant trip count, so that the compiler unrolls the loop (measured:
-    # 5% on the directional search).
-    if n_moves == 4:
-        return _dominated_among(4, first_state, move, cost, w_s, turn_angle, g, stamp, generation)
-    return _dominated_among(8, first_state, move, cost, w_s, turn_angle, g, stamp, generation)
-
-
-@njit(cache=True, inline="always")
-def _dominated_among(n_moves, first_state, move, cost, w_s, turn_angle, g, stamp, generation):
     for other in range(n_moves):
         other_state = first_state + other
         if (other != move and stamp[other_state] == generation
