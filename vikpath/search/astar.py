@@ -42,7 +42,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid
+from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid, open_move
 from .heap import open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
@@ -164,12 +164,9 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
         goal_d_row = goal_row - row
         goal_d_col = goal_col - (cell - row * row_stride)
         for move in range(n_moves):
+            if not open_move(passable, cell, move, offsets, corner_a, corner_b):
+                continue
             nbr = cell + offsets[move]
-            if passable[nbr] == 0:
-                continue
-            if move >= 4 and (passable[cell + corner_a[move]] == 0
-                              or passable[cell + corner_b[move]] == 0):
-                continue
             tentative = g_here + step_length[move] + enter_cost[nbr]
             if directional:
                 # A U-turn leads back to the cell this state came from, where the

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from .astar import grid_heuristic, trace_path
-from .grid import STEP_LENGTH, SearchGrid
+from .grid import STEP_LENGTH, SearchGrid, open_move
 from .heap import open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
@@ -43,15 +43,6 @@ class DynamicWeightedOutcome:
     cost: float
     expanded: int
     fell_back: bool
-
-
-@njit(cache=True, inline="always")
-def _open_move(passable, cell, move, offsets, corner_a, corner_b):
-    if passable[cell + offsets[move]] == 0:
-        return False
-    if move >= 4 and (passable[cell + corner_a[move]] == 0 or passable[cell + corner_b[move]] == 0):
-        return False
-    return True
 
 
 @njit(cache=True, _nrt=False)  # allocates nothing; see astar._search_kernel for why
@@ -85,12 +76,12 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
         any_facing = False
         for move in range(n_moves):
             facing = move_dx[move] * to_goal_x + move_dy[move] * to_goal_y >= 0
-            use[move] = (facing or not goal_facing_only) and _open_move(
+            use[move] = (facing or not goal_facing_only) and open_move(
                 passable, cell, move, offsets, corner_a, corner_b)
             any_facing = any_facing or use[move]
         if not any_facing:  # a dead end towards the goal: allow every open move
             for move in range(n_moves):
-                use[move] = _open_move(passable, cell, move, offsets, corner_a, corner_b)
+                use[move] = open_move(passable, cell, move, offsets, corner_a, corner_b)
         for move in range(n_moves):
             if not use[move]:
                 continue

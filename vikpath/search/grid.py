@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 MOVES = np.array(
     [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1)],
@@ -78,6 +79,15 @@ def _turn_bound_table(connectivity: int) -> np.ndarray:
 TURN_BOUND = {4: _turn_bound_table(4), 8: _turn_bound_table(8)}
 
 
+@njit(cache=True, inline="always")
+def open_move(passable, cell, move, offsets, corner_a, corner_b):
+    """Whether ``move`` from ``cell`` lands on a free cell, and, for a
+    diagonal, passes between two free ones (the rule in the module doc)."""
+    if passable[cell + offsets[move]] == 0:
+        return False
+    return move < 4 or (passable[cell + corner_a[move]] != 0 and passable[cell + corner_b[move]] != 0)
+
+
 @dataclass(frozen=True, eq=False)
 class SearchGrid:
     """An occupancy map and a per-cell entry cost, laid out for the kernels.
@@ -94,8 +104,14 @@ class SearchGrid:
     offsets: np.ndarray  # flat index step of each move
     move_rows: np.ndarray  # the row and column step of each move
     move_cols: np.ndarray
-    corner_a: np.ndarray  # for a diagonal move: the offsets of the two
-    corner_b: np.ndarray  # orthogonal cells it passes between (unused otherwise)
+    corner_b: np.ndarray  # for a diagonal move: the flat offset of its vertical part
+
+    @property
+    def corner_a(self) -> np.ndarray:
+        """For a diagonal move, the flat offset of its horizontal part: its
+        column step. With :attr:`corner_b`, the two orthogonal cells it passes
+        between (unused for straight moves)."""
+        return self.move_cols
 
     @property
     def row_stride(self) -> int:
@@ -137,7 +153,5 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
         cost[1:-1, 1:-1] = enter_cost
     moves = MOVES[:connectivity]
     offsets = moves[:, 1] * stride + moves[:, 0]
-    corner_a = moves[:, 0].copy()  # the horizontal part of the move
-    corner_b = moves[:, 1] * stride  # the vertical part
     return SearchGrid(height, width, connectivity, passable.ravel(), cost.ravel(),
-                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), corner_a, corner_b)
+                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), moves[:, 1] * stride)
