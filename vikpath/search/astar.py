@@ -105,7 +105,7 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
     # the other layout's branches and the corner tests of 4-connected grids,
     # unrolls the neighbour and dominance loops, and turns the division of a
     # state by its constant number of slots into a multiplication (measured:
-    # 5-7% faster for the layout, 5-12% more for the connectivity, in both
+    # 5-7% faster for the layout, 6-8% more for the connectivity, in both
     # modes; dividing by a run-time value had cost 10% of the plain search).
     four = offsets.shape[0] == 4
     if directional and four:

@@ -9,7 +9,7 @@ heap used to cut expansions on open maps by 4-10x; with the stack it barely
 changes them (the 64x64 and 256x256 benchmark maps within 3%, the
 evaluation's 1,000 queries within 2%; without it the full search on the
 three 1024x1024 maps expands fewer, median 2,038 against 58,467), and its
-extra comparisons, each reading g of two states, cost 17-27% of the plain
+extra comparisons, each reading g of two states, cost 15-17% of the plain
 search's time.
 
 All state lives in caller-owned arrays so a search can reuse them between
