@@ -35,7 +35,7 @@ def test_p_is_in_unit_range_with_the_maps_shape(model_file, shape):
 def test_padding_does_not_leak_into_the_map(model_file):
     """A map that is not a multiple of the patch size equals the same map
     padded with free cells and cropped, before normalisation."""
-    model = inference.load_model(model_file)
+    model = inference.load_torch_network(model_file)
     occupancy = (torch.rand(1, 1, 14, 10) < 0.3).float()
     padded = torch.nn.functional.pad(occupancy, (0, 2, 0, 2))
     with torch.inference_mode():
@@ -45,7 +45,7 @@ def test_padding_does_not_leak_into_the_map(model_file):
 
 
 def test_positional_embedding_is_interpolated_for_other_sizes(model_file):
-    encoder = inference.load_model(model_file).encoder
+    encoder = inference.load_torch_network(model_file).encoder
     assert encoder.positional_embedding(4, 4) is encoder.pos_embed
     table = encoder.positional_embedding(8, 6)
     assert table.shape == (1, 48, 16)
@@ -68,7 +68,7 @@ def test_bad_model_files_are_clear_errors(tmp_path, model_file):
     with pytest.raises(InputError, match="no such model file"):
         inference.load_model(tmp_path / "absent.pt")
     (tmp_path / "junk.pt").write_bytes(b"\x00garbage")
-    with pytest.raises(InputError, match="junk.pt is not a readable vikpath model file"):
+    with pytest.raises(InputError, match="junk.pt cannot be read as a vikpath model file"):
         inference.load_model(tmp_path / "junk.pt")
     torch.save({"weights": torch.zeros(2)}, tmp_path / "other.pt")
     with pytest.raises(InputError, match="other.pt is not a vikpath model file"):
@@ -154,11 +154,12 @@ def test_importing_the_command_line_does_not_import_torch():
 
 
 def test_a_single_map_runs_on_one_thread_and_the_setting_is_restored(model_file, monkeypatch):
-    model = inference.load_model(model_file)
+    model = inference.load_model(model_file, engine="torch")
     seen = []
-    real_forward = type(model).forward
-    monkeypatch.setattr(type(model), "forward", lambda self, *a, **k: (seen.append(torch.get_num_threads()),
-                                                                       real_forward(self, *a, **k))[1])
+    network_class = type(model.network)
+    real_forward = network_class.encode_and_score
+    monkeypatch.setattr(network_class, "encode_and_score",
+                        lambda self, *a, **k: (seen.append(torch.get_num_threads()), real_forward(self, *a, **k))[1])
     before = torch.get_num_threads()
     inference.predict_prob_maps(model, np.zeros((16, 16), dtype=np.uint8))
     inference.predict_prob_maps(model, np.zeros((3, 16, 16), dtype=np.uint8), threads=2)

@@ -209,7 +209,7 @@ def test_a_mamba_network_trains_and_reloads_with_identical_predictions(store, tm
     path = tmp_path / "one-step.pt"
     save_checkpoint(path, {"model_config": MAMBA.to_dict(), "model_state": network.state_dict()})
     reloaded = load_model(path)
-    assert isinstance(reloaded.encoder, VisionMamba)
+    assert reloaded.engine == "torch" and isinstance(reloaded.network.encoder, VisionMamba)
     network.eval()
     for maps in (random_maps(3, seed=5), random_maps(2, size=16, seed=6)[:, :13, :10]):
         np.testing.assert_array_equal(predict_prob_maps(reloaded, maps), predict_prob_maps(network, maps))

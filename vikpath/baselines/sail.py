@@ -27,6 +27,7 @@ from numba import njit
 from scipy import ndimage
 
 from ..errors import InputError
+from ..model.torch_file import read_torch_file
 from .bundled import SAIL_WEIGHTS, weights_path
 from ..search.astar import trace_path
 from ..search.grid import SearchGrid
@@ -204,14 +205,11 @@ def load_weights(path: str | None = None) -> SailWeights:
         if not Path(resolved).is_file():
             raise InputError(f"no SAIL weights at {resolved} (train them with "
                              "vikpath train-baseline sail DATA.h5 --out FILE.pt)")
-        import torch
-
-        content = torch.load(resolved, map_location="cpu", weights_only=True)
+        content = read_torch_file(resolved)  # numpy arrays for tensors: SAIL needs no torch
         if not isinstance(content, dict) or content.get("format") != WEIGHTS_FORMAT:
             raise InputError(f"{resolved} is not a SAIL weights file")
         state = content["state_dict"]
-        layers = [(state[f"{name}.weight"].numpy().T, state[f"{name}.bias"].numpy())
-                  for name in ("0", "2", "4")]
+        layers = [(state[f"{name}.weight"].T, state[f"{name}.bias"]) for name in ("0", "2", "4")]
         _LOADED[resolved] = SailWeights(layers, content.get("settings", {}))
     return _LOADED[resolved]
 

@@ -61,7 +61,7 @@ def score_models(data: str | Path, model_paths: list, *, split: str = "val", lim
     import torch
 
     from ..model.checkpoint import read_checkpoint
-    from ..model.inference import load_model
+    from ..model.inference import load_torch_network
     from ..model.masking import group_masks
     from ..model.presets import TrainConfig
     from ..model.training import proximity_targets, validate
@@ -84,7 +84,7 @@ def score_models(data: str | Path, model_paths: list, *, split: str = "val", lim
     targets = proximity_targets(maps)
     rows = []
     for path in model_paths:
-        network = load_model(path, device=device)
+        network = load_torch_network(path, device=device)
         content = read_checkpoint(path)
         row = ReconstructionRow(
             model=str(path), sha256=network.vikpath_info["model_sha256"],

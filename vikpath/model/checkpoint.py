@@ -7,14 +7,16 @@ Keys: ``format`` ("vikpath-model"), ``format_version``, ``model_config``,
 ``best``, ``history`` (one dict per epoch), ``losses_active``, ``notes``,
 ``data``, ``seed``, ``preset``, ``command``, ``versions``. A bundled model is
 the same dict without the optimizer state.
+
+:func:`read_checkpoint` loads one with torch (training, ``--resume``, the
+torch engine); :func:`read_model_arrays` loads the same dict without torch,
+numpy arrays in place of tensors (CPU inference; see ``torch_file``).
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
-
-import torch
 
 from ..errors import InputError
 from ..store import atomic_path
@@ -25,13 +27,18 @@ MODEL_FORMAT_VERSION = 1
 
 def save_checkpoint(path: str | os.PathLike, content: dict) -> None:
     """Write atomically: a crash mid-write leaves the previous file intact."""
+    import torch
+
     content = {"format": MODEL_FORMAT, "format_version": MODEL_FORMAT_VERSION, **content}
     with atomic_path(path) as tmp:
         torch.save(content, tmp)
 
 
 def read_checkpoint(path: str | os.PathLike) -> dict:
-    """Load and check a model file; every failure is one clear InputError."""
+    """Load and check a model file with torch (tensors, for training and the
+    torch engine); every failure is one clear InputError."""
+    import torch
+
     path = Path(path)
     if not path.is_file():
         raise InputError(f"no such model file: {path}")
@@ -43,6 +50,22 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
         else:
             reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise InputError(f"{path} is not a readable vikpath model file: {reason}") from None
+    return check_model_content(path, content)
+
+
+def read_model_arrays(path: str | os.PathLike) -> dict:
+    """Load and check a model file without torch: the same dict as
+    :func:`read_checkpoint` with numpy arrays for tensors (``torch_file``)."""
+    from .torch_file import read_torch_file
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"no such model file: {path}")
+    return check_model_content(path, read_torch_file(path, what="a vikpath model file"))
+
+
+def check_model_content(path: Path, content) -> dict:
+    """``content`` if it is a complete vikpath model of a version we read."""
     if not isinstance(content, dict) or content.get("format") != MODEL_FORMAT:
         raise InputError(f"{path} is not a vikpath model file (no format {MODEL_FORMAT!r})")
     if content.get("format_version") != MODEL_FORMAT_VERSION:

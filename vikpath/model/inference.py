@@ -1,8 +1,21 @@
 """Using a trained model: load it once, predict P for maps of any size.
 
+Two engines run a model file:
+
+- ``numpy`` (``numpy_network``): the CPU default for the ``kansformer`` and
+  ``vit`` backbones. It reads the file without torch (``torch_file``), so
+  ``vikpath plan``, ``probmap`` and ``eval`` never import torch on the CPU.
+- ``torch`` (``network.ProbabilityMapNetwork``): for ``device="cuda"``, for
+  the ``mamba`` backbone (which has no numpy form), or when asked for with
+  ``engine="torch"``. It needs the ``train`` extra.
+
+Either engine gives the score map A; the min-max normalisation to P (and,
+for maps larger than the model's training size, the windows of
+``windows``) happen here, the same for both.
+
 ``load_model(None)`` is the model bundled in the package. Loaded models are
-cached per (file, modification time, device), so a planner that asks for
-the model on every call pays the loading cost once.
+cached per (file, modification time, device, engine), so a planner that
+asks for the model on every call pays the loading cost once.
 """
 
 from __future__ import annotations
@@ -13,17 +26,42 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from ..errors import InputError
 from ..store import file_sha256
-from .checkpoint import read_checkpoint
-from .network import ProbabilityMapNetwork
+from .checkpoint import read_checkpoint, read_model_arrays
+from .numpy_network import NumpyNetwork, torch_only_reason
 from .presets import ModelConfig
+from .windows import blended_scores
 
 BUNDLED_MODEL_NAME = "vikpath-tiny-mp.pt"
+ENGINES = ("numpy", "torch")
+NEEDS_TRAIN_EXTRA = "install the train extra for it: pip install 'vikpath[train]'"
 
-_LOADED: dict[tuple, ProbabilityMapNetwork] = {}
+
+class ProbabilityModel:
+    """A loaded P model: ``config`` (its ``ModelConfig``), ``info`` (hash and
+    settings, see :func:`model_attributes`), ``engine``, ``device``, and
+    :meth:`scores`. ``network`` is the engine's network object (a
+    ``NumpyNetwork`` or a torch ``ProbabilityMapNetwork``)."""
+
+    def __init__(self, network, *, config: ModelConfig, engine: str, device: str = "cpu", info: dict | None = None):
+        self.network = network
+        self.config = config
+        self.engine = engine
+        self.device = device
+        self.info = info
+
+    def scores(self, occupancy: np.ndarray) -> np.ndarray:
+        """Score map A (B, H, W) float32 for a float32 stack (B, H, W)."""
+        if self.engine == "numpy":
+            return self.network.scores(occupancy)
+        import torch
+
+        with torch.inference_mode():
+            batch = torch.from_numpy(np.ascontiguousarray(occupancy, dtype=np.float32))[:, None]
+            _, scores = self.network.encode_and_score(batch.to(self.device))
+            return scores.float().cpu().numpy()
 
 
 def bundled_model_path() -> Path:
@@ -31,30 +69,87 @@ def bundled_model_path() -> Path:
     return Path(str(resources.files("vikpath") / "bundled" / BUNDLED_MODEL_NAME))
 
 
-def load_model(path: str | os.PathLike | None = None, *, device: str = "cpu") -> ProbabilityMapNetwork:
-    """A ready-to-run P network (eval mode, no gradients) from a vikpath
-    model file; ``None`` loads the bundled model. Raises InputError when the
-    file is missing, unreadable or not a vikpath model."""
+_LOADED: dict[tuple, ProbabilityModel] = {}
+
+
+def load_model(path: str | os.PathLike | None = None, *, device: str = "cpu",
+               engine: str | None = None) -> ProbabilityModel:
+    """A ready-to-run P model from a vikpath model file; ``None`` loads the
+    bundled model. ``engine``: None picks numpy on the CPU where the
+    backbone allows, else torch. Raises InputError when the file is missing,
+    unreadable or not a vikpath model, or the engine it needs is absent."""
     path = bundled_model_path() if path is None else Path(path)
     if not path.is_file():
         what = "the bundled model is missing from the installation" if path == bundled_model_path() else "no such model file"
         raise InputError(f"{what}: {path}")
+    if engine is not None and engine not in ENGINES:
+        raise InputError(f"unknown inference engine {engine!r}; use {' or '.join(ENGINES)}")
+    device = str(device)
     stat = path.stat()
-    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, str(device))
-    if key in _LOADED:
-        return _LOADED[key]
-    content = read_checkpoint(path)
+    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, device, engine)
+    if key not in _LOADED:
+        _LOADED[key] = _load(path, device, engine)
+    return _LOADED[key]
+
+
+def _load(path: Path, device: str, engine: str | None) -> ProbabilityModel:
+    if engine == "numpy" and device != "cpu":
+        raise InputError(f"the numpy engine runs on the CPU only, not on {device!r}")
+    if engine != "torch" and device == "cpu":
+        content = read_model_arrays(path)
+        config = _config(path, content)
+        reason = torch_only_reason(config)
+        if reason is None:
+            network = _fitted(path, lambda: NumpyNetwork(config, content["model_state"]))
+            return ProbabilityModel(network, config=config, engine="numpy", info=_describe(path, content))
+        if engine == "numpy":
+            raise InputError(f"{path}: {reason}")
+    network, config, info = _load_torch_network(path, device)
+    return ProbabilityModel(network, config=config, engine="torch", device=device, info=info)
+
+
+def _config(path: Path, content: dict) -> ModelConfig:
     try:
-        config = ModelConfig.from_dict(content["model_config"])
-        network = ProbabilityMapNetwork(config)
-        network.load_state_dict(content["model_state"], strict=True)
+        return ModelConfig.from_dict(content["model_config"])
+    except (TypeError, ValueError) as error:
+        raise InputError(f"{path}: model settings are not readable: {error}") from None
+
+
+def _fitted(path: Path, build):
+    try:
+        return build()
     except (TypeError, ValueError, RuntimeError, KeyError) as error:
         first = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise InputError(f"{path}: model settings and weights do not fit together: {first}") from None
+
+
+def _load_torch_network(path: Path, device: str):
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        raise InputError(f"{path}: this model needs torch ({NEEDS_TRAIN_EXTRA})") from None
+    from .network import ProbabilityMapNetwork
+
+    content = read_checkpoint(path)
+    config = _config(path, content)
+
+    def build():
+        network = ProbabilityMapNetwork(config)
+        network.load_state_dict(content["model_state"], strict=True)
+        return network
+
+    network = _fitted(path, build)
     network.eval().requires_grad_(False).to(device)
-    network.vikpath_info = _describe(path, content)
-    _LOADED[key] = network
-    return network
+    info = _describe(path, content)
+    network.vikpath_info = info
+    return network, config, info
+
+
+def load_torch_network(path: str | os.PathLike | None = None, *, device: str = "cpu"):
+    """The torch ``ProbabilityMapNetwork`` of a model file (eval mode, no
+    gradients), for code that needs the module itself (``vikpath
+    reconstruction``, fine-tuning checks)."""
+    return load_model(path, device=device, engine="torch").network
 
 
 def _describe(path: Path, content: dict) -> dict:
@@ -71,12 +166,22 @@ def _describe(path: Path, content: dict) -> dict:
     }
 
 
-def model_attributes(model: ProbabilityMapNetwork) -> dict:
+def model_attributes(model) -> dict:
     """The model's hash and settings, ready to store as HDF5 attributes."""
-    info = getattr(model, "vikpath_info", None)
+    info = getattr(model, "info", None) or getattr(model, "vikpath_info", None)
     if info is None:
         return {"model_sha256": "", "model_settings": json.dumps(model.config.to_dict(), sort_keys=True)}
     return dict(info)
+
+
+def _as_model(model) -> ProbabilityModel:
+    """A torch ``ProbabilityMapNetwork`` passed directly (tests, training)
+    runs through the torch engine on its own device."""
+    if isinstance(model, ProbabilityModel):
+        return model
+    device = str(next(model.parameters()).device)
+    return ProbabilityModel(model, config=model.config, engine="torch", device=device,
+                            info=getattr(model, "vikpath_info", None))
 
 
 def _checked_maps(maps) -> np.ndarray:
@@ -91,42 +196,81 @@ def _checked_maps(maps) -> np.ndarray:
     return maps
 
 
-def predict_prob_maps(model: ProbabilityMapNetwork, maps: np.ndarray, *, batch_size: int = 64,
-                      device: str = "cpu", threads: int | None = None, progress=None) -> np.ndarray:
-    """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
-    occupancy, 1 = obstacle. Any H x W. ``progress(done)`` is called after
-    each batch with the number of maps done so far.
+def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
+    """P = (A - min A) / (max A - min A + delta) per map (eq.
+    probability_normalization) over the last two axes, clipped to [0, 1]."""
+    low = scores.min(axis=(-2, -1), keepdims=True)
+    high = scores.max(axis=(-2, -1), keepdims=True)
+    prob = (scores - low) / (high - low + np.float32(delta))
+    return np.clip(prob, 0.0, 1.0, out=prob)
 
-    ``threads``: CPU threads for this call, restored afterwards. By default
-    a single map runs on one thread (its tensors are too small to gain from
-    more, and a second thread that has to wait for a busy core can slow a
-    call down a hundredfold); batches use torch's setting.
+
+def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: str | None = None,
+                      threads: int | None = None, progress=None, overlap: int | None = None,
+                      margin: int | None = None) -> np.ndarray:
+    """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
+    occupancy, 1 = obstacle. Any H x W: a map larger than the model's
+    training size on an axis goes through windows of that size
+    (``windows``; ``overlap`` and ``margin`` in cells, None for its defaults). ``progress(done)``
+    is called after each batch with the number of maps done so far.
+
+    ``threads`` (torch engine only): CPU threads for this call, restored
+    afterwards. By default a single map runs on one thread (its tensors are
+    too small to gain from more); batches use torch's setting.
+    ``device``: ignored unless it differs from the model's (then the torch
+    network moves there); kept for callers that pass it per call.
     """
+    model = _as_model(model)
     maps = _checked_maps(maps)
     if batch_size < 1:
         raise InputError(f"batch size must be >= 1, got {batch_size}")
     if threads is not None and threads < 1:
         raise InputError(f"threads must be >= 1, got {threads}")
-    single = maps.ndim == 2 or len(maps) == 1
+    if device is not None and str(device) != model.device:
+        if model.engine == "numpy":
+            raise InputError(f"the numpy engine runs on the CPU only, not on {device!r}")
+        model.network.to(device)
+        model.device = str(device)
     stack = maps[None] if maps.ndim == 2 else maps
-    target = torch.device(device)
-    if next(model.parameters()).device != target:
-        model.to(target)
-    if threads is None and single and target.type == "cpu":
-        threads = 1
-    previous = torch.get_num_threads()
-    out = np.empty(stack.shape, dtype=np.float32)
-    try:
-        if threads is not None:
-            torch.set_num_threads(threads)
-        with torch.inference_mode():
+    window = model.config.image_size
+    windowed = stack.shape[1] > window or stack.shape[2] > window
+    with _torch_threads(model, threads, single=len(stack) == 1):
+        if windowed:
+            out = np.empty(stack.shape, dtype=np.float32)
+            for index, occupancy in enumerate(stack):
+                scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
+                                        batch_size=batch_size)
+                out[index] = normalise(scores, model.config.delta)
+                if progress is not None:
+                    progress(index + 1)
+        else:
+            out = np.empty(stack.shape, dtype=np.float32)
             for begin in range(0, len(stack), batch_size):
-                chunk = torch.from_numpy(np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32))
-                prob = model(chunk[:, None].to(target))
-                out[begin:begin + len(chunk)] = prob.clamp_(0.0, 1.0).cpu().numpy()
+                chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
+                out[begin:begin + len(chunk)] = normalise(model.scores(chunk), model.config.delta)
                 if progress is not None:
                     progress(begin + len(chunk))
-    finally:
-        if threads is not None:
-            torch.set_num_threads(previous)
     return out[0] if maps.ndim == 2 else out
+
+
+class _torch_threads:
+    """Sets torch's CPU threads for a call of the torch engine, then restores them."""
+
+    def __init__(self, model: ProbabilityModel, threads: int | None, *, single: bool):
+        self.active = model.engine == "torch" and model.device.startswith("cpu")
+        self.threads = 1 if threads is None and single else threads
+
+    def __enter__(self):
+        if self.active and self.threads is not None:
+            import torch
+
+            self.previous = torch.get_num_threads()
+            torch.set_num_threads(self.threads)
+        return self
+
+    def __exit__(self, *exc):
+        if self.active and self.threads is not None:
+            import torch
+
+            torch.set_num_threads(self.previous)
+        return False

@@ -1,0 +1,283 @@
+"""The P network's layers in numpy and numba, for CPU inference without torch.
+
+Each function computes what the torch module of the same name computes in
+``kan``, ``kansformer`` and ``head`` (float32 throughout), so a model trained
+with torch predicts the same P here (``numpy_network`` wires them up; the
+tests hold the two within 1e-4). Matrix products go to numpy (its BLAS uses
+both cores); the element-wise work that numpy would do in many passes over
+memory (GELU, LayerNorm, the B-spline basis, the 3x3 convolutions) is in
+numba kernels, compiled once and cached like the search kernels.
+
+No kernel here calls ``np.dot``: inside numba that needs scipy's BLAS, which
+the command line keeps out of its start-up (see ``vikpath.startup``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+from numba import njit, prange
+
+# numba's OpenMP workers spin for a while after each parallel kernel, and
+# take the cores from the BLAS threads of the matrix product that follows:
+# probmap ran 1.5x slower here with the default policy. Set before numba
+# starts its thread pool (at the first parallel kernel); a user's own
+# setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+_SQRT_HALF = np.float32(1.0 / math.sqrt(2.0))
+
+
+# -- activations --------------------------------------------------------------
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gelu(value):
+    """torch's default (exact, erf-based) GELU, x/2 (1 + erf(x/sqrt 2)).
+
+    erf by Abramowitz & Stegun 7.1.28, erf(z) = 1 - (1 + a1 z + ... + a6 z^6)^-16
+    for z >= 0 (absolute error below 3e-7, so below 1e-6 on GELU for |x|
+    up to 6; the tests check it against ``math.erf``). It needs no exp, so
+    the loops that call it vectorise; numba's ``math.erf`` is a scalar libm
+    call, fifty times slower here, and GELU runs on every cell of the head's
+    full-resolution feature maps. For large |x| the power overflows to inf
+    and the formula gives 0 or x exactly."""
+    size = abs(value)
+    z = size * _SQRT_HALF
+    p = np.float32(1.0) + z * (np.float32(0.0705230784) + z * (np.float32(0.0422820123) + z * (
+        np.float32(0.0092705272) + z * (np.float32(0.0001520143) + z * (
+            np.float32(0.0002765672) + z * np.float32(0.0000430638))))))
+    p = p * p
+    p = p * p
+    p = p * p
+    p = p * p
+    # x/2 (1 + sign(x) erf(|x|/sqrt 2)) = (x + |x| - |x| / p) / 2
+    return np.float32(0.5) * (value + size - size / p)
+
+
+@njit(cache=True, error_model="numpy")
+def _gelu_flat(values):
+    for i in range(values.size):
+        values[i] = _gelu(values[i])
+
+
+def gelu_(x: np.ndarray) -> np.ndarray:
+    """GELU in place on a contiguous float32 array; returns ``x``."""
+    _gelu_flat(x.reshape(-1))
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _silu_flat(values, out):
+    for i in range(values.size):
+        v = values[i]
+        out[i] = v / (np.float32(1.0) + np.exp(-v))
+
+
+def silu(x: np.ndarray) -> np.ndarray:
+    """x * sigmoid(x) (the KAN layer's base function), a new array."""
+    out = np.empty_like(x)
+    _silu_flat(x.reshape(-1), out.reshape(-1))
+    return out
+
+
+# -- LayerNorm, Linear, attention ---------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _layer_norm_rows(x, weight, bias, eps, out):
+    rows, width = x.shape
+    for r in range(rows):
+        mean = np.float32(0.0)
+        for c in range(width):
+            mean += x[r, c]
+        mean /= width
+        var = np.float32(0.0)
+        for c in range(width):
+            d = x[r, c] - mean
+            var += d * d
+        scale = np.float32(1.0) / np.sqrt(var / width + eps)
+        for c in range(width):
+            out[r, c] = (x[r, c] - mean) * scale * weight[c] + bias[c]
+
+
+def layer_norm(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, eps: float = 1e-5) -> np.ndarray:
+    """LayerNorm over the last axis (biased variance, as torch)."""
+    flat = np.ascontiguousarray(x).reshape(-1, x.shape[-1])
+    out = np.empty_like(flat)
+    _layer_norm_rows(flat, weight, bias, np.float32(eps), out)
+    return out.reshape(x.shape)
+
+
+def linear(x: np.ndarray, weight_t: np.ndarray, bias: np.ndarray | None) -> np.ndarray:
+    """``x @ W.T + b`` with ``weight_t`` = W.T stored contiguously."""
+    out = x @ weight_t
+    if bias is not None:
+        out += bias
+    return out
+
+
+def self_attention(x: np.ndarray, heads: int, qkv_t: np.ndarray, qkv_bias: np.ndarray,
+                   proj_t: np.ndarray, proj_bias: np.ndarray) -> np.ndarray:
+    """Multi-head self-attention (B, T, D) -> (B, T, D), as ``SelfAttention``:
+    softmax(q k^T / sqrt(d_head)) v per head, then the output projection."""
+    batch, tokens, dim = x.shape
+    qkv = linear(x, qkv_t, qkv_bias).reshape(batch, tokens, 3, heads, dim // heads).transpose(2, 0, 3, 1, 4)
+    query, key, value = qkv[0], qkv[1], qkv[2]                  # (B, heads, T, d_head)
+    logits = query @ key.transpose(0, 1, 3, 2)
+    logits *= np.float32(1.0 / math.sqrt(dim // heads))
+    logits -= logits.max(axis=-1, keepdims=True)
+    np.exp(logits, out=logits)
+    logits /= logits.sum(axis=-1, keepdims=True)
+    out = (logits @ value).transpose(0, 2, 1, 3).reshape(batch, tokens, dim)
+    return linear(out, proj_t, proj_bias)
+
+
+# -- the KAN layer's B-spline basis --------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _uniform_cubic_basis(x, origin, step, n_basis, out):
+    """``out[t, i * n_basis + r] = N(u - r - 2)``, u = (x - origin_i) / step_i,
+    N the centred cardinal cubic B-spline (see ``kan.uniform_cubic_basis``)."""
+    tokens, features = x.shape
+    for t in range(tokens):
+        for i in range(features):
+            u = (x[t, i] - origin[i]) / step[i]
+            base = i * n_basis
+            for r in range(n_basis):
+                s = abs(u - np.float32(r) - np.float32(2.0))
+                a = max(np.float32(2.0) - s, np.float32(0.0))
+                b = max(np.float32(1.0) - s, np.float32(0.0))
+                out[t, base + r] = (a * a * a - np.float32(4.0) * (b * b * b)) / np.float32(6.0)
+
+
+def bspline_basis(x: np.ndarray, grid: np.ndarray, spline_order: int) -> np.ndarray:
+    """Cox-de Boor recursion for any knots, as ``kan.bspline_basis``:
+    (tokens, in) and (in, n_knots) -> (tokens, in, n_knots - 1 - order)."""
+    x = x[..., None]
+    basis = ((x >= grid[:, :-1]) & (x < grid[:, 1:])).astype(np.float32)
+    for order in range(1, spline_order + 1):
+        width = grid[:, order:] - grid[:, :-order]
+        inverse = np.where(width > 0, 1.0 / np.where(width > 0, width, 1.0), 0.0).astype(np.float32)
+        rising = (x - grid[:, : -(order + 1)]) * inverse[:, :-1]
+        falling = (grid[:, order + 1:] - x) * inverse[:, 1:]
+        basis = rising * basis[..., :-1] + falling * basis[..., 1:]
+    return basis
+
+
+def grid_is_uniform(grid: np.ndarray) -> bool:
+    """The test ``KANLinear`` uses to pick the closed-form cubic basis."""
+    steps = grid[:, 1:] - grid[:, :-1]
+    return bool(np.allclose(steps, steps[:, :1], rtol=1e-4, atol=1e-7))
+
+
+class KANWeights:
+    """One ``KANLinear`` laid out for inference: the base weight transposed,
+    the spline coefficients times their scales flattened to (in * n_basis, out)."""
+
+    def __init__(self, state: dict, spline_order: int):
+        grid = np.ascontiguousarray(state["grid"], dtype=np.float32)
+        self.grid = grid
+        self.spline_order = spline_order
+        self.cubic_uniform = spline_order == 3 and grid_is_uniform(grid)
+        self.origin = np.ascontiguousarray(grid[:, 0])
+        self.step = np.ascontiguousarray(grid[:, 1] - grid[:, 0])
+        self.n_basis = state["spline_coefficients"].shape[-1]
+        self.base_t = np.ascontiguousarray(state["base_weight"].T, dtype=np.float32)
+        spline = state["spline_coefficients"].astype(np.float32) * state["spline_scale"].astype(np.float32)[..., None]
+        self.spline_t = np.ascontiguousarray(spline.reshape(spline.shape[0], -1).T)
+
+    def basis(self, x: np.ndarray) -> np.ndarray:
+        """(tokens, in) -> (tokens, in * n_basis)."""
+        if self.cubic_uniform:
+            out = np.empty((x.shape[0], x.shape[1] * self.n_basis), dtype=np.float32)
+            _uniform_cubic_basis(x, self.origin, self.step, self.n_basis, out)
+            return out
+        return bspline_basis(x, self.grid, self.spline_order).reshape(x.shape[0], -1)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """phi summed over the inputs: SiLU(x) W_base^T + basis(x) W_spline^T."""
+        flat = np.ascontiguousarray(x, dtype=np.float32).reshape(-1, x.shape[-1])
+        out = silu(flat) @ self.base_t
+        out += self.basis(flat) @ self.spline_t
+        return out.reshape(*x.shape[:-1], out.shape[-1])
+
+
+# -- convolutions ---------------------------------------------------------------
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _conv_row(out_row, above, middle, below, kernel, width):
+    """One output row += the 3x3 kernel over three padded input rows; the
+    nine taps in one pass keep the row's partial sums out of memory."""
+    k00, k01, k02 = kernel[0, 0], kernel[0, 1], kernel[0, 2]
+    k10, k11, k12 = kernel[1, 0], kernel[1, 1], kernel[1, 2]
+    k20, k21, k22 = kernel[2, 0], kernel[2, 1], kernel[2, 2]
+    for c in range(width):
+        out_row[c] += (k00 * above[c] + k01 * above[c + 1] + k02 * above[c + 2]
+                       + k10 * middle[c] + k11 * middle[c + 1] + k12 * middle[c + 2]
+                       + k20 * below[c] + k21 * below[c + 1] + k22 * below[c + 2])
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
+def conv3x3(x, weight, bias, apply_gelu):
+    """3x3 convolution, zero padding 1, stride 1 (``nn.Conv2d(a, b, 3,
+    padding=1)``), then GELU when ``apply_gelu``: (B, Cin, H, W) -> (B, Cout, H, W).
+    One output plane per parallel job. Callers pass a few maps at a time,
+    so that input and output stay in the cores' caches."""
+    batch, c_in, height, width = x.shape
+    c_out = weight.shape[0]
+    padded = np.zeros((batch, c_in, height + 2, width + 2), dtype=np.float32)
+    for job in prange(batch * c_in):
+        b = job // c_in
+        ci = job - b * c_in
+        padded[b, ci, 1:height + 1, 1:width + 1] = x[b, ci]
+    out = np.empty((batch, c_out, height, width), dtype=np.float32)
+    for job in prange(batch * c_out):
+        b = job // c_out
+        co = job - b * c_out
+        plane = out[b, co]
+        plane[:, :] = bias[co]
+        for ci in range(c_in):
+            source = padded[b, ci]
+            kernel = weight[co, ci]
+            for y in range(height):
+                _conv_row(plane[y], source[y], source[y + 1], source[y + 2], kernel, width)
+        if apply_gelu:
+            for y in range(height):
+                for col in range(width):
+                    plane[y, col] = _gelu(plane[y, col])
+    return out
+
+
+# -- the positional embedding's resize ------------------------------------------
+
+def _cubic_weights(t: float, a: float = -0.75) -> tuple[float, float, float, float]:
+    """Keys' cubic convolution weights for the taps at -1, 0, 1, 2 (torch's A = -0.75)."""
+    def near(d):
+        return ((a + 2) * d - (a + 3)) * d * d + 1
+
+    def far(d):
+        return ((a * d - 5 * a) * d + 8 * a) * d - 4 * a
+
+    return far(t + 1), near(t), near(1 - t), far(2 - t)
+
+
+def bicubic_matrix(in_size: int, out_size: int) -> np.ndarray:
+    """(out_size, in_size) matrix M with ``M @ v`` = torch's 1-D bicubic
+    resize of v (``F.interpolate(mode="bicubic", align_corners=False)``:
+    source = (i + 0.5) * in/out - 0.5, taps clamped to the edge)."""
+    matrix = np.zeros((out_size, in_size), dtype=np.float64)
+    scale = in_size / out_size
+    for i in range(out_size):
+        source = (i + 0.5) * scale - 0.5
+        left = math.floor(source)
+        for offset, w in zip(range(-1, 3), _cubic_weights(source - left)):
+            matrix[i, min(max(left + offset, 0), in_size - 1)] += w
+    return matrix
+
+
+def resize_table(table: np.ndarray, out_h: int, out_w: int) -> np.ndarray:
+    """A (h, w, D) table resized to (out_h, out_w, D), bicubically, each axis in turn."""
+    rows = bicubic_matrix(table.shape[0], out_h)
+    cols = bicubic_matrix(table.shape[1], out_w)
+    return np.einsum("ih,hwd,jw->ijd", rows, table.astype(np.float64), cols).astype(np.float32)
