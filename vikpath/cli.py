@@ -227,6 +227,9 @@ def train(
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from dataclasses import replace
 
+    from .model.inference import require_torch
+
+    require_torch("vikpath train")
     import torch
 
     from .model.presets import get_preset
@@ -263,17 +266,18 @@ def probmap(
     model: Optional[Path] = typer.Option(None, help="Model file (default: the bundled model)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     batch_size: int = typer.Option(64, help="Maps per forward pass."),
-    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default; 1 is best on a busy machine)."),
+    threads: int = typer.Option(0, help="CPU threads for the torch engine (0: torch's default); "
+                                        "the numpy engine uses every core."),
     split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
 ) -> None:
     """Compute obstacle probability maps P with a trained model."""
+    from .model.inference import resolve_device
     from .model.probmap_job import compute_prob_store
-    from .model.training import resolve_device
 
     with _model_progress() as progress:
-        counts = compute_prob_store(source, out, model_path=model, device=str(resolve_device(device)),
+        counts = compute_prob_store(source, out, model_path=model, device=resolve_device(device),
                                     batch_size=batch_size, threads=threads or None, splits=split,
                                     invert=invert, threshold=threshold,
                                     progress=progress)
@@ -331,7 +335,9 @@ def reconstruction(
 ) -> None:
     """Score trained backbones on reconstructing R(I), as the paper's Table 4."""
     from .evaluate.reconstruction import reconstruction_command
+    from .model.inference import require_torch
 
+    require_torch("vikpath reconstruction")
     reconstruction_command(data, models, split=split, limit=limit, seed=seed, batch_size=batch_size,
                            threads=threads, device=device, markdown=markdown, json_path=json_path,
                            paper=paper, echo=typer.echo)
@@ -350,7 +356,9 @@ def train_baseline(
 ) -> None:
     """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md)."""
     from .baselines.train_command import train_baseline_command
+    from .model.inference import require_torch
 
+    require_torch("vikpath train-baseline")
     train_baseline_command(kind, data, out, split=split, n_tasks=tasks, seed=seed, epochs=epochs,
                            log=lambda line: typer.echo(line, err=True))
 

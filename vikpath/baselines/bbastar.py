@@ -54,33 +54,58 @@ def query_inputs(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.
     return batch
 
 
-_LOADED: dict[str, object] = {}
+class NumpyEncoder:
+    """The trained CNN without torch (numpy and the numba 3x3 convolution
+    of ``vikpath.model.numpy_layers``): the layers of :func:`encoder`, from
+    its state dict. Serial, as ``vikpath eval`` runs it in forked workers."""
+
+    def __init__(self, state: dict):
+        previous, self.convs = 3, []
+        for index, width in enumerate(CHANNELS):
+            weight, bias = state[f"{2 * index}.weight"], state[f"{2 * index}.bias"]
+            if weight.shape != (width, previous, 3, 3):
+                raise InputError(f"BB-A* weights: layer {2 * index} has shape {weight.shape}, "
+                                 f"expected {(width, previous, 3, 3)}")
+            self.convs.append((np.ascontiguousarray(weight, dtype=np.float32),
+                               np.ascontiguousarray(bias, dtype=np.float32)))
+            previous = width
+        last = 2 * len(CHANNELS)
+        self.out_weight = np.asarray(state[f"{last}.weight"], dtype=np.float32).reshape(1, previous)
+        self.out_bias = np.asarray(state[f"{last}.bias"], dtype=np.float32)
+
+    def __call__(self, inputs: np.ndarray) -> np.ndarray:
+        """(B, 3, H, W) float32 -> costs (B, 1, H, W) in (0, 1)."""
+        from ..model.numpy_layers import RELU, conv3x3_serial
+
+        features = np.ascontiguousarray(inputs, dtype=np.float32)
+        for weight, bias in self.convs:
+            features = conv3x3_serial(features, weight, bias, RELU)
+        batch, channels, height, width = features.shape
+        logits = self.out_weight @ features.reshape(batch, channels, height * width) + self.out_bias[:, None]
+        return (1.0 / (1.0 + np.exp(-logits))).reshape(batch, 1, height, width)
 
 
-def load_encoder(path: str | None = None):
-    """The trained CNN (``None``/"bundled": the package's), cached per process."""
+_LOADED: dict[str, NumpyEncoder] = {}
+
+
+def load_encoder(path: str | None = None) -> NumpyEncoder:
+    """The trained CNN (``None``/"bundled": the package's), cached per
+    process, read and run without torch."""
+    from ..model.torch_file import read_torch_file
+
     resolved = str(weights_path(path, BBASTAR_WEIGHTS))
     if resolved not in _LOADED:
         if not Path(resolved).is_file():
             raise InputError(f"no BB-A* weights at {resolved} (train them with "
                              "vikpath train-baseline bbastar DATA.h5 --out FILE.pt)")
-        import torch
-
-        torch.set_num_threads(1)  # one thread per worker process; also safe to fork after
-        content = torch.load(resolved, map_location="cpu", weights_only=True)
+        content = read_torch_file(resolved, what="BB-A* weights")
         if not isinstance(content, dict) or content.get("format") != WEIGHTS_FORMAT:
             raise InputError(f"{resolved} is not a BB-A* weights file")
-        network = encoder()
-        network.load_state_dict(content["state_dict"])
-        network.eval()
-        _LOADED[resolved] = network
+        _LOADED[resolved] = NumpyEncoder(content["state_dict"])
     return _LOADED[resolved]
 
 
-def predict_costs(network, occupancy: np.ndarray, start, goal) -> np.ndarray:
+def predict_costs(network: NumpyEncoder, occupancy: np.ndarray, start, goal) -> np.ndarray:
     """The predicted cost map (H, W) float64 for one query."""
-    import torch
-
     inputs = query_inputs(occupancy[None], np.array([start]), np.array([goal]))
-    with torch.no_grad():
-        return network(torch.from_numpy(inputs))[0, 0].double().numpy()
+    return network(inputs)[0, 0].astype(np.float64)

@@ -20,6 +20,8 @@ asks for the model on every call pays the loading cost once.
 
 from __future__ import annotations
 
+import glob
+import importlib.util
 import json
 import os
 from importlib import resources
@@ -32,11 +34,49 @@ from ..store import file_sha256
 from .checkpoint import read_checkpoint, read_model_arrays
 from .numpy_network import NumpyNetwork, torch_only_reason
 from .presets import ModelConfig
+from .torch_file import NEEDS_TORCH
 from .windows import blended_scores
 
 BUNDLED_MODEL_NAME = "vikpath-tiny-mp.pt"
 ENGINES = ("numpy", "torch")
 NEEDS_TRAIN_EXTRA = "install the train extra for it: pip install 'vikpath[train]'"
+
+
+def torch_installed() -> bool:
+    """Whether torch can be imported (without importing it)."""
+    try:
+        return importlib.util.find_spec("torch") is not None
+    except (ImportError, ValueError):   # blocked, or a None placeholder in sys.modules
+        return False
+
+
+def require_torch(what: str) -> None:
+    """InputError naming ``what`` when torch is not installed."""
+    if not torch_installed():
+        raise InputError(f"{what} needs torch, which is not installed; {NEEDS_TRAIN_EXTRA}")
+
+
+def resolve_device(name: str) -> str:
+    """``auto`` -> ``cuda`` when torch is installed and sees a GPU, else
+    ``cpu``. torch is imported only where a GPU device node exists, so on a
+    machine without one ``auto`` costs nothing."""
+    name = str(name)
+    if name == "auto":
+        if not torch_installed() or not glob.glob("/dev/nvidia[0-9]*"):
+            return "cpu"
+        import torch
+
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if name == "cpu":
+        return "cpu"
+    if name.startswith("cuda"):
+        require_torch(f"--device {name}")
+        import torch
+
+        if not torch.cuda.is_available():
+            raise InputError(f"--device {name}: no CUDA GPU is available here (use auto or cpu)")
+        return name
+    raise InputError(f"unknown device {name!r}; use auto, cpu or cuda")
 
 
 class ProbabilityModel:
@@ -96,14 +136,22 @@ def _load(path: Path, device: str, engine: str | None) -> ProbabilityModel:
     if engine == "numpy" and device != "cpu":
         raise InputError(f"the numpy engine runs on the CPU only, not on {device!r}")
     if engine != "torch" and device == "cpu":
-        content = read_model_arrays(path)
-        config = _config(path, content)
-        reason = torch_only_reason(config)
-        if reason is None:
-            network = _fitted(path, lambda: NumpyNetwork(config, content["model_state"]))
-            return ProbabilityModel(network, config=config, engine="numpy", info=_describe(path, content))
-        if engine == "numpy":
-            raise InputError(f"{path}: {reason}")
+        try:
+            content = read_model_arrays(path)
+        except InputError as error:
+            # a file only torch can read (e.g. torch's legacy format): use
+            # torch when it is there, unless numpy was asked for
+            if engine == "numpy" or NEEDS_TORCH not in str(error) or not torch_installed():
+                raise
+            content = None
+        if content is not None:
+            config = _config(path, content)
+            reason = torch_only_reason(config)
+            if reason is None:
+                network = _fitted(path, lambda: NumpyNetwork(config, content["model_state"]))
+                return ProbabilityModel(network, config=config, engine="numpy", info=_describe(path, content))
+            if engine == "numpy":
+                raise InputError(f"{path}: {reason}")
     network, config, info = _load_torch_network(path, device)
     return ProbabilityModel(network, config=config, engine="torch", device=device, info=info)
 
@@ -124,10 +172,7 @@ def _fitted(path: Path, build):
 
 
 def _load_torch_network(path: Path, device: str):
-    try:
-        import torch  # noqa: F401
-    except ImportError:
-        raise InputError(f"{path}: this model needs torch ({NEEDS_TRAIN_EXTRA})") from None
+    require_torch(f"{path} on {device}" if device != "cpu" else f"{path} (its backbone)")
     from .network import ProbabilityMapNetwork
 
     content = read_checkpoint(path)

@@ -218,34 +218,68 @@ def _conv_row(out_row, above, middle, below, kernel, width):
                        + k20 * below[c] + k21 * below[c + 1] + k22 * below[c + 2])
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
-def conv3x3(x, weight, bias, apply_gelu):
-    """3x3 convolution, zero padding 1, stride 1 (``nn.Conv2d(a, b, 3,
-    padding=1)``), then GELU when ``apply_gelu``: (B, Cin, H, W) -> (B, Cout, H, W).
-    One output plane per parallel job. Callers pass a few maps at a time,
-    so that input and output stay in the cores' caches."""
+#: What :func:`conv3x3` applies to its output.
+NO_ACTIVATION, GELU, RELU = 0, 1, 2
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _conv_plane(padded, weight, bias, activation, out, b, co):
+    """Output plane (b, co) of :func:`conv3x3` from the zero-padded input."""
+    c_in = padded.shape[1]
+    height, width = out.shape[2], out.shape[3]
+    plane = out[b, co]
+    plane[:, :] = bias[co]
+    for ci in range(c_in):
+        source = padded[b, ci]
+        kernel = weight[co, ci]
+        for y in range(height):
+            _conv_row(plane[y], source[y], source[y + 1], source[y + 2], kernel, width)
+    if activation == GELU:
+        for y in range(height):
+            for col in range(width):
+                plane[y, col] = _gelu(plane[y, col])
+    elif activation == RELU:
+        for y in range(height):
+            for col in range(width):
+                plane[y, col] = max(plane[y, col], np.float32(0.0))
+
+
+@njit(cache=True, inline="always")
+def _padded(x):
     batch, c_in, height, width = x.shape
-    c_out = weight.shape[0]
     padded = np.zeros((batch, c_in, height + 2, width + 2), dtype=np.float32)
-    for job in prange(batch * c_in):
-        b = job // c_in
-        ci = job - b * c_in
-        padded[b, ci, 1:height + 1, 1:width + 1] = x[b, ci]
+    padded[:, :, 1:height + 1, 1:width + 1] = x
+    return padded
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
+def conv3x3(x, weight, bias, activation):
+    """3x3 convolution, zero padding 1, stride 1 (``nn.Conv2d(a, b, 3,
+    padding=1)``), then ``activation`` (NO_ACTIVATION, GELU or RELU):
+    (B, Cin, H, W) -> (B, Cout, H, W). One output plane per parallel job.
+    Callers pass a few maps at a time, so that input and output stay in the
+    cores' caches."""
+    batch, _, height, width = x.shape
+    c_out = weight.shape[0]
+    padded = _padded(x)
     out = np.empty((batch, c_out, height, width), dtype=np.float32)
     for job in prange(batch * c_out):
-        b = job // c_out
-        co = job - b * c_out
-        plane = out[b, co]
-        plane[:, :] = bias[co]
-        for ci in range(c_in):
-            source = padded[b, ci]
-            kernel = weight[co, ci]
-            for y in range(height):
-                _conv_row(plane[y], source[y], source[y + 1], source[y + 2], kernel, width)
-        if apply_gelu:
-            for y in range(height):
-                for col in range(width):
-                    plane[y, col] = _gelu(plane[y, col])
+        _conv_plane(padded, weight, bias, activation, out, job // c_out, job % c_out)
+    return out
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def conv3x3_serial(x, weight, bias, activation):
+    """:func:`conv3x3` on the calling thread only: for code that runs in
+    forked worker processes (``vikpath eval``), where numba's OpenMP thread
+    pool, started by the parent, must not be used."""
+    batch, _, height, width = x.shape
+    c_out = weight.shape[0]
+    padded = _padded(x)
+    out = np.empty((batch, c_out, height, width), dtype=np.float32)
+    for b in range(batch):
+        for co in range(c_out):
+            _conv_plane(padded, weight, bias, activation, out, b, co)
     return out
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .numpy_layers import (KANWeights, conv3x3, gelu_, layer_norm, linear, resize_table,
+from .numpy_layers import (GELU, NO_ACTIVATION, KANWeights, conv3x3, gelu_, layer_norm, linear, resize_table,
                            self_attention)
 from .presets import ModelConfig
 
@@ -189,5 +189,5 @@ class NumpyNetwork:
         features = features.reshape(batch, grid_h, grid_w, -1, p, p).transpose(0, 3, 1, 4, 2, 5)
         features = np.ascontiguousarray(features).reshape(batch, -1, grid_h * p, grid_w * p)
         for index, (weight, bias) in enumerate(self.convs):
-            features = conv3x3(features, weight, bias, index < len(self.convs) - 1)
+            features = conv3x3(features, weight, bias, GELU if index < len(self.convs) - 1 else NO_ACTIVATION)
         return features[:, 0, :height, :width]

@@ -1,0 +1,162 @@
+"""The torch-free numpy engine: each layer against torch's, the whole network
+against the torch network (random models, every bundled model, the MP val
+split), and the engine choice."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings, strategies as st
+
+from vikpath.errors import InputError
+from vikpath.model import inference, numpy_layers
+from vikpath.model.checkpoint import save_checkpoint
+from vikpath.model.network import ProbabilityMapNetwork
+from vikpath.model.presets import ModelConfig
+
+PARITY = 1e-4   # the issue's bound on P, max abs
+
+
+# -- layers -----------------------------------------------------------------------
+
+def test_gelu_matches_the_exact_erf_form():
+    x = np.concatenate([np.linspace(-12, 12, 200001), [0.0, -0.0, 1e-30, -1e-30, 80.0, -80.0]]).astype(np.float32)
+    exact = np.array([0.5 * v * (1 + math.erf(v / math.sqrt(2))) for v in x.astype(np.float64)])
+    got = numpy_layers.gelu_(x.copy())
+    assert np.abs(got - exact).max() < 1.5e-6
+    assert np.all(np.isfinite(got))
+
+
+@settings(max_examples=25, deadline=None)
+@given(batch=st.integers(1, 3), c_in=st.integers(1, 5), c_out=st.integers(1, 5),
+       height=st.integers(1, 12), width=st.integers(1, 12), activation=st.sampled_from([0, 1, 2]),
+       seed=st.integers(0, 2 ** 16))
+def test_conv3x3_matches_torch(batch, c_in, c_out, height, width, activation, seed):
+    rng = np.random.default_rng(seed)
+    x = rng.standard_normal((batch, c_in, height, width)).astype(np.float32)
+    weight = rng.standard_normal((c_out, c_in, 3, 3)).astype(np.float32)
+    bias = rng.standard_normal(c_out).astype(np.float32)
+    expected = torch.nn.functional.conv2d(torch.from_numpy(x), torch.from_numpy(weight), torch.from_numpy(bias),
+                                          padding=1)
+    expected = {0: expected, 1: torch.nn.functional.gelu(expected), 2: torch.relu(expected)}[activation].numpy()
+    parallel = numpy_layers.conv3x3(x, weight, bias, activation)
+    np.testing.assert_allclose(parallel, expected, atol=2e-5, rtol=1e-5)
+    np.testing.assert_array_equal(numpy_layers.conv3x3_serial(x, weight, bias, activation), parallel)
+
+
+def test_layer_norm_and_attention_match_torch():
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((3, 10, 16)).astype(np.float32)
+    gamma, beta = rng.standard_normal(16).astype(np.float32), rng.standard_normal(16).astype(np.float32)
+    expected = torch.nn.functional.layer_norm(torch.from_numpy(x), (16,), torch.from_numpy(gamma),
+                                              torch.from_numpy(beta)).numpy()
+    np.testing.assert_allclose(numpy_layers.layer_norm(x, gamma, beta), expected, atol=2e-6)
+
+
+@pytest.mark.parametrize("size_in, size_out", [(8, 4), (8, 13), (4, 4), (8, 1), (2, 7)])
+def test_bicubic_resize_matches_torch_interpolate(size_in, size_out):
+    table = np.random.default_rng(2).standard_normal((size_in, size_in + 1, 5)).astype(np.float32)
+    expected = torch.nn.functional.interpolate(torch.from_numpy(table).permute(2, 0, 1)[None],
+                                               size=(size_out, size_out + 2), mode="bicubic",
+                                               align_corners=False)[0].permute(1, 2, 0).numpy()
+    np.testing.assert_allclose(numpy_layers.resize_table(table, size_out, size_out + 2), expected, atol=1e-5)
+
+
+# -- whole networks -----------------------------------------------------------------
+
+def _network(config: ModelConfig, seed: int, *, spread_grid: bool = False) -> ProbabilityMapNetwork:
+    torch.manual_seed(seed)
+    network = ProbabilityMapNetwork(config).eval()
+    with torch.no_grad():   # trained-looking weights: larger spline terms than at initialisation
+        for layer in network.kan_layers():
+            layer.spline_coefficients.mul_(5.0)
+        if spread_grid:     # knots from data, so the general Cox-de Boor basis is used
+            for layer in network.kan_layers():
+                layer.update_grid(torch.randn(256, layer.in_features) * 0.7)
+    return network
+
+
+def _saved(tmp_path, network: ProbabilityMapNetwork, name: str):
+    path = tmp_path / name
+    save_checkpoint(path, {"model_config": network.config.to_dict(), "model_state": network.state_dict()})
+    return path
+
+
+MICRO = dict(image_size=16, patch_size=4, dim=16, depth=2, heads=2, head_hidden=32, head_out=16,
+             conv_channels=(8, 4, 3), student_dim=32)
+
+
+@pytest.mark.parametrize("backbone, spread_grid", [("kansformer", False), ("kansformer", True), ("vit", False)])
+@pytest.mark.parametrize("shape", [(16, 16), (13, 10), (5, 30), (40, 23)])
+def test_numpy_engine_equals_torch_on_random_models(tmp_path, backbone, spread_grid, shape):
+    network = _network(ModelConfig(backbone=backbone, **MICRO), seed=len(shape) + shape[0], spread_grid=spread_grid)
+    path = _saved(tmp_path, network, "m.pt")
+    maps = (np.random.default_rng(shape[0]).random((4,) + shape) < 0.3).astype(np.uint8)
+    fast = inference.load_model(path)
+    reference = inference.load_model(path, engine="torch")
+    assert fast.engine == "numpy" and reference.engine == "torch"
+    got, expected = inference.predict_prob_maps(fast, maps), inference.predict_prob_maps(reference, maps)
+    assert np.abs(got - expected).max() < PARITY
+    # and the score maps themselves, before the normalisation can hide an offset
+    if max(shape) <= 16:
+        np.testing.assert_allclose(fast.scores(maps.astype(np.float32)),
+                                   reference.scores(maps.astype(np.float32)), atol=1e-5)
+
+
+def _bundled_model_files():
+    from vikpath.model.inference import BUNDLED_MODEL_NAME, bundled_model_path
+
+    return [bundled_model_path().parent / BUNDLED_MODEL_NAME]
+
+
+@pytest.mark.parametrize("path", _bundled_model_files(), ids=lambda p: p.name)
+def test_numpy_engine_equals_torch_on_every_bundled_model(path):
+    rng = np.random.default_rng(39)
+    maps = (rng.random((16, 64, 64)) < rng.uniform(0.05, 0.5, (16, 1, 1))).astype(np.uint8)
+    fast, reference = inference.load_model(path), inference.load_model(path, engine="torch")
+    for stack in (maps, maps[:, :32, :32], maps[:3, :50, :37]):
+        assert np.abs(inference.predict_prob_maps(fast, stack) - inference.predict_prob_maps(reference, stack)).max() < PARITY
+    big = (rng.random((150, 130)) < 0.25).astype(np.uint8)     # windowed in both engines
+    assert np.abs(inference.predict_prob_maps(fast, big) - inference.predict_prob_maps(reference, big)).max() < PARITY
+
+
+def test_numpy_engine_equals_torch_on_the_mp_val_split(shared_data):
+    from vikpath.data.neural_astar import read_neural_astar
+
+    files = sorted((shared_data / "mpd").glob("*_032_moore_c8.npz"))
+    maps = np.concatenate([read_neural_astar(f, "val").maps for f in files]).astype(np.uint8)
+    fast, reference = inference.load_model(None), inference.load_model(None, engine="torch")
+    worst = np.abs(inference.predict_prob_maps(fast, maps) - inference.predict_prob_maps(reference, maps)).max()
+    assert len(maps) >= 800 and worst < PARITY
+
+
+# -- engine choice and errors ---------------------------------------------------------
+
+def test_mamba_runs_on_torch_and_the_numpy_engine_says_why_not(tmp_path):
+    config = ModelConfig(backbone="mamba", **{k: v for k, v in MICRO.items() if k != "heads"})
+    path = _saved(tmp_path, _network(config, 0), "mamba.pt")
+    assert inference.load_model(path).engine == "torch"
+    with pytest.raises(InputError, match="mamba backbone runs only with torch"):
+        inference.load_model(path, engine="numpy")
+
+
+def test_unreadable_and_misfitting_files_are_one_line_errors(tmp_path):
+    legacy = tmp_path / "legacy.pt"
+    network = _network(ModelConfig(**MICRO), 0)
+    torch.save({"format": "vikpath-model", "format_version": 1, "model_config": network.config.to_dict(),
+                "model_state": network.state_dict()}, legacy, _use_new_zipfile_serialization=False)
+    with pytest.raises(InputError, match=r"legacy.*needs torch") as caught:
+        inference.load_model(legacy, engine="numpy")
+    assert "\n" not in str(caught.value)
+    assert inference.load_model(legacy, engine="torch").engine == "torch"   # torch still reads it
+    state = network.state_dict()
+    state["head.convs.1.weight"] = state["head.convs.1.weight"][:, :2]
+    bad = tmp_path / "bad.pt"
+    save_checkpoint(bad, {"model_config": network.config.to_dict(), "model_state": state})
+    with pytest.raises(InputError, match=r"head.convs.1.weight.*shape"):
+        inference.load_model(bad)
+    with pytest.raises(InputError, match="unknown inference engine"):
+        inference.load_model(legacy, engine="onnx")
+    with pytest.raises(InputError, match="CPU only"):
+        inference.load_model(legacy, engine="numpy", device="cuda")

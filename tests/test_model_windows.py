@@ -1,0 +1,103 @@
+"""Windowed P for maps larger than the model's training size: placement,
+weights, exactness for local score functions, and no seams with the real model."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy import ndimage
+
+from vikpath.errors import InputError
+from vikpath.model import inference
+from vikpath.model.windows import axis_weights, blended_scores, window_count, window_starts
+
+
+@settings(max_examples=200, deadline=None)
+@given(window=st.integers(8, 64), data=st.data())
+def test_windows_cover_every_cell_with_positive_weight_and_skip_inner_margins(window, data):
+    overlap = data.draw(st.integers(3, window - 1))
+    margin = data.draw(st.integers(0, (overlap - 1) // 2))
+    length = data.draw(st.integers(1, 5 * window))
+    starts = window_starts(length, window, overlap)
+    weights = axis_weights(length, window, overlap, margin)
+    size = min(window, length)
+    assert starts[0] == 0 and starts[-1] + size == length and starts == sorted(set(starts))
+    total = np.zeros(length)
+    for start, w in zip(starts, weights):
+        assert w.min() >= 0 and w.max() <= 1
+        if start > 0:
+            assert np.all(w[:margin] == 0)                  # the cells next to an inner edge never count
+        if start + size < length:
+            assert np.all(w[size - margin:] == 0)
+        total[start:start + size] += w
+    assert total.min() > 0
+    # with the regular step, neighbouring ramps sum to exactly 1 where only
+    # two windows meet (the last window, flush with the far edge, may
+    # overlap its neighbour more)
+    for start in starts[1:-1]:
+        if 2 * overlap <= window and start + overlap <= starts[-1]:
+            np.testing.assert_allclose(total[start:start + overlap], 1.0)
+
+
+def test_identity_scores_come_back_exactly():
+    """Bookkeeping: with A = the map itself, the blend is the map."""
+    occupancy = (np.random.default_rng(0).random((150, 203)) < 0.3).astype(np.uint8)
+    blended = blended_scores(lambda stack: stack, occupancy, 64, overlap=16, margin=4)
+    np.testing.assert_allclose(blended, occupancy, atol=1e-6)
+
+
+@pytest.mark.parametrize("margin, exact", [(2, True), (0, False)])
+def test_a_local_score_is_exact_when_the_margin_covers_its_reach(margin, exact):
+    """A 5x5 box sum with zero padding is wrong within 2 cells of any window
+    edge; a margin of 2 keeps those cells out of the blend, so the windowed
+    result equals the whole-map one, and without the margin it does not
+    (which shows the test can find a seam)."""
+    def box(stack):
+        return np.stack([ndimage.uniform_filter(m.astype(np.float64), 5, mode="constant") for m in stack])
+
+    occupancy = (np.random.default_rng(1).random((170, 140)) < 0.3).astype(np.uint8)
+    blended = blended_scores(box, occupancy, 48, overlap=12, margin=margin)
+    whole = box(occupancy[None])[0]
+    assert np.allclose(blended, whole, atol=1e-6) == exact
+
+
+def test_a_map_of_window_size_is_one_direct_pass():
+    model = inference.load_model(None)
+    occupancy = (np.random.default_rng(2).random((64, 64)) < 0.25).astype(np.uint8)
+    direct = inference.normalise(model.scores(occupancy[None].astype(np.float32)), model.config.delta)[0]
+    np.testing.assert_array_equal(inference.predict_prob_maps(model, occupancy), direct)
+    assert window_count((64, 64), 64) == 1 and window_count((64, 65), 64) == 2
+    assert window_count((2048, 2048), 64) == 43 ** 2
+
+
+def _seam_ratio(prob: np.ndarray, boundaries: list[int]) -> float:
+    """Mean |P[:, c+1] - P[:, c]| across the given column boundaries, over
+    the same mean across all other columns (1 = no seam)."""
+    steps = np.abs(np.diff(prob, axis=1)).mean(axis=0)
+    at = np.zeros(len(steps), dtype=bool)
+    at[[b - 1 for b in boundaries]] = True
+    return float(steps[at].mean() / steps[~at].mean())
+
+
+def test_no_seams_where_windows_meet_with_the_bundled_model():
+    """On a map of uniform random texture, columns where one window's weight
+    starts or stops ramping vary no more than any others; hard tiles (each
+    64x64 tile a separate map) show a seam at every tile edge."""
+    model = inference.load_model(None)
+    occupancy = (np.random.default_rng(3).random((512, 512)) < 0.2).astype(np.uint8)
+    prob = inference.predict_prob_maps(model, occupancy)
+    starts = window_starts(512, 64, 16)
+    boundaries = sorted({s + 4 for s in starts[1:]} | {s + 64 - 4 for s in starts[:-1]})
+    assert _seam_ratio(prob, boundaries) < 1.15
+    tiles = np.zeros_like(prob)
+    for r in range(0, 512, 64):
+        for c in range(0, 512, 64):
+            tiles[r:r + 64, c:c + 64] = model.scores(occupancy[None, r:r + 64, c:c + 64].astype(np.float32))[0]
+    tiles = inference.normalise(tiles, model.config.delta)
+    assert _seam_ratio(tiles, list(range(64, 512, 64))) > 1.5
+
+
+def test_bad_window_settings_are_input_errors():
+    with pytest.raises(InputError, match="margin"):
+        blended_scores(lambda s: s, np.zeros((100, 100), np.uint8), 64, overlap=8, margin=4)
+    with pytest.raises(InputError, match="overlap"):
+        blended_scores(lambda s: s, np.zeros((100, 100), np.uint8), 64, overlap=64, margin=4)
