@@ -40,9 +40,7 @@ def test_conv3x3_matches_torch(batch, c_in, c_out, height, width, activation, se
     expected = torch.nn.functional.conv2d(torch.from_numpy(x), torch.from_numpy(weight), torch.from_numpy(bias),
                                           padding=1)
     expected = {0: expected, 1: torch.nn.functional.gelu(expected), 2: torch.relu(expected)}[activation].numpy()
-    parallel = numpy_layers.conv3x3(x, weight, bias, activation)
-    np.testing.assert_allclose(parallel, expected, atol=2e-5, rtol=1e-5)
-    np.testing.assert_array_equal(numpy_layers.conv3x3_serial(x, weight, bias, activation), parallel)
+    np.testing.assert_allclose(numpy_layers.conv3x3(x, weight, bias, activation), expected, atol=2e-5, rtol=1e-5)
 
 
 def test_layer_norm_and_attention_match_torch():

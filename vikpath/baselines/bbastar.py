@@ -57,7 +57,7 @@ def query_inputs(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.
 class NumpyEncoder:
     """The trained CNN without torch (numpy and the numba 3x3 convolution
     of ``vikpath.model.numpy_layers``): the layers of :func:`encoder`, from
-    its state dict. Serial, as ``vikpath eval`` runs it in forked workers."""
+    its state dict. One thread (``vikpath eval`` runs it in worker processes)."""
 
     def __init__(self, state: dict):
         previous, self.convs = 3, []
@@ -75,11 +75,11 @@ class NumpyEncoder:
 
     def __call__(self, inputs: np.ndarray) -> np.ndarray:
         """(B, 3, H, W) float32 -> costs (B, 1, H, W) in (0, 1)."""
-        from ..model.numpy_layers import RELU, conv3x3_serial
+        from ..model.numpy_layers import RELU, conv3x3
 
         features = np.ascontiguousarray(inputs, dtype=np.float32)
         for weight, bias in self.convs:
-            features = conv3x3_serial(features, weight, bias, RELU)
+            features = conv3x3(features, weight, bias, RELU)
         batch, channels, height, width = features.shape
         logits = self.out_weight @ features.reshape(batch, channels, height * width) + self.out_bias[:, None]
         return (1.0 / (1.0 + np.exp(-logits))).reshape(batch, 1, height, width)

@@ -6,7 +6,9 @@ with torch predicts the same P here (``numpy_network`` wires them up; the
 tests hold the two within 1e-4). Matrix products go to numpy (its BLAS uses
 both cores); the element-wise work that numpy would do in many passes over
 memory (GELU, LayerNorm, the B-spline basis, the 3x3 convolutions) is in
-numba kernels, compiled once and cached like the search kernels.
+numba kernels, compiled once and cached like the search kernels. Every
+kernel runs on its caller's thread and releases the GIL (``nogil``), so
+``numpy_network`` can run two chunks of maps at once.
 
 No kernel here calls ``np.dot``: inside numba that needs scipy's BLAS, which
 the command line keeps out of its start-up (see ``vikpath.startup``).
@@ -15,17 +17,9 @@ the command line keeps out of its start-up (see ``vikpath.startup``).
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
-from numba import njit, prange
-
-# numba's OpenMP workers spin for a while after each parallel kernel, and
-# take the cores from the BLAS threads of the matrix product that follows:
-# probmap ran 1.5x slower here with the default policy. Set before numba
-# starts its thread pool (at the first parallel kernel); a user's own
-# setting wins.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+from numba import njit
 
 _SQRT_HALF = np.float32(1.0 / math.sqrt(2.0))
 
@@ -56,7 +50,7 @@ def _gelu(value):
     return np.float32(0.5) * (value + size - size / p)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _gelu_flat(values):
     for i in range(values.size):
         values[i] = _gelu(values[i])
@@ -68,7 +62,7 @@ def gelu_(x: np.ndarray) -> np.ndarray:
     return x
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _silu_flat(values, out):
     for i in range(values.size):
         v = values[i]
@@ -84,7 +78,7 @@ def silu(x: np.ndarray) -> np.ndarray:
 
 # -- LayerNorm, Linear, attention ---------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _layer_norm_rows(x, weight, bias, eps, out):
     rows, width = x.shape
     for r in range(rows):
@@ -135,7 +129,7 @@ def self_attention(x: np.ndarray, heads: int, qkv_t: np.ndarray, qkv_bias: np.nd
 
 # -- the KAN layer's B-spline basis --------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _uniform_cubic_basis(x, origin, step, n_basis, out):
     """``out[t, i * n_basis + r] = N(u - r - 2)``, u = (x - origin_i) / step_i,
     N the centred cardinal cubic B-spline (see ``kan.uniform_cubic_basis``)."""
@@ -252,27 +246,14 @@ def _padded(x):
     return padded
 
 
-@njit(cache=True, parallel=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def conv3x3(x, weight, bias, activation):
     """3x3 convolution, zero padding 1, stride 1 (``nn.Conv2d(a, b, 3,
     padding=1)``), then ``activation`` (NO_ACTIVATION, GELU or RELU):
-    (B, Cin, H, W) -> (B, Cout, H, W). One output plane per parallel job.
-    Callers pass a few maps at a time, so that input and output stay in the
-    cores' caches."""
-    batch, _, height, width = x.shape
-    c_out = weight.shape[0]
-    padded = _padded(x)
-    out = np.empty((batch, c_out, height, width), dtype=np.float32)
-    for job in prange(batch * c_out):
-        _conv_plane(padded, weight, bias, activation, out, job // c_out, job % c_out)
-    return out
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
-def conv3x3_serial(x, weight, bias, activation):
-    """:func:`conv3x3` on the calling thread only: for code that runs in
-    forked worker processes (``vikpath eval``), where numba's OpenMP thread
-    pool, started by the parent, must not be used."""
+    (B, Cin, H, W) -> (B, Cout, H, W). On the calling thread, without the
+    GIL: callers get both cores by running chunks of maps on two threads
+    (see ``numpy_network``), with a few maps per chunk so that input and
+    output stay in the core's caches."""
     batch, _, height, width = x.shape
     c_out = weight.shape[0]
     padded = _padded(x)

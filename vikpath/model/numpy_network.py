@@ -20,6 +20,9 @@ no torch-free form: ``torch_only_reason`` says so and inference uses torch.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from ..errors import InputError
@@ -28,7 +31,24 @@ from .numpy_layers import (GELU, NO_ACTIVATION, KANWeights, conv3x3, gelu_, laye
 from .presets import ModelConfig
 
 #: Maps per pass through the network (see ``NumpyNetwork.scores``).
-CHUNK_MAPS = 32
+CHUNK_MAPS = 16
+
+_POOL: list = []
+
+
+def _workers() -> int:
+    """Threads for batches: the cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not on Linux
+        return os.cpu_count() or 1
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One pool for the process, made on first use."""
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=_workers(), thread_name_prefix="vikpath-p"))
+    return _POOL[0]
 
 #: The backbones this module runs.
 NUMPY_BACKBONES = ("kansformer", "vit")
@@ -162,13 +182,20 @@ class NumpyNetwork:
         return self._pos_cache[grid_h, grid_w]
 
     def scores(self, occupancy: np.ndarray) -> np.ndarray:
-        """A (B, H, W) float32 for occupancy (B, H, W) of 0/1 (1 = obstacle)."""
-        # A few maps at a time: the head's full-resolution features then stay
-        # in the cores' caches (twice as fast as a batch of 64 here).
-        out = np.empty(occupancy.shape, dtype=np.float32)
-        for begin in range(0, len(occupancy), CHUNK_MAPS):
-            out[begin:begin + CHUNK_MAPS] = self._chunk_scores(occupancy[begin:begin + CHUNK_MAPS])
-        return out
+        """A (B, H, W) float32 for occupancy (B, H, W) of 0/1 (1 = obstacle).
+
+        A few maps at a time (:data:`CHUNK_MAPS`): the head's full-resolution
+        features then stay in a core's caches. Several chunks run on a thread
+        per core, with numpy's BLAS held to one thread meanwhile (its own
+        pool would otherwise fight the chunks for the cores: a third of the
+        throughput here)."""
+        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
+        if len(chunks) == 1 or _workers() == 1:
+            return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return np.concatenate(list(_pool().map(self._chunk_scores, chunks)))
 
     def _chunk_scores(self, occupancy: np.ndarray) -> np.ndarray:
         batch, height, width = occupancy.shape
