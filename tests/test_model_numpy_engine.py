@@ -158,3 +158,19 @@ def test_unreadable_and_misfitting_files_are_one_line_errors(tmp_path):
         inference.load_model(legacy, engine="onnx")
     with pytest.raises(InputError, match="CPU only"):
         inference.load_model(legacy, engine="numpy", device="cuda")
+
+
+def test_a_forked_child_predicts_like_its_parent():
+    """eval forks its workers after computing P in the parent; the child has
+    none of the parent's pool threads and must not wait on them."""
+    import os
+
+    model = inference.load_model(None)
+    maps = (np.random.default_rng(5).random((40, 64, 64)) < 0.25).astype(np.uint8)   # several chunks
+    expected = inference.predict_prob_maps(model, maps)
+    pid = os.fork()
+    if pid == 0:    # pragma: no cover - the child's verdict is its exit status
+        same = np.array_equal(inference.predict_prob_maps(model, maps), expected)
+        os._exit(0 if same else 3)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0

@@ -50,6 +50,11 @@ def _pool() -> ThreadPoolExecutor:
         _POOL.append(ThreadPoolExecutor(max_workers=_workers(), thread_name_prefix="vikpath-p"))
     return _POOL[0]
 
+
+# A forked child (vikpath eval's workers) has none of the parent's threads:
+# it makes its own pool if it needs one.
+os.register_at_fork(after_in_child=_POOL.clear)
+
 #: The backbones this module runs.
 NUMPY_BACKBONES = ("kansformer", "vit")
 
