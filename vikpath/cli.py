@@ -273,6 +273,9 @@ def probmap(
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
 ) -> None:
     """Compute obstacle probability maps P with a trained model."""
+    from .startup import skip_numba_blas_probe
+
+    skip_numba_blas_probe()
     from .model.inference import resolve_device
     from .model.probmap_job import compute_prob_store
 
@@ -310,6 +313,9 @@ def evaluate(
     quiet: bool = typer.Option(False, help="No progress bar."),
 ) -> None:
     """Compare planners on a map store, as the paper's tables (docs/results.md)."""
+    from .startup import skip_numba_blas_probe
+
+    skip_numba_blas_probe()
     from .evaluate.command import eval_command
 
     eval_command(inputs, split=split, probmap=probmap, model=model, planners=planners,

@@ -1,4 +1,4 @@
-"""Start-up cost of a one-shot command (``vikpath plan``): numba's BLAS probe.
+"""Start-up cost of a one-shot command (``vikpath plan``, ``probmap``, ``eval``): numba's BLAS probe.
 
 The first time a process calls any numba function, even one loaded from the
 cache, numba loads its typing registries; one of them
@@ -8,7 +8,8 @@ registry while ``scipy.linalg`` cannot be imported makes the check answer
 "no BLAS" at once. The only effect is that numba's ``np.inner``-style
 products compiled later in the same process use a plain loop; ``np.dot`` and
 ``np.linalg`` still find BLAS when they are compiled. Only the command line
-does this: importing vikpath as a library leaves numba alone.
+does this (``plan``, ``probmap``, ``eval``): importing vikpath as a library
+leaves numba alone.
 """
 
 from __future__ import annotations
