@@ -8,7 +8,8 @@ from scipy import ndimage
 
 from vikpath.errors import InputError
 from vikpath.model import inference
-from vikpath.model.windows import axis_weights, blended_scores, window_count, window_starts
+from vikpath.model.windows import (axis_weights, blended_scores, default_margin, default_overlap, window_count,
+                                   window_starts)
 
 
 @settings(max_examples=200, deadline=None)
@@ -66,34 +67,43 @@ def test_a_map_of_window_size_is_one_direct_pass():
     direct = inference.normalise(model.scores(occupancy[None].astype(np.float32)), model.config.delta)[0]
     np.testing.assert_array_equal(inference.predict_prob_maps(model, occupancy), direct)
     assert window_count((64, 64), 64) == 1 and window_count((64, 65), 64) == 2
-    assert window_count((2048, 2048), 64) == 43 ** 2
+    assert window_count((2048, 2048), 64) == 37 ** 2     # overlap 8: windows step 56 cells
 
 
-def _seam_ratio(prob: np.ndarray, boundaries: list[int]) -> float:
-    """Mean |P[:, c+1] - P[:, c]| across the given column boundaries, over
-    the same mean across all other columns (1 = no seam)."""
-    steps = np.abs(np.diff(prob, axis=1)).mean(axis=0)
+def _seam_ratio(prob: np.ndarray, boundaries: list[int], patch: int) -> float:
+    """Mean over the given column boundaries of |P[:, c] - P[:, c - 1]|
+    (averaged down the column), each over the same mean at the other
+    columns of the same phase in the model's patch grid (the network's
+    output has a pattern of its own on that grid); 1 = no seam."""
+    steps = np.abs(np.diff(prob, axis=1)).mean(axis=0)      # steps[j]: between columns j and j + 1
     at = np.zeros(len(steps), dtype=bool)
     at[[b - 1 for b in boundaries]] = True
-    return float(steps[at].mean() / steps[~at].mean())
+    phase = np.arange(len(steps)) % patch
+    return float(np.mean([steps[j] / steps[(phase == phase[j]) & ~at].mean() for j in np.flatnonzero(at)]))
 
 
 def test_no_seams_where_windows_meet_with_the_bundled_model():
-    """On a map of uniform random texture, columns where one window's weight
-    starts or stops ramping vary no more than any others; hard tiles (each
-    64x64 tile a separate map) show a seam at every tile edge."""
+    """On a map of uniform random texture, columns (and rows) where a
+    window's weight starts or stops ramping change no more than others; 64x64
+    tiles computed as separate maps show a seam at every tile edge."""
     model = inference.load_model(None)
-    occupancy = (np.random.default_rng(3).random((512, 512)) < 0.2).astype(np.uint8)
-    prob = inference.predict_prob_maps(model, occupancy)
-    starts = window_starts(512, 64, 16)
-    boundaries = sorted({s + 4 for s in starts[1:]} | {s + 64 - 4 for s in starts[:-1]})
-    assert _seam_ratio(prob, boundaries) < 1.15
+    patch = model.config.patch_size
+    overlap = default_overlap(64)
+    margin = default_margin(overlap)
+    for seed in (3, 4):
+        occupancy = (np.random.default_rng(seed).random((512, 512)) < 0.2).astype(np.uint8)
+        prob = inference.predict_prob_maps(model, occupancy)
+        starts = window_starts(512, 64, overlap)
+        boundaries = sorted({s + margin for s in starts[1:]} | {s + overlap - margin for s in starts[1:]}
+                            | {s + 64 - margin for s in starts[:-1]})
+        assert _seam_ratio(prob, boundaries, patch) < 1.15
+        assert _seam_ratio(prob.T.copy(), boundaries, patch) < 1.15
     tiles = np.zeros_like(prob)
     for r in range(0, 512, 64):
         for c in range(0, 512, 64):
             tiles[r:r + 64, c:c + 64] = model.scores(occupancy[None, r:r + 64, c:c + 64].astype(np.float32))[0]
     tiles = inference.normalise(tiles, model.config.delta)
-    assert _seam_ratio(tiles, list(range(64, 512, 64))) > 1.5
+    assert _seam_ratio(tiles, list(range(64, 512, 64)), patch) > 1.5
 
 
 def test_bad_window_settings_are_input_errors():

@@ -191,15 +191,16 @@ class NumpyNetwork:
 
         A few maps at a time (:data:`CHUNK_MAPS`): the head's full-resolution
         features then stay in a core's caches. Several chunks run on a thread
-        per core, with numpy's BLAS held to one thread meanwhile (its own
-        pool would otherwise fight the chunks for the cores: a third of the
-        throughput here)."""
-        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
-        if len(chunks) == 1 or _workers() == 1:
-            return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
+        per core. numpy's BLAS is held to one thread meanwhile: its own pool
+        would fight the chunks for the cores (a third of the throughput
+        here), and on one small map a second BLAS thread waiting for a core
+        that another process holds made a call up to twenty times slower."""
         from threadpoolctl import threadpool_limits
 
+        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
         with threadpool_limits(limits=1, user_api="blas"):
+            if len(chunks) == 1 or _workers() == 1:
+                return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
             return np.concatenate(list(_pool().map(self._chunk_scores, chunks)))
 
     def _chunk_scores(self, occupancy: np.ndarray) -> np.ndarray:

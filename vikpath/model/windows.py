@@ -9,12 +9,13 @@ map A comes from one forward pass, and the windows are blended:
 
 - along each axis, a window's weight is 0 for the ``margin`` cells next to
   an edge it shares with a neighbour (there the model sees the window's
-  edge as if it were the map's, with free space beyond, and gets the rings
-  of nearby obstacles wrong), then rises linearly to 1 across the rest of
-  the overlap; at the map's own edges the weight is 1 right to the edge.
+  edge as if it were the map's, with free space beyond: the outermost ring
+  is where its error is largest), then rises linearly to 1 across the rest
+  of the overlap; at the map's own edges the weight is 1 right to the edge.
   With the regular step the two ramps of neighbouring windows sum to 1, so
   every cell's A is a convex combination of windows in which it lies at
-  least ``margin`` cells from an inner edge;
+  least ``margin`` cells from an inner edge, and mostly of the window in
+  which it lies deepest;
 - a window's weight is the product of its two axes' weights; the blended
   A is the weighted mean of the windows' A;
 - P is then the min-max normalisation of the blended A over the whole map,
@@ -35,9 +36,11 @@ from ..errors import InputError
 
 #: The defaults as fractions: cells shared by neighbouring windows, per cell
 #: of window, and cells next to an inner edge that never count, per cell of
-#: overlap (16 and 4 cells for the bundled 64x64 model; docs/model.md).
-OVERLAP_FRACTION = 0.25
-MARGIN_FRACTION = 0.25
+#: overlap: 8 and 1 cells for the bundled 64x64 model, the best of 20
+#: settings measured against R(I) on real street and game maps
+#: (benchmarks/bench_windows.py; docs/model.md has the table).
+OVERLAP_FRACTION = 0.125
+MARGIN_FRACTION = 0.125
 
 
 def default_overlap(window: int) -> int:
@@ -45,7 +48,7 @@ def default_overlap(window: int) -> int:
 
 
 def default_margin(overlap: int) -> int:
-    return int(overlap * MARGIN_FRACTION)
+    return max(int(overlap * MARGIN_FRACTION), 1 if overlap >= 3 else 0)
 
 
 def window_starts(length: int, window: int, overlap: int) -> list[int]:
