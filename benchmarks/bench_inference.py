@@ -270,8 +270,8 @@ if model.engine == "torch":
     import torch
     threads = torch.get_num_threads()
 else:
-    import numba
-    threads = numba.get_num_threads()
+    from vikpath.model.numpy_network import _workers
+    threads = _workers()   # one thread per core, each on its own chunk of maps
 rows = []
 for side in sizes:
     occupancy = np.ascontiguousarray(big[:side, :side])
@@ -423,7 +423,7 @@ def table(report: dict, quick: bool) -> str:
             peer_text, "s/Mcell ~constant (linear in area)", "")
     row(3, "… s/Mcell spread, largest / smallest", f"{spread:.2f}×", "", "~1×",
         "yes" if spread <= 1.5 else "**no**")
-    row(3, "… engine, threads, warm-up call", f"{p['default']['engine']}, {p['default']['threads']} numba threads, "
+    row(3, "… engine, threads, warm-up call", f"{p['default']['engine']}, {p['default']['threads']} threads, "
         f"{p['default']['warm_up_s']:.2f} s on {p['default']['warm_up_side']}²",
         f"{p['torch']['engine']}, {p['torch']['threads']} torch threads, {p['torch']['warm_up_s']:.2f} s", "", "")
 
