@@ -42,17 +42,26 @@ def benchmark_maps(data: Path, count: int) -> tuple[np.ndarray, np.ndarray | Non
     return (rng.random((count, 64, 64)) < 0.2).astype(np.uint8), None, f"{count} random 64x64 maps"
 
 
-def inference(model_path, maps: np.ndarray, tasks, repeats: int = 3) -> dict:
-    import torch
-
+def inference(model_path, maps: np.ndarray, tasks, repeats: int = 3, engine: str | None = None) -> dict:
+    """Throughput and latency of one engine (None: the CPU default, numpy;
+    "torch": the torch network; benchmarks/bench_inference.py has the
+    whole-command figures)."""
     import vikpath
     from vikpath.model.inference import load_model, predict_prob_maps
 
     started = time.perf_counter()
-    model = load_model(model_path)
+    model = load_model(model_path, engine=engine)
     predict_prob_maps(model, maps[0])
     start_up = time.perf_counter() - started
-    result = {"start_up_s": start_up, "threads": torch.get_num_threads()}
+    if model.engine == "torch":
+        import torch
+
+        threads = torch.get_num_threads()
+    else:
+        from vikpath.model.numpy_network import _workers
+
+        threads = _workers()
+    result = {"start_up_s": start_up, "engine": model.engine, "threads": threads}
     for batch in (64, 256):
         predict_prob_maps(model, maps[:batch], batch_size=batch)
         best = min(_timed(lambda: predict_prob_maps(model, maps, batch_size=batch)) for _ in range(repeats))
@@ -148,7 +157,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     maps, tasks, described = benchmark_maps(Path(args.data), args.maps)
     report = {"maps": described, "load_average_before": os.getloadavg(),
-              "inference": inference(args.model, maps, tasks)}
+              "inference": inference(args.model, maps, tasks),
+              "inference_torch_engine": inference(args.model, maps, tasks, engine="torch")}
     if not args.skip_training:
         runs = [("tiny", 20, "cpu"), ("paper", 3, "cpu")]
         if torch.cuda.is_available():
