@@ -100,17 +100,24 @@ def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap
     col_weights = axis_weights(width, window, overlap, margin)
     win_h, win_w = min(window, height), min(window, width)
     places = [(r, c) for r in range(len(row_starts)) for c in range(len(col_starts))]
-    total = np.zeros((height, width), dtype=np.float64)
-    weight_sum = np.zeros((height, width), dtype=np.float64)
+    total = np.zeros((height, width), dtype=np.float32)
     for begin in range(0, len(places), batch_size):
         chunk = places[begin:begin + batch_size]
         stack = np.stack([occupancy[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w]
                           for r, c in chunk]).astype(np.float32)
         scores = score_windows(stack)
         for (r, c), score in zip(chunk, scores):
-            w = np.outer(row_weights[r], col_weights[c])
-            rows = slice(row_starts[r], row_starts[r] + win_h)
-            cols = slice(col_starts[c], col_starts[c] + win_w)
-            total[rows, cols] += w * score
-            weight_sum[rows, cols] += w
-    return (total / weight_sum).astype(np.float32)
+            weighted = score * row_weights[r][:, None].astype(np.float32) * col_weights[c][None, :].astype(np.float32)
+            total[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w] += weighted
+    # A window's weight is the product of its axes' weights, so their sum
+    # over the windows is the product of the axes' sums: no second map.
+    total /= np.outer(_axis_total(height, row_starts, row_weights), _axis_total(width, col_starts, col_weights))
+    return total
+
+
+def _axis_total(length: int, starts: list[int], weights: list[np.ndarray]) -> np.ndarray:
+    """The sum of the windows' weights along one axis, cell by cell."""
+    total = np.zeros(length, dtype=np.float64)
+    for start, w in zip(starts, weights):
+        total[start:start + len(w)] += w
+    return total.astype(np.float32)
