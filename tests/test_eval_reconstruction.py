@@ -56,6 +56,9 @@ def test_unmasked_scores_equal_numpy_and_skimage_on_the_predicted_p(store, tmp_p
     assert unmasked["mse"] == pytest.approx(per_map_mse.mean(), rel=1e-4)
     assert unmasked["psnr"] == pytest.approx(np.mean(10 * np.log10(1 / per_map_mse)), rel=1e-4)
     assert unmasked["ssim"] == pytest.approx(np.mean(ssim), abs=1e-4)
+    all_cells_mse = ((p - target) ** 2).mean()          # the split as one field of cells
+    assert unmasked["split_psnr"] == pytest.approx(10 * np.log10(1 / all_cells_mse), rel=1e-4)
+    assert unmasked["split_psnr"] != pytest.approx(unmasked["psnr"], rel=1e-4)   # the two conventions differ
     # The masked protocol hides 15-20% of each map, so P differs.
     assert rows[0].scores["masked"]["mse"] != pytest.approx(unmasked["mse"], rel=1e-6)
     assert rows[0].backbone == "kansformer" and rows[0].epochs == 2 and rows[0].trained_on == "micro.h5"

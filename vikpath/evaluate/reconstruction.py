@@ -11,7 +11,10 @@ ways:
 
 Both compare P with the self-supervision target R(I) over the whole map:
 MSE, PSNR and SSIM per map (``vikpath.model.losses``: PSNR on [0, 1], SSIM
-with an 11 x 11 Gaussian window, sigma 1.5), averaged over the maps. The
+with an 11 x 11 Gaussian window, sigma 1.5), averaged over the maps. Beside
+them, ``split_psnr``: the PSNR of the MSE over every cell of the split, the
+other convention (a mean of per-map PSNRs weights well-reconstructed maps
+by their large PSNR; the split's MSE weights every cell alike). The
 paper does not say which protocol its Table 4 used; its printed values are
 kept in :data:`PAPER_TABLE4` for comparison.
 """
@@ -94,11 +97,20 @@ def score_models(data: str | Path, model_paths: list, *, split: str = "val", lim
         for protocol in PROTOCOLS:
             figures = validate(network, maps, masks[protocol], targets, torch.device(device), batch_size)
             row.scores[protocol] = {name: figures[f"val_{name}"] for name in METRICS}
+            # The split as one field of cells (every map has the same size, so
+            # its MSE is the maps' mean MSE): the PSNR of that MSE, the figure
+            # for the map P the planner reads, beside the maps' mean PSNR.
+            row.scores[protocol]["split_psnr"] = split_psnr(figures["val_mse"])
         rows.append(row)
     settings = {"data": str(data), "data_sha256": file_sha256(data), "split": split,
                 "n_maps": int(len(maps)), "seed": seed, "mask_ratio": list(defaults.mask_ratio),
                 "mask_group": list(defaults.mask_group), "vikpath_version": __version__}
     return rows, settings
+
+
+def split_psnr(mse: float) -> float:
+    """10 log10(1 / MSE) of the MSE over every cell of a split (inf at 0)."""
+    return float("inf") if mse <= 0 else float(10.0 * np.log10(1.0 / mse))
 
 
 def _best_two(values: list[float], larger_is_better: bool) -> tuple[int | None, int | None]:
@@ -118,6 +130,7 @@ def markdown_table(rows: list, paper: str | None = None) -> str:
     check_paper(paper)
     header = ["model", "backbone", "parameters", "trained on"]
     header += [f"{protocol} {metric.upper()}" for protocol in PROTOCOLS for metric in METRICS]
+    header.append("unmasked PSNR of the split's MSE")
     if paper:
         header.append(f"paper ({paper}): MSE / PSNR / SSIM")
     cells = [[f"`{r.model}`", BACKBONE_NAMES.get(r.backbone, r.backbone), f"{r.parameters / 1e6:.2f} M",
@@ -130,6 +143,8 @@ def markdown_table(rows: list, paper: str | None = None) -> str:
                 text = f"{value:.4f}" if metric != "psnr" else f"{value:.2f}"
                 cells[i].append(f"**{text}**" if i == best and len(rows) > 1
                                 else f"<u>{text}</u>" if i == second and len(rows) > 2 else text)
+    for i, r in enumerate(rows):
+        cells[i].append(f"{r.scores['unmasked']['split_psnr']:.2f}")
     if paper:
         for i, r in enumerate(rows):
             printed = PAPER_TABLE4[paper].get(r.backbone)
