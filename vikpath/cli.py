@@ -74,9 +74,11 @@ class Connectivity(str, Enum):
 @user_errors
 def plan(
     map_spec: str = typer.Argument(..., metavar="MAP",
-                                   help="PNG/JPEG, .npy/.npz, MovingAI .map, FILE.h5[:SPLIT/]INDEX, or - for a PNG on stdin."),
-    start: str = typer.Option(..., help="Start cell X,Y (x = column, y = row, origin top-left)."),
-    goal: str = typer.Option(..., help="Goal cell X,Y."),
+                                   help="PNG/JPEG, .npy/.npz, MovingAI .map, FILE.h5[:SPLIT/]INDEX, a ROS "
+                                        "map MAP.yaml (map_server/Nav2: YAML + PGM/PNG), or - for a PNG on stdin."),
+    start: str = typer.Option(..., help="Start cell X,Y (x = column, y = row, origin top-left); with "
+                                        "--world, X,Y metres in the map frame."),
+    goal: str = typer.Option(..., help="Goal cell X,Y (or metres with --world)."),
     cost: str = typer.Option("model", help="P source: 'model' (the learned P from --model, by default "
                                            "the bundled Vision Kansformer), 'geometric' (from obstacle "
                                            "distance, no torch), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
@@ -90,23 +92,32 @@ def plan(
     render: Optional[Path] = typer.Option(None, help="Write a picture of the path to this PNG."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+    unknown: Optional[str] = typer.Option(None, metavar="obstacle|free",
+                                          help="ROS maps: what cells not known to be free (unknown, or "
+                                               "scale/raw values between free and occupied) are. Default "
+                                               "obstacle, the safe choice: the path stays in mapped free space."),
+    world: bool = typer.Option(False, "--world", help="ROS maps: --start/--goal are metres in the map frame; "
+                                                      "the JSON adds path_world (the path in metres, "
+                                                      "cell centres), csv/text print metres."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal."""
     from .startup import skip_numba_blas_probe
 
     skip_numba_blas_probe()
-    from .plan_job import plan_on_map
+    from .plan_job import parse_metres, plan_on_map
 
-    result = plan_on_map(map_spec, parse_xy("--start", start), parse_xy("--goal", goal),
+    parse = parse_metres if world else parse_xy
+    report = plan_on_map(map_spec, parse("--start", start), parse("--goal", goal),
                          cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                          connectivity=int(connectivity.value), render=render,
-                         invert=invert, threshold=threshold)
+                         invert=invert, threshold=threshold, unknown=unknown, world=world)
+    result = report.result
     if output_format is OutputFormat.json:
-        typer.echo(json.dumps(result.to_dict()))
+        typer.echo(json.dumps(report.to_dict()))
     elif result.found:
         if output_format is OutputFormat.csv:
             typer.echo("x,y")
-        typer.echo("\n".join(f"{x},{y}" for x, y in result.path.tolist()))
+        typer.echo("\n".join(report.path_lines()))
     if not result.found:
         if output_format is not OutputFormat.json:
             typer.echo("vikpath: no path between start and goal", err=True)

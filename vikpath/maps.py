@@ -11,7 +11,10 @@ A *map spec* names one map:
 - ``map.map``: a MovingAI benchmark map ('.', 'G', 'S' passable; '@', 'O',
   'T', 'W' blocked; with or without the ``type/height/width/map`` header);
 - ``store.h5:INDEX`` or ``store.h5:SPLIT/INDEX``: a map from a vikpath map
-  store (split ``test`` unless named).
+  store (split ``test`` unless named);
+- ``map.yaml`` / ``.yml``: a ROS ``map_server`` map (YAML + PGM/PNG), read as
+  Nav2 reads it (:mod:`vikpath.rosmap`); its own ``negate`` and thresholds
+  decide what is an obstacle, and ``unknown`` says what its unknown cells are.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from .errors import InputError
 from .occupancy import validate_occupancy
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
+ROS_SUFFIXES = (".yaml", ".yml")
 _INDEXED = re.compile(r"^(?P<path>.+?\.(?:h5|hdf5|npy|npz))(?::(?P<index>[^:]+))?$", re.IGNORECASE)
 
 MOVINGAI_PASSABLE = frozenset(".GS")
@@ -60,8 +64,15 @@ class MapSpec:
         return cls(path, split, index)
 
 
-def load_map(spec: str, *, invert: bool = False, threshold: int = 128) -> np.ndarray:
-    """The occupancy map (H, W) uint8 that ``spec`` names (see the module doc)."""
+def is_ros_map(spec: str) -> bool:
+    """Whether ``spec`` names a ROS map (its YAML file)."""
+    return Path(spec).suffix.lower() in ROS_SUFFIXES
+
+
+def load_map(spec: str, *, invert: bool = False, threshold: int = 128,
+             unknown: str = "obstacle") -> np.ndarray:
+    """The occupancy map (H, W) uint8 that ``spec`` names (see the module doc).
+    ``unknown`` (``"obstacle"`` or ``"free"``) is for ROS maps' unknown cells."""
     parsed = MapSpec.parse(spec)
     suffix = Path(parsed.path).suffix.lower()
     if parsed.path != "-" and not Path(parsed.path).is_file():
@@ -75,9 +86,22 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128) -> np.nda
         occupancy = read_array(parsed)
     elif suffix == ".map":
         occupancy = read_movingai_map(parsed.path)
+    elif suffix in ROS_SUFFIXES:
+        occupancy = read_ros(parsed.path, invert=invert, threshold=threshold).occupancy(unknown)
     else:
         occupancy = read_image(parsed.path, invert=invert, threshold=threshold)
     return _checked(occupancy, spec)
+
+
+def read_ros(path: str, *, invert: bool = False, threshold: int = 128):
+    """The :class:`vikpath.rosmap.RosMap` at ``path``; the image options are
+    refused, because the map's YAML (``negate``, the thresholds) decides."""
+    from .rosmap import read_ros_map
+
+    if invert or threshold != 128:
+        raise InputError(f"{path}: --invert and --threshold do not apply to a ROS map "
+                         "(its YAML's negate, occupied_thresh and free_thresh decide)")
+    return read_ros_map(path)
 
 
 def _checked(occupancy: np.ndarray, spec: str) -> np.ndarray:

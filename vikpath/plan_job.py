@@ -1,14 +1,76 @@
-"""What ``vikpath plan`` does with file names: load the map and P, plan, render."""
+"""What ``vikpath plan`` does with file names: load the map and P, plan, render.
+
+With ``world`` (a ROS map only), start and goal are metres in the map frame;
+they are turned into cells here, and the report gives the path in metres too.
+"""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
-from .maps import HDF5_SUFFIXES, MapSpec, load_map, read_array
+from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
 from .planner import GEOMETRIC, Planner, PlanResult
+from .rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
+
+#: path_world is rounded to this many decimals of a metre: 1 nm, far below any
+#: map's resolution, and it keeps float noise like 1.0250000000000001 out of the JSON.
+WORLD_DECIMALS = 9
+
+
+@dataclass(frozen=True)
+class PlanReport:
+    """What ``vikpath plan`` prints: the planner's result and, with ``--world``,
+    the geometry that puts its cells in metres (``None`` otherwise)."""
+
+    result: PlanResult
+    geometry: MapGeometry | None = None
+    unknown: str | None = None  # how a ROS map's unknown cells were read
+
+    @property
+    def path_world(self) -> np.ndarray | None:
+        """The path as (N, 2) ``[x, y]`` metres of cell centres, or ``None``."""
+        if self.geometry is None or self.result.path is None:
+            return None
+        x, y = cell_to_world(self.geometry, self.result.path[:, 0], self.result.path[:, 1])
+        return np.round(np.stack([x, y], axis=1), WORLD_DECIMALS)
+
+    def to_dict(self) -> dict:
+        """The planner's JSON, plus ``path_world`` with ``--world`` and
+        ``settings.unknown`` for a ROS map."""
+        answer = self.result.to_dict()
+        if self.unknown is not None:
+            answer["settings"] = {**answer["settings"], "unknown": self.unknown}
+        if self.geometry is not None:
+            world = self.path_world
+            answer["path_world"] = None if world is None else world.tolist()
+        return answer
+
+    def path_lines(self) -> list[str]:
+        """The path one ``x,y`` a line: cells, or metres with ``--world``."""
+        if self.result.path is None:
+            return []
+        if self.geometry is None:
+            return [f"{x},{y}" for x, y in self.result.path.tolist()]
+        return [f"{x!r},{y!r}" for x, y in self.path_world.tolist()]
+
+
+def parse_metres(name: str, text: str) -> tuple[float, float]:
+    """``"1.0,2.5"`` -> ``(1.0, 2.5)`` metres; anything else is an :class:`InputError`."""
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = float(parts[0]), float(parts[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError
+    except ValueError:
+        raise InputError(f"bad {name} {text!r}: expected X,Y in metres (map frame), e.g. 1.0,2.5") from None
+    return x, y
 
 
 def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
@@ -36,17 +98,53 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
     raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', a P store .h5 or a .npy file")
 
 
+def _world_cell(name: str, point: tuple[float, float], ros_map: RosMap,
+                occupancy: np.ndarray) -> tuple[int, int]:
+    """The free cell under ``point`` (metres), or an :class:`InputError` in metres."""
+    geometry = ros_map.geometry
+    col, row = world_to_cell(geometry, *point)
+    x, y = point
+    if not geometry.contains(col, row):
+        x0, x1, y0, y1 = geometry.extent()
+        raise InputError(f"{name} {x:g},{y:g} m is outside the map "
+                         f"(x in [{x0:g}, {x1:g}), y in [{y0:g}, {y1:g}) m)")
+    if occupancy[row, col]:
+        what = ("an obstacle" if ros_map.values[row, col] == 100 else
+                "a cell not known to be free (use --unknown free to allow it)")
+        raise InputError(f"{name} {x:g},{y:g} m (cell {col},{row}) is on {what}")
+    return col, row
+
+
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
                 w_h: float, w_o: float, w_s: float, connectivity: int,
-                render: Path | None = None, invert: bool = False, threshold: int = 128) -> PlanResult:
+                render: Path | None = None, invert: bool = False, threshold: int = 128,
+                unknown: str | None = None, world: bool = False) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
-    or a P file (see :func:`load_prob_map`).
+    or a P file (see :func:`load_prob_map`). ``unknown`` (ROS maps only):
+    ``obstacle`` (the default) or ``free``. ``world`` (ROS maps only):
+    ``start`` and ``goal`` are ``(x, y)`` metres in the map frame.
     """
     if model is not None and cost != "model":
         raise InputError(f"--model needs --cost model (got --cost {cost})")
-    occupancy = load_map(map_spec, invert=invert, threshold=threshold)
+    if unknown is not None and unknown not in UNKNOWN_POLICIES:
+        raise InputError(f"bad --unknown {unknown!r}: expected obstacle or free")
+    ros_map = None
+    if is_ros_map(map_spec):
+        ros_map = read_ros(map_spec, invert=invert, threshold=threshold)
+        unknown = unknown or "obstacle"
+        occupancy = ros_map.occupancy(unknown)
+    else:
+        # both options describe a ROS map; elsewhere they would be silently ignored
+        if world:
+            raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
+        if unknown is not None:
+            raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
+        occupancy = load_map(map_spec, invert=invert, threshold=threshold)
+    if world:
+        start = _world_cell("--start", start, ros_map, occupancy)
+        goal = _world_cell("--goal", goal, ros_map, occupancy)
     if cost == "model":
         prob_map = None
     elif cost == GEOMETRIC:
@@ -60,4 +158,4 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
         from .render import render_path, save_png
 
         save_png(render_path(occupancy, planner.prob_map, result.path, start, goal), render)
-    return result
+    return PlanReport(result, ros_map.geometry if world else None, unknown)

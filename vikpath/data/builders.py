@@ -502,30 +502,24 @@ def build_transpath(source, options: PrepareOptions, bars) -> Originals:
 
 
 def build_files(source, options: PrepareOptions, bars) -> Originals:
-    """Plain files: a folder of images, an .npy stack, or same-sized MovingAI
-    .map files (tasks from their .scen files when there are any)."""
-    from .images import image_files, read_image_folder, read_npy_stack
+    """Plain files: a folder of images, an .npy stack, same-sized MovingAI
+    .map files (tasks from their .scen files when there are any), or
+    same-sized ROS maps (.yaml + image, unknown cells as obstacles)."""
+    from .images import image_files, read_image_folder, read_npy_stack, ros_map_files
     from .movingai import map_files, read_movingai_scen, scenario_tasks
-    from ..maps import read_movingai_map
+    from ..maps import ROS_SUFFIXES, read_movingai_map
+    from ..rosmap import read_ros_map
 
-    source = _need_folder(source, "files", "a folder of images or .map files, or an .npy stack")
+    source = _need_folder(source, "files", "a folder of images, .map or ROS .yaml files, or an .npy stack")
     rng = np.random.default_rng([options.seed, 5])
     tasks = None
     if source.is_file() and source.suffix.lower() == ".npy":
         maps, description = read_npy_stack(source), f"map stack {source}"
     elif source.suffix.lower() == ".map" or (source.is_dir() and any(source.rglob("*.map"))):
         files = map_files(source)
-        advance = bars.step("reading .map files", total=len(files))
-        grids = []
-        for path in files:
-            grid = read_movingai_map(str(path))
-            if grids and grid.shape != grids[0].shape:
-                raise InputError(f"{path}: {grid.shape[1]}x{grid.shape[0]}, but {files[0]} is "
-                                 f"{grids[0].shape[1]}x{grids[0].shape[0]}; maps of different sizes "
-                                 "need 'prepare city' or 'prepare game' (crops)")
-            grids.append(grid)
-            advance(1)
-        maps = np.stack(grids)
+        maps = _same_size(files, lambda path: read_movingai_map(str(path)),
+                          bars.step("reading .map files", total=len(files)),
+                          "need 'prepare city' or 'prepare game' (crops)")
         scen_files = sorted(Path(source).rglob("*.scen")) if source.is_dir() else []
         if scen_files:
             index_of = {path.name: number for number, path in enumerate(files)}
@@ -538,6 +532,14 @@ def build_files(source, options: PrepareOptions, bars) -> Originals:
                     found.append(scenario_tasks(group, maps[number], number, scen))
             tasks = np.concatenate(found)
         description = f"MovingAI maps from {source}" + (" with .scen tasks" if scen_files else "")
+    elif source.suffix.lower() in ROS_SUFFIXES or (source.is_dir() and ros_map_files(source, required=False)):
+        # before the image folder: a ROS map's PGM must be read through its YAML
+        # (negate, thresholds, unknown), not as a plain picture
+        files = ros_map_files(source)
+        maps = _same_size(files, lambda path: read_ros_map(path).occupancy("obstacle"),
+                          bars.step("reading ROS maps", total=len(files)),
+                          "cannot share one store; prepare one at a time (--from MAP.yaml)")
+        description = f"ROS maps from {source} (unknown cells as obstacles)"
     elif source.is_dir():
         _, maps = read_image_folder(source, bars.step("reading images", total=len(image_files(source))))
         description = f"images from {source}"
@@ -548,6 +550,20 @@ def build_files(source, options: PrepareOptions, bars) -> Originals:
                      copies=copies_per_original(options, len(maps), 1),
                      rotations=bool(options.rotations), mirrors=bool(options.mirrors),
                      notes={"origin_id": "index of the source map (sorted file order)"})
+
+
+def _same_size(files: list[Path], read, advance, hint: str) -> np.ndarray:
+    """``read(path)`` for every file, stacked; maps of different sizes are an
+    :class:`InputError` ending with ``hint``."""
+    grids = []
+    for path in files:
+        grid = read(path)
+        if grids and grid.shape != grids[0].shape:
+            raise InputError(f"{path}: {grid.shape[1]}x{grid.shape[0]}, but {files[0]} is "
+                             f"{grids[0].shape[1]}x{grids[0].shape[0]}; maps of different sizes {hint}")
+        grids.append(grid)
+        advance(1)
+    return np.stack(grids)
 
 
 def _group_by_map(scenarios) -> dict:

@@ -1,5 +1,6 @@
-"""Maps from plain files: a folder of images, an ``.npy`` stack, or a folder
-of same-sized MovingAI ``.map`` files (with ``.scen`` tasks if present).
+"""Maps from plain files: a folder of images, an ``.npy`` stack, a folder
+of same-sized MovingAI ``.map`` files (with ``.scen`` tasks if present), or
+a folder of same-sized ROS maps (``.yaml`` + image, :mod:`vikpath.rosmap`).
 
 Images follow :func:`vikpath.maps.read_image` (grey level below the
 threshold = obstacle); a stack is (N, H, W) of 0/1 with 1 = obstacle.
@@ -32,6 +33,19 @@ def read_npy_stack(path: str | Path) -> np.ndarray:
     if not np.isin(stack, (0, 1)).all():
         raise InputError(f"{path}: values other than 0 and 1 (1 = obstacle, 0 = free)")
     return stack.astype(np.uint8)
+
+
+def ros_map_files(source: str | Path, *, required: bool = True) -> list[Path]:
+    """The ROS map YAML files: ``source`` itself, or every ``.yaml``/``.yml``
+    under the folder, sorted (empty, or an :class:`InputError` when
+    ``required``, if there are none)."""
+    source = Path(source)
+    if source.is_file():
+        return [source]
+    files = sorted(p for p in source.rglob("*") if p.suffix.lower() in (".yaml", ".yml"))
+    if not files and required:
+        raise InputError(f"{source}: no ROS map .yaml files found")
+    return files
 
 
 def image_files(folder: str | Path) -> list[Path]:
