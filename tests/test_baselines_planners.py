@@ -198,7 +198,9 @@ def test_vikpath_variants_use_their_weights_and_p():
     assert make_planner("vikpath-no-proximity").params["w_o"] == 0.0
     assert make_planner("vikpath-no-smoothing").params["w_s"] == 0.0
     assert make_planner("improved-astar").params["p"] == "geometric"
+    assert make_planner("vikpath-target").params == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "target"}
     assert not make_planner("vikpath-no-proximity").needs_learned_p
+    assert not make_planner("vikpath-target").needs_learned_p
     with pytest.raises(InputError, match="needs a learned P"):
         make_planner("vikpath").prepare(MapContext(occupancy, obstacle_distance(occupancy)))
 

@@ -133,6 +133,18 @@ def test_cost_from_a_p_store_and_npy(tmp_path, png):
         assert answer["cost"] == pytest.approx(17 + 3 * 0.5)
 
 
+def test_cost_target_is_r_of_i(tmp_path):
+    from vikpath.costmaps import proximity_target
+
+    np.save(tmp_path / "map.npy", OCCUPANCY)
+    np.save(tmp_path / "target.npy", proximity_target(OCCUPANCY))
+    by_name = json.loads(run(tmp_path / "map.npy", "--start", "0,0", "--goal", "7,0", "--cost", "target").stdout)
+    by_file = json.loads(run(tmp_path / "map.npy", "--start", "0,0", "--goal", "7,0",
+                             "--cost", tmp_path / "target.npy").stdout)
+    assert by_name["settings"]["cost"] == "target"
+    assert by_name["path"] == by_file["path"] and by_name["cost"] == pytest.approx(by_file["cost"])
+
+
 def test_render_writes_a_scaled_png(tmp_path, png):
     out = tmp_path / "out" / "path.png"
     result = run(png, "--start", "0,0", "--goal", "7,0", "--render", out)

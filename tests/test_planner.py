@@ -44,6 +44,17 @@ def test_geometric_cost_is_optimal_and_equals_passing_the_map(corridor):
     assert explicit.settings["cost"] == "prob_map"
 
 
+def test_target_cost_is_r_of_i_and_equals_passing_it(corridor):
+    from vikpath.costmaps import proximity_target
+
+    result = vikpath.plan(corridor, (0, 6), (11, 6), prob_map="target")
+    same = vikpath.plan(corridor, (0, 6), (11, 6), prob_map=proximity_target(corridor))
+    assert result.settings["cost"] == "target" and same.settings["cost"] == "prob_map"
+    np.testing.assert_array_equal(result.path, same.path)
+    assert result.cost == same.cost
+    np.testing.assert_array_equal(vikpath.Planner(corridor, prob_map="target").prob_map, proximity_target(corridor))
+
+
 def test_obstacle_weight_keeps_the_path_further_from_obstacles():
     occupancy = np.zeros((15, 30), dtype=np.uint8)
     occupancy[0, :] = 1  # a wall along the top; the goal is along it

@@ -81,7 +81,8 @@ def plan(
     goal: str = typer.Option(..., help="Goal cell X,Y (or metres with --world)."),
     cost: str = typer.Option("model", help="P source: 'model' (the learned P from --model, by default "
                                            "the bundled Vision Kansformer), 'geometric' (from obstacle "
-                                           "distance, no torch), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
+                                           "distance), 'target' (R(I), the proximity target the model "
+                                           "learns), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
     model: Optional[Path] = typer.Option(None, help="Vision Kansformer model file for --cost model "
                                                     "(default: the bundled one)."),
     w_h: float = typer.Option(1.0, "--w-h", help="Heuristic weight w_h."),

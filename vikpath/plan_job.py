@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import InputError
 from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
-from .planner import GEOMETRIC, Planner, PlanResult
+from .planner import GEOMETRIC, TARGET, Planner, PlanResult
 from .rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
 
 #: path_world is rounded to this many decimals of a metre: 1 nm, far below any
@@ -83,7 +83,7 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
     spec = MapSpec.parse(cost_spec)
     suffix = Path(spec.path).suffix.lower()
     if not Path(spec.path).is_file():
-        raise InputError(f"--cost: no such file: {spec.path} (or use --cost model or geometric)")
+        raise InputError(f"--cost: no such file: {spec.path} (or use --cost model, geometric or target)")
     if suffix in HDF5_SUFFIXES:
         from .store import read_prob_map
 
@@ -95,7 +95,7 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
         return read_prob_map(spec.path, split or "test", index)
     if suffix in (".npy", ".npz"):
         return read_array(spec, what="P fields", key="P")
-    raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', a P store .h5 or a .npy file")
+    raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', 'target', a P store .h5 or a .npy file")
 
 
 def _world_cell(name: str, point: tuple[float, float], ros_map: RosMap,
@@ -147,8 +147,8 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
         goal = _world_cell("--goal", goal, ros_map, occupancy)
     if cost == "model":
         prob_map = None
-    elif cost == GEOMETRIC:
-        prob_map = GEOMETRIC
+    elif cost in (GEOMETRIC, TARGET):
+        prob_map = cost
     else:
         prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
     planner = Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .costmaps import geometric_prob_map, obstacle_distance
+from .costmaps import geometric_prob_map, obstacle_distance, proximity_target
 from .errors import InputError
 from .occupancy import validate_occupancy
 from .metrics import exploration_reduction, path_metrics
@@ -32,6 +32,10 @@ DEFAULT_CONNECTIVITY = 4
 
 #: ``prob_map=GEOMETRIC`` asks for the analytic P (no model, no torch).
 GEOMETRIC = "geometric"
+#: ``prob_map=TARGET`` asks for R(I), the proximity target the model is
+#: trained to reproduce (``costmaps.proximity_target``): the reference a
+#: learned P is held against.
+TARGET = "target"
 
 
 @dataclass(frozen=True)
@@ -170,10 +174,14 @@ class Planner:
         if model is not None and prob_map is not None:
             raise InputError("give either prob_map or model, not both")
         if isinstance(prob_map, str):
-            if prob_map != GEOMETRIC:
-                raise InputError(f"prob_map must be an array, None or {GEOMETRIC!r}, got {prob_map!r}")
-            self.prob_map = geometric_prob_map(self.occupancy, distance=self.distance)
-            self.cost_source = GEOMETRIC
+            if prob_map == GEOMETRIC:
+                self.prob_map = geometric_prob_map(self.occupancy, distance=self.distance)
+            elif prob_map == TARGET:
+                self.prob_map = proximity_target(self.occupancy).astype(np.float64)
+            else:
+                raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, "
+                                 f"got {prob_map!r}")
+            self.cost_source = prob_map
         elif prob_map is None:
             learned, self.cost_source, self.prob_map_ms = learned_prob_map(self.occupancy, model)
             self.prob_map = validate_prob_map(learned, self.occupancy.shape)

@@ -18,6 +18,7 @@ Names (see docs/baselines.md for sources and reconstructions):
 ``fdw-astar``                 goal-facing, dynamically weighted A* (reconstruction)
 ``apf-astar``                 A* with a repulsive-potential step cost (reconstruction)
 ``vikpath``                   the paper's planner on the learned P
+``vikpath-target``            the same on R(I), the target the learned P imitates (reference)
 ``vikpath-no-proximity``      Table 3: w_o = 0
 ``vikpath-no-smoothing``      Table 3: w_s = 0
 ``improved-astar``            Table 3: obstacle proximity from the geometric P, no turning term
@@ -33,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..costmaps import geometric_prob_map
+from ..costmaps import geometric_prob_map, proximity_target
 from ..errors import InputError
 from ..search.astar import search
 from ..search.fdw import dynamic_weighted_search
@@ -52,12 +53,20 @@ class MapContext:
     distance: np.ndarray  # (H, W) Euclidean distance to the nearest obstacle
     learned_p: np.ndarray | None = None
     _geometric_p: np.ndarray | None = field(default=None, repr=False)
+    _target_p: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def geometric_p(self) -> np.ndarray:
         if self._geometric_p is None:
             self._geometric_p = geometric_prob_map(self.occupancy, distance=self.distance)
         return self._geometric_p
+
+    @property
+    def target_p(self) -> np.ndarray:
+        """R(I), the proximity target the P model is trained to reproduce."""
+        if self._target_p is None:
+            self._target_p = proximity_target(self.occupancy).astype(np.float64)
+        return self._target_p
 
 
 @dataclass(frozen=True)
@@ -215,7 +224,8 @@ class FdwAStar(Baseline):
 
 
 class VikPath(Baseline):
-    """The paper's planner (Section 3.3) with P from ``p`` ("learned" or "geometric")."""
+    """The paper's planner (Section 3.3) with P from ``p``: "learned",
+    "geometric" or "target" (R(I), the P the model is trained to imitate)."""
 
     name = "vikpath"
     defaults = {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned"}
@@ -224,13 +234,15 @@ class VikPath(Baseline):
 
     def __init__(self, **overrides) -> None:
         super().__init__(**overrides)
-        if self.params["p"] not in ("learned", "geometric"):
-            raise InputError(f"{self.name}.p must be 'learned' or 'geometric', got {self.params['p']!r}")
+        if self.params["p"] not in ("learned", "geometric", "target"):
+            raise InputError(f"{self.name}.p must be 'learned', 'geometric' or 'target', got {self.params['p']!r}")
         self.needs_learned_p = self.params["p"] == "learned" and self.params["w_o"] > 0
 
     def prepare(self, context):
         if self.params["p"] == "geometric":
             prob_map = context.geometric_p
+        elif self.params["p"] == "target":
+            prob_map = context.target_p
         elif context.learned_p is not None:
             prob_map = context.learned_p
         elif self.params["w_o"] == 0:
@@ -251,6 +263,13 @@ class VikPathNoSmoothing(VikPath):
     name = "vikpath-no-smoothing"
     defaults = {**VikPath.defaults, "w_s": 0.0}
     description = "VikPath without the turning term (w_s = 0)"
+
+
+class VikPathTarget(VikPath):
+    name = "vikpath-target"
+    defaults = {**VikPath.defaults, "p": "target"}
+    description = ("VikPath on P = R(I), the proximity target the model learns: the reference "
+                   "for the learned P")
 
 
 class ImprovedAStar(VikPath):
@@ -320,14 +339,14 @@ class BBAStar(LearnedBaseline):
 #: Every planner, in the order tables list them (the paper's column order).
 PLANNERS: dict[str, type[Baseline]] = {
     cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, Sail, BBAStar, FdwAStar, ApfAStar, VikPath,
-                              VikPathNoProximity, VikPathNoSmoothing, ImprovedAStar)
+                              VikPathTarget, VikPathNoProximity, VikPathNoSmoothing, ImprovedAStar)
 }
 
 #: The planners of the paper's Table 1 that we have, and those of Table 3.
 TABLE1_PLANNERS = ("wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath")
 ABLATION_PLANNERS = ("improved-astar", "vikpath-no-proximity", "vikpath-no-smoothing", "vikpath")
 #: Planners that need no learned model of any kind.
-NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar")
+NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar", "vikpath-target")
 
 
 def make_planner(name: str, **overrides) -> Baseline:
