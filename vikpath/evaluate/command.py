@@ -9,6 +9,7 @@ from ..baselines.planners import PLANNERS, parse_overrides, parse_planner_list
 from ..errors import InputError
 from ..store import atomic_path
 from .aggregate import summarize
+from .figures import check_figure_options, write_figures
 from .paper import ALL_TABLES
 from .results_file import merge, read_csv, write_csv, write_json
 from .runner import EvaluationResult, ShardSpec, run_evaluation
@@ -19,7 +20,9 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
                  planners: str, assignments: list[str], out: Path | None, json_path: Path | None,
                  markdown: Path | None, latex: Path | None, shard: str | None, merge_shards: bool,
                  workers: int | None, limit: int | None, paper: str | None, title: str,
-                 progress: bool, echo) -> EvaluationResult:
+                 progress: bool, echo, figures: Path | None = None,
+                 figure_count: int | None = None) -> EvaluationResult:
+    n_figures = check_figure_options(figures, figure_count, merging=merge_shards)
     if paper is not None and paper not in ALL_TABLES:
         raise InputError(f"unknown --paper {paper!r} (known: {', '.join(ALL_TABLES)})")
     if workers is not None and workers < 1:
@@ -48,7 +51,7 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
             overrides=parse_overrides(assignments), probmap_path=probmap,
             model_path=None if model in (None, "bundled") else model, use_model=model is not None,
             shard=None if shard is None else ShardSpec.parse(shard), workers=workers,
-            limit=limit, progress=progress)
+            limit=limit, progress=progress, figure_count=n_figures)
     for warning in result.warnings:
         echo(f"vikpath eval: {warning}", err=True)
 
@@ -61,6 +64,9 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
         _write_text(markdown, markdown_table(summary, result.settings, title, paper))
     if latex is not None:
         _write_text(latex, latex_table(summary, result.settings, title, paper))
+    if figures is not None:
+        written = write_figures(result.figure_queries, figures, result.settings)
+        echo(f"vikpath eval: wrote {len(written)} figure(s) to {figures}", err=True)
 
     from rich.console import Console
 

@@ -10,7 +10,7 @@ CNN, is timed apart in ``model_ms``).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,7 +36,9 @@ class Chunk:
     row, so shards merge back in order). ``tasks``: (K, 5) rows of
     map_index, start_x, start_y, goal_x, goal_y, with map_index pointing into
     ``maps``/``prob_maps`` *of this chunk*; ``map_ids`` gives the split's map
-    index of each.
+    index of each. ``keep_paths``: task ids whose rows also carry the path
+    found (``row["path"]``, an (N, 2) array of (x, y) or ``None``), for the
+    figures; the runner takes that entry out again.
     """
 
     task_ids: np.ndarray
@@ -45,6 +47,7 @@ class Chunk:
     map_ids: np.ndarray
     prob_maps: np.ndarray | None
     planners: tuple[tuple[str, dict], ...]  # (name, parameters)
+    keep_paths: frozenset = field(default_factory=frozenset)
 
 
 def evaluate_chunk(chunk: Chunk) -> list[dict]:
@@ -78,6 +81,9 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
                        "scanned": attempt.scanned, "fell_back": bool(attempt.fell_back),
                        "search_latency_ms": latency_ms, "model_ms": attempt.model_ms}
                 row.update(_path_columns(attempt, distance, metric_p, shortest, shortest_length))
+                if row["task"] in chunk.keep_paths:
+                    row["path"] = (np.array(attempt.path, dtype=np.int64)
+                                   if attempt.found and attempt.path is not None else None)
                 rows.append(row)
     rows.sort(key=lambda row: row["task"])  # stable: planner order kept within a task
     return rows

@@ -10,7 +10,10 @@ Order of events in :func:`run_evaluation`:
    the planners that need it are skipped when they came from a group like
    ``all``, and refused when named);
 4. cut the tasks into chunks and run :func:`vikpath.evaluate.queries.evaluate_chunk`
-   on a process pool, with a progress bar.
+   on a process pool, with a progress bar;
+5. with ``figure_count`` N, the workers also send back the paths of the
+   first N tasks (and only those), kept with their maps and P as
+   :class:`~vikpath.evaluate.figures.FigureQuery` for ``--figures``.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from .. import __version__
 from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
 from ..store import file_sha256, read_attributes, read_maps, read_tasks
+from .figures import FigureQuery
 from .queries import Chunk, evaluate_chunk
 
 
@@ -39,6 +43,8 @@ class EvaluationResult:
     rows: list[dict]
     settings: dict
     warnings: list[str] = field(default_factory=list)
+    #: The first ``figure_count`` queries with every planner's path (task order).
+    figure_queries: list[FigureQuery] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -139,7 +145,8 @@ def bundled_model_available() -> bool:
     return bundled_model_path().is_file()
 
 
-def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks) -> list[Chunk]:
+def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
+            keep_paths: frozenset = frozenset()) -> list[Chunk]:
     """Contiguous runs of tasks, each with only the maps it needs."""
     chunks = []
     for part in np.array_split(np.arange(len(task_ids)), n_chunks):
@@ -149,7 +156,8 @@ def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks) -> list[Chunk]
         local_tasks = tasks[part].copy()
         local_tasks[:, 0] = local
         chunks.append(Chunk(task_ids[part], local_tasks, maps[map_ids], map_ids,
-                            None if prob is None else prob[map_ids], planner_specs))
+                            None if prob is None else prob[map_ids], planner_specs,
+                            keep_paths & frozenset(int(t) for t in task_ids[part])))
     return chunks
 
 
@@ -166,12 +174,15 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                    explicit_names: set[str] | None = None, overrides: dict | None = None,
                    probmap_path=None, model_path=None, use_model: bool = False,
                    shard: ShardSpec | None = None, workers: int | None = None,
-                   limit: int | None = None, progress: bool = True) -> EvaluationResult:
+                   limit: int | None = None, progress: bool = True,
+                   figure_count: int = 0) -> EvaluationResult:
     """Evaluate ``planner_names`` on the ``split`` tasks of the map store ``data_path``.
 
     ``explicit_names``: planners the user named (not via a group); those are
     an error, not a skip, when they need a learned P and there is none.
     ``use_model``: take P from ``model_path`` (``None`` = bundled model).
+    ``figure_count``: keep the paths of the first that many evaluated tasks
+    in ``figure_queries`` (the other paths are not kept).
     """
     overrides = overrides or {}
     explicit_names = set(planner_names) if explicit_names is None else explicit_names
@@ -233,9 +244,25 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     workers = workers or min(2, os.cpu_count() or 1)
     settings["workers"] = workers
     n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
-    chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks)
+    figure_ids = [int(t) for t in task_ids[:max(figure_count, 0)]]
+    chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks,
+                     frozenset(figure_ids))
     rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
-    return EvaluationResult(rows, settings, warnings)
+    paths = {(row["task"], row["planner"]): row.pop("path") for row in rows if "path" in row}
+    figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths)
+               for task in figure_ids]
+    return EvaluationResult(rows, settings, warnings, figures)
+
+
+def _figure_query(task, task_row, maps, prob, names, paths) -> FigureQuery:
+    """One figure query: its map, the P the evaluation used (the geometric P
+    when it had no learned P, as the planners' metrics), and every path."""
+    from ..costmaps import geometric_prob_map
+
+    m, sx, sy, gx, gy = (int(v) for v in task_row)
+    p = geometric_prob_map(maps[m]) if prob is None else prob[m].astype(np.float64)
+    return FigureQuery(task=task, map_index=m, occupancy=maps[m], prob_map=p, start=(sx, sy),
+                       goal=(gx, gy), paths={name: paths[(task, name)] for name in names})
 
 
 def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool):
