@@ -73,12 +73,19 @@ class Connectivity(str, Enum):
 @app.command()
 @user_errors
 def plan(
+    ctx: typer.Context,
     map_spec: str = typer.Argument(..., metavar="MAP",
                                    help="PNG/JPEG, .npy/.npz, MovingAI .map, FILE.h5[:SPLIT/]INDEX, a ROS "
                                         "map MAP.yaml (map_server/Nav2: YAML + PGM/PNG), or - for a PNG on stdin."),
-    start: str = typer.Option(..., help="Start cell X,Y (x = column, y = row, origin top-left); with "
-                                        "--world, X,Y metres in the map frame."),
-    goal: str = typer.Option(..., help="Goal cell X,Y (or metres with --world)."),
+    start: Optional[str] = typer.Option(None, show_default=False,
+                                        help="Start cell X,Y (x = column, y = row, origin top-left); with "
+                                             "--world, X,Y metres in the map frame. Required unless --queries."),
+    goal: Optional[str] = typer.Option(None, show_default=False,
+                                       help="Goal cell X,Y (or metres with --world). Required unless --queries."),
+    queries: Optional[str] = typer.Option(None, "--queries", metavar="FILE|-",
+                                          help="Many queries on one map: one sx,sy,gx,gy a line (# comments), "
+                                               "from a file or - for stdin; answers one JSON object a line "
+                                               "(with \"line\": N), each flushed as it is written."),
     cost: str = typer.Option("model", help="P source: 'model' (the learned P from --model, by default "
                                            "the bundled Vision Kansformer), 'geometric' (from obstacle "
                                            "distance), 'target' (R(I), the proximity target the model "
@@ -101,10 +108,26 @@ def plan(
                                                       "the JSON adds path_world (the path in metres, "
                                                       "cell centres), csv/text print metres."),
 ) -> None:
-    """Plan a safe, smooth path on MAP from --start to --goal."""
+    """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries)."""
+    if queries is not None:
+        if start is not None or goal is not None:
+            raise InputError("--queries takes the start and goal from each line: drop --start/--goal")
+        if render is not None:
+            raise InputError("--render draws one path: it does not combine with --queries")
+    else:
+        for name, value in (("--start", start), ("--goal", goal)):
+            if value is None:  # as click words it for a required option
+                ctx.fail(f"Missing option '{name}'.")
     from .startup import skip_numba_blas_probe
 
     skip_numba_blas_probe()
+    if queries is not None:
+        from .query_stream import stream_queries
+
+        raise typer.Exit(stream_queries(map_spec, queries, output_format=output_format.value, cost=cost,
+                                        model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                                        connectivity=int(connectivity.value), invert=invert,
+                                        threshold=threshold, unknown=unknown, world=world))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -323,6 +346,11 @@ def evaluate(
                                                    "TMP->City, TMP->Game, MP-ablation, ..."),
     title: str = typer.Option("", help="Table title."),
     quiet: bool = typer.Option(False, help="No progress bar."),
+    figures: Optional[Path] = typer.Option(None, "--figures", metavar="DIR",
+                                           help="Write the paper's qualitative figure: one PNG per query, "
+                                                "a panel per planner's path plus P."),
+    figure_count: Optional[int] = typer.Option(None, "--figure-count", metavar="N",
+                                               help="Figures for the first N queries (default 4)."),
 ) -> None:
     """Compare planners on a map store, as the paper's tables (docs/results.md)."""
     from .startup import skip_numba_blas_probe
@@ -333,7 +361,8 @@ def evaluate(
     eval_command(inputs, split=split, probmap=probmap, model=model, planners=planners,
                  assignments=assignments, out=out, json_path=json_path, markdown=markdown,
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
-                 paper=paper, title=title, progress=not quiet, echo=typer.echo)
+                 paper=paper, title=title, progress=not quiet, echo=typer.echo,
+                 figures=figures, figure_count=figure_count)
 
 
 @app.command()

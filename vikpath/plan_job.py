@@ -2,6 +2,8 @@
 
 With ``world`` (a ROS map only), start and goal are metres in the map frame;
 they are turned into cells here, and the report gives the path in metres too.
+:func:`load_plan_map` and :func:`make_planner` are the once-per-map half,
+which :mod:`vikpath.query_stream` does once for a whole stream of queries.
 """
 
 from __future__ import annotations
@@ -115,6 +117,67 @@ def _world_cell(name: str, point: tuple[float, float], ros_map: RosMap,
     return col, row
 
 
+@dataclass(frozen=True)
+class PlanMap:
+    """The map ``vikpath plan`` plans on: its occupancy and, for a ROS map,
+    what metres need (``ros_map``; ``world`` says the queries are in metres)."""
+
+    occupancy: np.ndarray
+    ros_map: RosMap | None = None
+    unknown: str | None = None
+    world: bool = False
+
+    @property
+    def geometry(self) -> MapGeometry | None:
+        """The map frame of a ``--world`` job, else ``None``."""
+        return self.ros_map.geometry if self.world else None
+
+    def cell(self, name: str, point) -> tuple[int, int]:
+        """A query point as a cell: ``world`` turns metres into the free cell
+        under them (or an :class:`InputError`); a cell is passed on as it is,
+        for the planner to check."""
+        return _world_cell(name, point, self.ros_map, self.occupancy) if self.world else point
+
+
+def check_options(*, cost: str, model: Path | None, unknown: str | None) -> None:
+    """Option errors found before any file is read."""
+    if model is not None and cost != "model":
+        raise InputError(f"--model needs --cost model (got --cost {cost})")
+    if unknown is not None and unknown not in UNKNOWN_POLICIES:
+        raise InputError(f"bad --unknown {unknown!r}: expected obstacle or free")
+
+
+def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
+                  unknown: str | None = None, world: bool = False) -> PlanMap:
+    """Read ``map_spec`` as ``vikpath plan`` does (``unknown`` and ``world``:
+    ROS maps only; ``world`` also needs a map with origin yaw 0)."""
+    if is_ros_map(map_spec):
+        ros_map = read_ros(map_spec, invert=invert, threshold=threshold)
+        unknown = unknown or "obstacle"
+        if world:
+            world_to_cell(ros_map.geometry, 0.0, 0.0)  # refuses a turned map at once
+        return PlanMap(ros_map.occupancy(unknown), ros_map, unknown, world)
+    # both options describe a ROS map; elsewhere they would be silently ignored
+    if world:
+        raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
+    if unknown is not None:
+        raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
+    return PlanMap(load_map(map_spec, invert=invert, threshold=threshold))
+
+
+def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
+                 w_h: float, w_o: float, w_s: float, connectivity: int) -> Planner:
+    """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
+    if cost == "model":
+        prob_map = None
+    elif cost in (GEOMETRIC, TARGET):
+        prob_map = cost
+    else:
+        prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
+    return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                   connectivity=connectivity)
+
+
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
                 w_h: float, w_o: float, w_s: float, connectivity: int,
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
@@ -126,36 +189,15 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     ``obstacle`` (the default) or ``free``. ``world`` (ROS maps only):
     ``start`` and ``goal`` are ``(x, y)`` metres in the map frame.
     """
-    if model is not None and cost != "model":
-        raise InputError(f"--model needs --cost model (got --cost {cost})")
-    if unknown is not None and unknown not in UNKNOWN_POLICIES:
-        raise InputError(f"bad --unknown {unknown!r}: expected obstacle or free")
-    ros_map = None
-    if is_ros_map(map_spec):
-        ros_map = read_ros(map_spec, invert=invert, threshold=threshold)
-        unknown = unknown or "obstacle"
-        occupancy = ros_map.occupancy(unknown)
-    else:
-        # both options describe a ROS map; elsewhere they would be silently ignored
-        if world:
-            raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
-        if unknown is not None:
-            raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
-        occupancy = load_map(map_spec, invert=invert, threshold=threshold)
-    if world:
-        start = _world_cell("--start", start, ros_map, occupancy)
-        goal = _world_cell("--goal", goal, ros_map, occupancy)
-    if cost == "model":
-        prob_map = None
-    elif cost in (GEOMETRIC, TARGET):
-        prob_map = cost
-    else:
-        prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
-    planner = Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                      connectivity=connectivity)
+    check_options(cost=cost, model=model, unknown=unknown)
+    plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
+    # metres are checked before P is made: a bad point fails at once
+    start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
+    planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                           connectivity=connectivity)
     result = planner.plan(start, goal)
     if render is not None:
         from .render import render_path, save_png
 
-        save_png(render_path(occupancy, planner.prob_map, result.path, start, goal), render)
-    return PlanReport(result, ros_map.geometry if world else None, unknown)
+        save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal), render)
+    return PlanReport(result, plan_map.geometry, plan_map.unknown)

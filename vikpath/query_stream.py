@@ -1,0 +1,194 @@
+"""``vikpath plan MAP --queries FILE|-``: many queries on one map, answered as they come.
+
+The map and P are prepared once (one :class:`~vikpath.planner.Planner`);
+then each query line ``sx,sy,gx,gy`` (cells, or metres with ``--world``) is
+read, planned and answered before the next line is read, every answer
+flushed at once, so the command works as a co-process: write a line to its
+stdin, read the answer from its stdout.
+
+Lines: blank lines and lines whose first non-blank character is ``#`` are
+skipped; a ``# comment`` may end a query line; line numbers count every
+line, 1-based. Answers, in input order:
+
+- ``json``: one object a line (JSON Lines), what ``vikpath plan --format
+  json`` prints for that query plus ``"line": N``; a bad line gets
+  ``{"line": N, "error": "..."}`` and the stream goes on;
+- ``csv``/``text``: a block per query line, ``# line N`` and then what
+  ``vikpath plan --format csv|text`` prints for that query (for csv the
+  ``x,y`` header and the path; nothing under it when there is no path or
+  the line is bad); the message for a bad line or a missing path goes to
+  stderr as ``vikpath: line N: message``.
+
+Exit status: 2 if any line was bad, else 1 if any query found no path, else 0.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO, Iterable, Iterator, TextIO
+
+from .errors import InputError
+from .plan_job import PlanMap, PlanReport, check_options, load_plan_map, make_planner
+from .planner import Planner
+
+FIELDS = ("sx", "sy", "gx", "gy")
+FORMATS = ("json", "csv", "text")
+NO_PATH = "no path between start and goal"
+EXIT_OK, EXIT_NO_PATH, EXIT_BAD_LINE = 0, 1, 2
+
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+
+
+def _shown(text: str, limit: int = 40) -> str:
+    """``text`` quoted for a message, cut short when long."""
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def parse_query(text: str, *, world: bool = False):
+    """One query line -> ``((sx, sy), (gx, gy))``: integer cells, or float
+    metres with ``world``; ``None`` for a blank or comment line; an
+    :class:`InputError` for anything else.
+
+    >>> parse_query("3,4, 10,12  # across the room")
+    ((3, 4), (10, 12))
+    >>> parse_query("   # a comment") is None, parse_query("") is None
+    (True, True)
+    >>> parse_query("1.5,2,3,4", world=True)
+    ((1.5, 2.0), (3.0, 4.0))
+    """
+    body = text.split("#", 1)[0].strip()
+    if not body:
+        return None
+    parts = [part.strip() for part in body.split(",")]
+    if len(parts) != len(FIELDS):
+        raise InputError(f"expected {len(FIELDS)} comma-separated values sx,sy,gx,gy, got {len(parts)}")
+    values = []
+    for name, part in zip(FIELDS, parts):
+        if world:
+            try:
+                value = float(part)
+            except ValueError:
+                value = math.nan
+            if not math.isfinite(value):
+                raise InputError(f"bad {name} {_shown(part)}: expected sx,sy,gx,gy in metres (map frame)")
+        else:
+            if not _INTEGER.fullmatch(part):
+                raise InputError(f"bad {name} {_shown(part)}: expected sx,sy,gx,gy as integers (cells)")
+            value = int(part)
+        values.append(value)
+    return (values[0], values[1]), (values[2], values[3])
+
+
+def read_lines(binary: BinaryIO) -> Iterator[str]:
+    """The lines of ``binary`` as text, one read at a time (nothing is read
+    ahead of the line asked for, so a co-process gets each answer at once).
+    Bytes that are not UTF-8 become U+FFFD, which no query accepts."""
+    for raw in iter(binary.readline, b""):
+        yield raw.decode("utf-8", "replace").rstrip("\r\n")
+
+
+@dataclass(frozen=True)
+class QueryAnswer:
+    """One query line's outcome: its report, or the message saying why the line is bad."""
+
+    line: int
+    report: PlanReport | None = None
+    error: str | None = None
+
+
+def answer_queries(plan_map: PlanMap, planner: Planner, lines: Iterable[str]) -> Iterator[QueryAnswer]:
+    """Plan each query of ``lines`` on ``planner``, lazily, in order; blank and
+    comment lines give nothing, bad lines a :class:`QueryAnswer` with ``error``."""
+    for number, text in enumerate(lines, 1):
+        try:
+            query = parse_query(text, world=plan_map.world)
+            if query is None:
+                continue
+            start, goal = plan_map.cell("start", query[0]), plan_map.cell("goal", query[1])
+            result = planner.plan(start, goal)
+        except InputError as error:
+            yield QueryAnswer(number, error=" ".join(str(error).split()))
+            continue
+        yield QueryAnswer(number, PlanReport(result, plan_map.geometry, plan_map.unknown))
+
+
+def write_answers(answers: Iterable[QueryAnswer], output_format: str = "json", *,
+                  out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Write ``answers`` as they come (see the module doc), flushing each; the exit status."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    bad = no_path = False
+    try:
+        for answer in answers:
+            if answer.error is not None:
+                bad = True
+                if output_format == "json":
+                    out.write(json.dumps({"line": answer.line, "error": answer.error}) + "\n")
+                else:
+                    err.write(f"vikpath: line {answer.line}: {answer.error}\n")
+                    err.flush()
+                    out.write(f"# line {answer.line}\n")
+                out.flush()
+                continue
+            report = answer.report
+            found = report.result.found
+            no_path = no_path or not found
+            if output_format == "json":
+                out.write(json.dumps({"line": answer.line, **report.to_dict()}) + "\n")
+            else:
+                if not found:
+                    err.write(f"vikpath: line {answer.line}: {NO_PATH}\n")
+                    err.flush()
+                block = [f"# line {answer.line}"]
+                if found and output_format == "csv":
+                    block.append("x,y")
+                block.extend(report.path_lines())
+                out.write("\n".join(block) + "\n")
+            out.flush()
+    except BrokenPipeError:
+        # the reader went away (``| head``): stop quietly, and keep Python's
+        # final flush of stdout from failing again
+        with contextlib.suppress(AttributeError, OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), out.fileno())
+    return EXIT_BAD_LINE if bad else EXIT_NO_PATH if no_path else EXIT_OK
+
+
+@contextlib.contextmanager
+def open_queries(spec: str) -> Iterator[BinaryIO]:
+    """The query source: ``-`` for stdin (left open), else a file."""
+    if spec == "-":
+        yield sys.stdin.buffer
+        return
+    path = Path(spec)
+    if not path.is_file():
+        raise InputError(f"--queries: no such file: {spec}")
+    with path.open("rb") as handle:
+        yield handle
+
+
+def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", cost: str = "model",
+                   model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
+                   invert: bool = False, threshold: int = 128, unknown: str | None = None,
+                   world: bool = False, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
+    every query line of ``queries``; the exit status (see the module doc).
+    Errors before the first query (options, files, the map, P) are
+    :class:`InputError` as for one query."""
+    if output_format not in FORMATS:
+        raise InputError(f"bad format {output_format!r}: expected json, csv or text")
+    if map_spec == "-" and queries == "-":
+        raise InputError("MAP and --queries cannot both be - (stdin): give one of them as a file")
+    check_options(cost=cost, model=model, unknown=unknown)
+    with open_queries(queries) as source:
+        plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
+        planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                               connectivity=connectivity)
+        answers = answer_queries(plan_map, planner, read_lines(source))
+        return write_answers(answers, output_format, out=out, err=err)
