@@ -191,15 +191,20 @@ class NumpyNetwork:
 
         A few maps at a time (:data:`CHUNK_MAPS`): the head's full-resolution
         features then stay in a core's caches. Several chunks run on a thread
-        per core. numpy's BLAS is held to one thread meanwhile: its own pool
-        would fight the chunks for the cores (a third of the throughput
-        here), and on one small map a second BLAS thread waiting for a core
-        that another process holds made a call up to twenty times slower."""
+        per core, with numpy's BLAS held to one thread meanwhile: its own
+        pool would fight the chunks for the cores (a third of the throughput
+        here). One chunk (``vikpath plan``'s one map) runs as it is: holding
+        BLAS needs ``threadpoolctl``, whose import alone takes ~50 ms (it
+        asks ``ldconfig`` for libc), more than it saves there (with both
+        cores busy elsewhere, one map took 6.3 ms median and 82 ms at worst
+        in 30 calls unheld, 6.9 and 14.5 ms held; 2.1 against 3.0 ms idle)."""
+        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
+        if len(chunks) == 1:
+            return self._chunk_scores(chunks[0])
         from threadpoolctl import threadpool_limits
 
-        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
         with threadpool_limits(limits=1, user_api="blas"):
-            if len(chunks) == 1 or _workers() == 1:
+            if _workers() == 1:
                 return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
             return np.concatenate(list(_pool().map(self._chunk_scores, chunks)))
 
