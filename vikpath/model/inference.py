@@ -24,6 +24,7 @@ import glob
 import importlib.util
 import json
 import os
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
@@ -279,9 +280,9 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
     stack = maps[None] if maps.ndim == 2 else maps
     window = model.config.image_size
     windowed = stack.shape[1] > window or stack.shape[2] > window
+    out = np.empty(stack.shape, dtype=np.float32)
     with _torch_threads(model, threads, single=len(stack) == 1):
         if windowed:
-            out = np.empty(stack.shape, dtype=np.float32)
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
                                         batch_size=batch_size)
@@ -289,7 +290,6 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
                 if progress is not None:
                     progress(index + 1)
         else:
-            out = np.empty(stack.shape, dtype=np.float32)
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
                 out[begin:begin + len(chunk)] = normalise(model.scores(chunk), model.config.delta)
@@ -298,24 +298,19 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
     return out[0] if maps.ndim == 2 else out
 
 
-class _torch_threads:
-    """Sets torch's CPU threads for a call of the torch engine, then restores them."""
+@contextmanager
+def _torch_threads(model: ProbabilityModel, threads: int | None, *, single: bool):
+    """torch's CPU threads set for a call of the torch engine, then restored
+    (one thread for a single map unless told otherwise)."""
+    threads = 1 if threads is None and single else threads
+    if model.engine != "torch" or not model.device.startswith("cpu") or threads is None:
+        yield
+        return
+    import torch
 
-    def __init__(self, model: ProbabilityModel, threads: int | None, *, single: bool):
-        self.active = model.engine == "torch" and model.device.startswith("cpu")
-        self.threads = 1 if threads is None and single else threads
-
-    def __enter__(self):
-        if self.active and self.threads is not None:
-            import torch
-
-            self.previous = torch.get_num_threads()
-            torch.set_num_threads(self.threads)
-        return self
-
-    def __exit__(self, *exc):
-        if self.active and self.threads is not None:
-            import torch
-
-            torch.set_num_threads(self.previous)
-        return False
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)

@@ -51,16 +51,15 @@ class TrainingStopped(RuntimeError):
 # --------------------------------------------------------------------------- settings
 
 def resolve_device(name: str) -> torch.device:
-    """``auto`` -> cuda when available, else cpu."""
+    """``auto`` -> cuda when torch sees one, else cpu; other names are
+    checked as inference checks them (``inference.resolve_device``). Training
+    imports torch anyway, so ``auto`` asks it directly rather than looking
+    for a GPU device node first."""
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cpu":
-        return torch.device("cpu")
-    if name.startswith("cuda"):
-        if not torch.cuda.is_available():
-            raise InputError(f"--device {name}: no CUDA GPU is available here (use auto or cpu)")
-        return torch.device(name)
-    raise InputError(f"unknown device {name!r}; use auto, cpu or cuda")
+    from .inference import resolve_device as checked_device
+
+    return torch.device(checked_device(name))
 
 
 @dataclass
