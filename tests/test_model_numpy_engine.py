@@ -102,6 +102,37 @@ def test_numpy_engine_equals_torch_on_random_models(tmp_path, backbone, spread_g
                                    reference.scores(maps.astype(np.float32)), atol=1e-5)
 
 
+@pytest.mark.parametrize("mask_channel, head_skip", [(True, False), (False, True), (True, True)])
+@pytest.mark.parametrize("shape", [(16, 16), (13, 21)])
+def test_numpy_engine_equals_torch_with_our_mask_channel_and_head_skip(tmp_path, mask_channel, head_skip, shape):
+    config = ModelConfig(mask_channel=mask_channel, head_skip=head_skip, **MICRO)
+    network = _network(config, seed=7 + shape[1])
+    with torch.no_grad():   # make the options' weights count, so a wrong wiring cannot pass
+        network.encoder.patch_embed.weight.mul_(3.0)
+        network.head.convs[0].weight.mul_(3.0)
+    path = _saved(tmp_path, network, "m.pt")
+    maps = (np.random.default_rng(shape[1]).random((3,) + shape) < 0.3).astype(np.uint8)
+    fast, reference = inference.load_model(path), inference.load_model(path, engine="torch")
+    assert fast.engine == "numpy"
+    np.testing.assert_allclose(fast.scores(maps.astype(np.float32)), reference.scores(maps.astype(np.float32)),
+                               atol=1e-5)
+    assert np.abs(inference.predict_prob_maps(fast, maps) - inference.predict_prob_maps(reference, maps)).max() < PARITY
+
+
+def test_a_mask_channel_model_sees_the_mask():
+    """Masked cells read free in Î, but with the mask channel the network
+    can tell them from free ones; without it, it cannot."""
+    maps = torch.zeros((1, 1, 16, 16))
+    visible = torch.ones_like(maps)
+    visible[..., 4:8, 4:8] = 0
+    for mask_channel, differs in ((True, True), (False, False)):
+        network = _network(ModelConfig(mask_channel=mask_channel, head_skip=True, **MICRO), seed=3)
+        with torch.no_grad():
+            seen_masked = network(maps, visible=visible)
+            seen_whole = network(maps)
+        assert bool((seen_masked - seen_whole).abs().max() > 1e-4) is differs
+
+
 def _bundled_model_files():
     from vikpath.model.inference import BUNDLED_MODEL_NAME, bundled_model_path
 

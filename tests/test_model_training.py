@@ -295,3 +295,60 @@ def test_two_processes_train_through_torchrun(store, tmp_path):
     saved = read_checkpoint(tmp_path / "ddp.pt")
     assert saved["world_size"] == 2 and saved["epoch"] == 1
     assert saved["step"] == 4            # 32 maps / (4 per rank x 2 ranks)
+
+
+# -- our options: the visible cells' loss, unmasked maps, the selection figure, several stores ------
+
+def test_visible_bce_counts_only_visible_cells_and_adds_to_the_loss_by_its_weight():
+    rng = np.random.default_rng(1)
+    p = rng.uniform(0.01, 0.99, (2, 8, 8))
+    t = rng.uniform(0, 1, (2, 8, 8))
+    visible = (rng.random((2, 8, 8)) > 0.3).astype(np.float32)
+    expected = -(t * np.log(p) + (1 - t) * np.log(1 - p))[visible == 1].mean()
+    assert float(losses.visible_bce(torch.tensor(p), torch.tensor(t), torch.tensor(visible))) == \
+        pytest.approx(expected, rel=1e-5)
+
+    from contextlib import nullcontext
+    torch.manual_seed(0)
+    network = ProbabilityMapNetwork(replace(MICRO, mask_channel=True)).eval()
+    batch = training.make_batch(random_maps(4), np.random.default_rng(0), MICRO_TRAIN, torch.device("cpu"))
+    with torch.no_grad():
+        paper = training.compute_losses(network, *batch, MICRO_TRAIN, training.Teachers(), nullcontext)
+        ours = training.compute_losses(network, *batch, replace(MICRO_TRAIN, visible_weight=0.5),
+                                       training.Teachers(), nullcontext)
+    assert "visible" not in paper
+    assert float(ours["total"]) == pytest.approx(float(paper["total"]) + 0.5 * float(ours["visible"]), rel=1e-6)
+
+
+def test_unmasked_fraction_feeds_that_share_of_maps_whole():
+    maps = random_maps(400)
+    _, visible, _ = training.make_batch(maps, np.random.default_rng(0), replace(MICRO_TRAIN, unmasked_fraction=0.5),
+                                        torch.device("cpu"))
+    whole = visible.flatten(1).min(dim=1).values == 1
+    assert 0.4 < float(whole.float().mean()) < 0.6
+    masked_share = 1 - visible[~whole].mean()
+    assert 0.14 <= float(masked_share) <= 0.21
+
+
+def test_training_on_two_stores_with_selection_by_the_unmasked_mse(tmp_path):
+    first, second = tmp_path / "a.h5", tmp_path / "b.h5"
+    write_map_store(first, {"train": {"maps": random_maps(16)}, "val": {"maps": random_maps(4, seed=1)}})
+    write_map_store(second, {"train": {"maps": random_maps(8, seed=2)}, "val": {"maps": random_maps(4, seed=3)}})
+    preset = Preset(replace(MICRO, mask_channel=True, head_skip=True),
+                    replace(MICRO_TRAIN, epochs=2, visible_weight=1.0, unmasked_fraction=0.25,
+                            select_by="val_unmasked_mse"))
+    result = training.train([first, second], tmp_path / "m.pt", preset, preset_name="micro", device="cpu",
+                            download=False, log=lambda *_: None)
+    saved = read_checkpoint(result.best_path)
+    assert saved["data"]["train_maps"] == 24 and saved["data"]["val_maps"] == 8
+    assert saved["data"]["paths"] == [str(first), str(second)]
+    assert saved["best"]["val_unmasked_mse"] == min(h["val_unmasked_mse"] for h in saved["history"])
+    assert saved["model_config"]["mask_channel"] and saved["train_config"]["select_by"] == "val_unmasked_mse"
+    odd = tmp_path / "odd.h5"
+    write_map_store(odd, {"train": {"maps": np.zeros((4, 8, 8))}, "val": {"maps": np.zeros((2, 8, 8))}})
+    with pytest.raises(InputError, match="one map size"):
+        training.train([first, odd], tmp_path / "n.pt", preset, preset_name="micro", device="cpu",
+                       download=False, log=lambda *_: None)
+    with pytest.raises(InputError, match="unknown select_by"):
+        training.train(first, tmp_path / "n.pt", Preset(MICRO, replace(MICRO_TRAIN, select_by="psnr")),
+                       preset_name="micro", device="cpu", download=False, log=lambda *_: None)

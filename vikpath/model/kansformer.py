@@ -98,7 +98,7 @@ def drop_path_rates(depth: int, drop_path: float) -> list[float]:
 
 
 class PatchTokenEncoder(nn.Module):
-    """The part every encoder backbone shares: occupancy (B, 1, H, W) with
+    """The part every encoder backbone shares: the input (B, C, H, W) with
     H, W multiples of ``patch_size`` -> patch tokens plus the positional
     embedding (B, H/p * W/p, dim), in row-major patch order; then
     ``self.blocks`` and ``self.norm``, which a subclass sets after calling
@@ -106,13 +106,13 @@ class PatchTokenEncoder(nn.Module):
     random stream, in the order patch embedding, positional embedding,
     blocks, norm)."""
 
-    def __init__(self, *, image_size: int, patch_size: int, dim: int):
+    def __init__(self, *, image_size: int, patch_size: int, dim: int, in_channels: int = 1):
         super().__init__()
         if image_size % patch_size:
             raise ValueError(f"image size {image_size} is not a multiple of patch size {patch_size}")
         self.patch_size = patch_size
         self.grid_shape = (image_size // patch_size, image_size // patch_size)
-        self.patch_embed = nn.Conv2d(1, dim, kernel_size=patch_size, stride=patch_size)
+        self.patch_embed = nn.Conv2d(in_channels, dim, kernel_size=patch_size, stride=patch_size)
         self.pos_embed = nn.Parameter(torch.zeros(1, self.grid_shape[0] * self.grid_shape[1], dim))
         nn.init.trunc_normal_(self.pos_embed, std=0.02)
 
@@ -145,10 +145,10 @@ class VisionKansformer(PatchTokenEncoder):
 
     def __init__(self, *, image_size: int, patch_size: int, dim: int, depth: int, heads: int,
                  backbone: str = "kansformer", mlp_ratio: float = 4.0, grid_size: int = 5,
-                 spline_order: int = 3, drop_path: float = 0.1):
+                 spline_order: int = 3, drop_path: float = 0.1, in_channels: int = 1):
         if backbone not in BACKBONES:
             raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
-        super().__init__(image_size=image_size, patch_size=patch_size, dim=dim)
+        super().__init__(image_size=image_size, patch_size=patch_size, dim=dim, in_channels=in_channels)
 
         def feed_forward() -> nn.Module:
             if backbone == "kansformer":

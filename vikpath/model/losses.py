@@ -16,14 +16,25 @@ import torch.nn.functional as F
 BCE_CLAMP = 1e-4
 
 
-def masked_bce(prediction: torch.Tensor, target: torch.Tensor, visible: torch.Tensor) -> torch.Tensor:
-    """eq. reconstruction_loss: mean BCE(P, R(I)) over the masked cells
-    (``visible == 0``), over the whole batch. All (B, H, W)."""
+def _mean_bce(prediction: torch.Tensor, target: torch.Tensor, cells: torch.Tensor) -> torch.Tensor:
+    """Mean BCE(P, R(I)) over the chosen ``cells`` (0/1) of the whole batch."""
     p = prediction.float().clamp(BCE_CLAMP, 1.0 - BCE_CLAMP)
     t = target.float()
     per_cell = -(t * torch.log(p) + (1.0 - t) * torch.log1p(-p))
-    masked = (visible == 0).float()
-    return (per_cell * masked).sum() / masked.sum().clamp(min=1.0)
+    return (per_cell * cells).sum() / cells.sum().clamp(min=1.0)
+
+
+def masked_bce(prediction: torch.Tensor, target: torch.Tensor, visible: torch.Tensor) -> torch.Tensor:
+    """eq. reconstruction_loss: mean BCE(P, R(I)) over the masked cells
+    (``visible == 0``), over the whole batch. All (B, H, W)."""
+    return _mean_bce(prediction, target, (visible == 0).float())
+
+
+def visible_bce(prediction: torch.Tensor, target: torch.Tensor, visible: torch.Tensor) -> torch.Tensor:
+    """The same over the visible cells (ours: ``TrainConfig.visible_weight``).
+    The paper's loss never looks at them, yet ``plan`` reads P on every
+    cell of a map it sees whole."""
+    return _mean_bce(prediction, target, (visible != 0).float())
 
 
 def contrastive(student: torch.Tensor, teacher: torch.Tensor, temperature: float) -> torch.Tensor:

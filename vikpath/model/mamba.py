@@ -267,8 +267,8 @@ class VisionMamba(PatchTokenEncoder):
     tokens (B, H/p * W/p, dim) after the final LayerNorm."""
 
     def __init__(self, *, image_size: int, patch_size: int, dim: int, depth: int, drop_path: float = 0.1,
-                 d_state: int = D_STATE, d_conv: int = D_CONV, expand: int = EXPAND):
-        super().__init__(image_size=image_size, patch_size=patch_size, dim=dim)
+                 d_state: int = D_STATE, d_conv: int = D_CONV, expand: int = EXPAND, in_channels: int = 1):
+        super().__init__(image_size=image_size, patch_size=patch_size, dim=dim, in_channels=in_channels)
         self.blocks = nn.ModuleList(MambaBlock(dim, rate, d_state=d_state, d_conv=d_conv, expand=expand)
                                     for rate in drop_path_rates(depth, drop_path))
         self.norm = nn.LayerNorm(dim)

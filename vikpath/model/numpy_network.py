@@ -10,7 +10,11 @@ The same forward pass as ``network.ProbabilityMapNetwork.encode_and_score``
     blocks: x + MHSA(LN x), then x + FF(LN x), FF = KAN layer or MLP
     final LayerNorm
     head: GELU(fc2(GELU(fc1))) + KAN residual, transposed convolution,
-          3x3 convolutions (GELU between), mean over the channels
+          (with ``head_skip``, the input beside it), 3x3 convolutions
+          (GELU between), mean over the channels
+
+A ``mask_channel`` model's mask input is all ones here (inference sees
+whole maps).
     crop to the map
 
 and returns the score map A; min-max normalisation is the caller's (see
@@ -152,9 +156,14 @@ class NumpyNetwork:
         if config.image_size % p:
             raise InputError(f"image size {config.image_size} is not a multiple of patch size {p}")
         weights = _Weights(state)
-        embed = weights.get("encoder.patch_embed.weight", (dim, 1, p, p))
-        self.patch_t = np.ascontiguousarray(embed.reshape(dim, -1).T)
+        channels = 2 if config.mask_channel else 1
+        embed = weights.get("encoder.patch_embed.weight", (dim, channels, p, p))
+        self.patch_t = np.ascontiguousarray(embed[:, 0].reshape(dim, -1).T)
         self.patch_bias = weights.get("encoder.patch_embed.bias", (dim,))
+        if config.mask_channel:
+            # At inference every cell is visible: the mask channel is all
+            # ones, and its share of each token is a constant, one more bias.
+            self.patch_bias = self.patch_bias + embed[:, 1].sum(axis=(1, 2), dtype=np.float64).astype(np.float32)
         tokens = self.grid_shape[0] * self.grid_shape[1]
         self.pos_table = weights.get("encoder.pos_embed", (1, tokens, dim)).reshape(*self.grid_shape, dim)
         self._pos_cache: dict[tuple[int, int], np.ndarray] = {}
@@ -167,7 +176,8 @@ class NumpyNetwork:
         self.upsample = np.ascontiguousarray(upsample.reshape(out, -1))          # already (in, out * p * p)
         self.upsample_bias = np.repeat(weights.get("head.upsample.bias", (3,)), p * p)
         self.convs = []
-        channels = (3,) + tuple(config.conv_channels)
+        self.skip_channels = channels if config.head_skip else 0
+        channels = (3 + self.skip_channels,) + tuple(config.conv_channels)
         for index, (c_in, c_out) in enumerate(zip(channels, channels[1:])):
             self.convs.append((np.ascontiguousarray(weights.get(f"head.convs.{index}.weight", (c_out, c_in, 3, 3))),
                                np.ascontiguousarray(weights.get(f"head.convs.{index}.bias", (c_out,)))))
@@ -226,6 +236,9 @@ class NumpyNetwork:
         features = linear(h, self.upsample, self.upsample_bias)              # (B, T, 3 p p)
         features = features.reshape(batch, grid_h, grid_w, -1, p, p).transpose(0, 3, 1, 4, 2, 5)
         features = np.ascontiguousarray(features).reshape(batch, -1, grid_h * p, grid_w * p)
+        if self.skip_channels:
+            skip = [padded[:, None]] + ([np.ones_like(padded[:, None])] if self.skip_channels == 2 else [])
+            features = np.concatenate([features] + skip, axis=1)
         for index, (weight, bias) in enumerate(self.convs):
             features = conv3x3(features, weight, bias, GELU if index < len(self.convs) - 1 else NO_ACTIVATION)
         return features[:, 0, :height, :width]

@@ -33,6 +33,8 @@ class ModelConfig:
     conv_channels: tuple = (64, 32, 3)
     delta: float = 1e-6             # the min-max normalisation's delta
     student_dim: int = 768          # projection of s_i to the teacher's width
+    mask_channel: bool = False      # ours: M as a second input channel beside Î (network.py)
+    head_skip: bool = False         # ours: the head's convolutions also see the input (head.py)
 
     def to_dict(self) -> dict:
         values = asdict(self)
@@ -73,6 +75,10 @@ class TrainConfig:
     max_val_maps: int = 0           # 0 = all
     maps_per_epoch: int = 0         # 0 = every train map; else a fresh random subset each epoch
     grid_update_every: int = 0      # steps between KAN grid updates; 0 = never
+    # ours (the paper's loss is the masked cells' BCE alone, all three at their defaults):
+    visible_weight: float = 0.0     # weight of the BCE over the visible cells beside the masked cells' BCE
+    unmasked_fraction: float = 0.0  # share of each batch's maps fed with no mask at all
+    select_by: str = "val_bce"      # or "val_unmasked_mse": what picks the best epoch and stops early
 
     def to_dict(self) -> dict:
         values = asdict(self)

@@ -3,13 +3,16 @@
 Each step: draw group masks M, feed Î = I ⊙ M, predict P, and minimise
 
     L = lambda * BCE over masked cells (P, R(I))
+      + lambda * visible_weight * BCE over visible cells   (ours; 0 in the paper)
       + beta * InfoNCE(s, t)            (only with ViT-B/16 ImageNet weights)
       + alpha * VGG16 perceptual(I, P)  (only with VGG16 ImageNet weights)
 
 AdamW with cosine schedules for the learning rate (after a linear warm-up)
 and the weight decay, per step. After every epoch: validation (masked BCE,
-MSE, PSNR, SSIM against R(I)), the latest state written to MODEL.last.pt and,
-when validation BCE improved, the model to MODEL.pt, both atomically.
+MSE, PSNR, SSIM against R(I); and the MSE of P on the unmasked maps, as
+``plan`` uses it), the latest state written to MODEL.last.pt and,
+when the selection figure (``select_by``: validation BCE by default)
+improved, the model to MODEL.pt, both atomically.
 
 Exact resume: the shuffling, the masks and torch's random stream (drop-path)
 are re-seeded from (seed, epoch) at the start of every epoch, so a run
@@ -110,9 +113,10 @@ def prepare_teachers(mode: str, *, teacher_weights=None, vgg_weights=None, devic
 
 # --------------------------------------------------------------------------- data
 
-def load_training_maps(path, model: ModelConfig, train: TrainConfig) -> tuple[np.ndarray, np.ndarray, str]:
-    """(train maps, validation maps, note). Without a ``val`` split the last
-    5% of ``train`` is held out (and the note says so)."""
+SELECTION_FIGURES = ("val_bce", "val_unmasked_mse")
+
+
+def _store_splits(path) -> tuple[np.ndarray, np.ndarray, str]:
     maps = read_maps(path, "train")
     note = ""
     try:
@@ -123,10 +127,29 @@ def load_training_maps(path, model: ModelConfig, train: TrainConfig) -> tuple[np
         note = f"no val split in {path}: held out the last {held} train maps"
     if len(maps) == 0 or len(val) == 0:
         raise InputError(f"{path}: need at least one train and one validation map")
-    side = maps.shape[1]
-    if maps.shape[1] != maps.shape[2] or side % model.patch_size or val.shape[1:] != maps.shape[1:]:
-        raise InputError(f"{path}: training maps must all be square with a side that is a multiple of the "
-                         f"patch size {model.patch_size}; got train {maps.shape[1:]} and val {val.shape[1:]}")
+    return maps, val, note
+
+
+def load_training_maps(paths, model: ModelConfig, train: TrainConfig) -> tuple[np.ndarray, np.ndarray, str]:
+    """(train maps, validation maps, note) from one map store or several
+    (their train splits, and their val splits, joined in the order given).
+    Without a ``val`` split the last 5% of a store's ``train`` is held out
+    (and the note says so)."""
+    paths = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
+    if not paths:
+        raise InputError("give at least one map store to train on")
+    parts = [_store_splits(path) for path in paths]
+    for path, (maps, val, _) in zip(paths, parts):
+        side = maps.shape[1]
+        if maps.shape[1] != maps.shape[2] or side % model.patch_size or val.shape[1:] != maps.shape[1:]:
+            raise InputError(f"{path}: training maps must all be square with a side that is a multiple of the "
+                             f"patch size {model.patch_size}; got train {maps.shape[1:]} and val {val.shape[1:]}")
+        if maps.shape[1:] != parts[0][0].shape[1:]:
+            raise InputError(f"{path}: maps are {maps.shape[1]}x{maps.shape[2]}, those of {paths[0]} "
+                             f"{parts[0][0].shape[1]}x{parts[0][0].shape[2]}; train on stores of one map size")
+    maps = np.concatenate([part[0] for part in parts])
+    val = np.concatenate([part[1] for part in parts])
+    note = "; ".join(part[2] for part in parts if part[2])
     if train.max_train_maps:
         maps = maps[: train.max_train_maps]
     if train.max_val_maps:
@@ -143,10 +166,22 @@ def make_batch(maps: np.ndarray, rng: np.random.Generator, train: TrainConfig, d
     """(occupancy (B,1,H,W), visible mask (B,1,H,W), target R(I) (B,H,W)) on ``device``."""
     count, height, width = maps.shape
     masks = group_masks(count, height, width, rng, ratio=train.mask_ratio, group=train.mask_group)
+    if train.unmasked_fraction:
+        masks[rng.random(count) < train.unmasked_fraction] = 1
     occupancy = torch.from_numpy(maps.astype(np.float32))[:, None]
     visible = torch.from_numpy(masks.astype(np.float32))[:, None]
     target = torch.from_numpy(proximity_targets(maps))
     return occupancy.to(device), visible.to(device), target.to(device)
+
+
+def check_train_config(train: TrainConfig) -> None:
+    """InputError for settings no run can use."""
+    if train.select_by not in SELECTION_FIGURES:
+        raise InputError(f"unknown select_by {train.select_by!r}; use {' or '.join(SELECTION_FIGURES)}")
+    if not 0.0 <= train.unmasked_fraction <= 1.0:
+        raise InputError(f"unmasked_fraction must be in [0, 1], got {train.unmasked_fraction}")
+    if train.visible_weight < 0:
+        raise InputError(f"visible_weight must be >= 0, got {train.visible_weight}")
 
 
 # --------------------------------------------------------------------------- schedules
@@ -170,9 +205,13 @@ def schedule(train: TrainConfig, step: int, total_steps: int, steps_per_epoch: i
 def compute_losses(model, occupancy, visible, target, train: TrainConfig, kit: Teachers, autocast) -> dict:
     """All active loss terms for one batch; ``total`` is what is minimised."""
     with autocast():
-        prob, student = model(occupancy * visible, with_embedding=True)
+        prob, student = model(occupancy * visible, visible=visible, with_embedding=True)
     terms = {"reconstruction": losses.masked_bce(prob, target, visible[:, 0])}
-    total = train.reconstruction_weight * terms["reconstruction"]
+    reconstruction = terms["reconstruction"]
+    if train.visible_weight:
+        terms["visible"] = losses.visible_bce(prob, target, visible[:, 0])
+        reconstruction = reconstruction + train.visible_weight * terms["visible"]
+    total = train.reconstruction_weight * reconstruction
     if kit.vit is not None:
         with torch.no_grad(), autocast():
             teacher = kit.vit(occupancy)
@@ -216,7 +255,7 @@ def validate(network: ProbabilityMapNetwork, maps: np.ndarray, masks: np.ndarray
         occupancy = torch.from_numpy(maps[begin:begin + batch_size].astype(np.float32))[:, None].to(device)
         visible = torch.from_numpy(masks[begin:begin + batch_size].astype(np.float32)).to(device)
         target = torch.from_numpy(targets[begin:begin + batch_size]).to(device)
-        prob = network(occupancy * visible[:, None])
+        prob = network(occupancy * visible[:, None], visible=visible[:, None])
         cells = float((visible == 0).sum())
         sums["bce"] += float(losses.masked_bce(prob, target, visible)) * cells
         masked_cells += cells
@@ -252,7 +291,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
           teacher: str = "auto", teacher_weights=None, vgg_weights=None, download: bool = True,
           progress=None, log=print, command: str | None = None, teacher_configs: dict | None = None,
           max_minutes: float = 0.0, epochs: int | None = None) -> TrainResult:
-    """Train on the map store ``data``; the best model goes to ``out``.
+    """Train on the map store ``data`` (or a list of stores, joined); the
+    best model goes to ``out``.
 
     With ``resume`` every setting comes from the checkpoint, except
     ``epochs`` when given (extending a run changes its cosine schedule).
@@ -289,7 +329,9 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
     else:
         model_config, train_config = preset.model, preset.train
 
-    maps, val_maps, data_note = load_training_maps(data, model_config, train_config)
+    data_paths = [data] if isinstance(data, (str, os.PathLike)) else list(data)
+    check_train_config(train_config)
+    maps, val_maps, data_note = load_training_maps(data_paths, model_config, train_config)
     if maps.shape[1] != model_config.image_size:
         model_config = replace(model_config, image_size=int(maps.shape[1]))
     kit = prepare_teachers(teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights, device=torch_device,
@@ -309,7 +351,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
         return torch.autocast(torch_device.type, dtype=amp_dtype, enabled=use_amp)
 
     first_epoch, step, history = 0, 0, []
-    best = {"val_bce": math.inf, "epoch": 0}
+    criterion = train_config.select_by
+    best = {criterion: math.inf, "epoch": 0}
     since_best = 0
     if state is not None:
         network.load_state_dict(state["model_state"])
@@ -324,6 +367,7 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
     val_masks = group_masks(len(val_maps), *val_maps.shape[1:], np.random.default_rng([train_config.seed, 7_000_001]),
                             ratio=train_config.mask_ratio, group=train_config.mask_group)
     val_targets = proximity_targets(val_maps)
+    val_unmasked = np.ones(val_maps.shape, dtype=np.uint8)
     per_rank = max(1, train_config.batch_size // group.world_size)
     epoch_maps = min(len(maps), train_config.maps_per_epoch) if train_config.maps_per_epoch else len(maps)
     steps_per_epoch = epoch_maps // (per_rank * group.world_size) or 1
@@ -336,7 +380,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             "optimizer_state": optimizer.state_dict(), "scaler_state": scaler.state_dict() if scaler.is_enabled() else {},
             "epoch": epoch, "step": step, "best": best, "epochs_since_best": since_best, "history": history,
             "losses_active": kit.active, "notes": notes, "preset": preset_name, "seed": train_config.seed,
-            "data": {"path": str(data), "train_maps": int(len(maps)), "val_maps": int(len(val_maps)),
+            "data": {"path": ", ".join(str(path) for path in data_paths), "paths": [str(path) for path in data_paths],
+                     "train_maps": int(len(maps)), "val_maps": int(len(val_maps)),
                      "map_size": list(maps.shape[1:])},
             "device": torch_device.type, "world_size": group.world_size,
             "command": command or " ".join(sys.argv),
@@ -390,12 +435,14 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
                     f"{rate:.0f} maps/s")
         seconds = time.perf_counter() - started
         figures = validate(network, val_maps, val_masks, val_targets, torch_device, per_rank * 2)
+        unmasked = validate(network, val_maps, val_unmasked, val_targets, torch_device, per_rank * 2)
+        figures["val_unmasked_mse"] = unmasked["val_mse"]
         figures = {k: distributed.average(v, group, torch_device) for k, v in figures.items()}
         record = {"epoch": epoch + 1, "train_loss": running, **{k: float(v.detach()) for k, v in terms.items() if k != "total"},
                   **figures, "maps_per_s": seen / seconds, "seconds": seconds,
                   "peak_memory_mb": peak_memory_mb(torch_device), "lr": lr}
         history.append(record)
-        improved = figures["val_bce"] < best["val_bce"]
+        improved = figures[criterion] < best.get(criterion, math.inf)
         if improved:
             best, since_best = {**figures, "epoch": epoch + 1}, 0
         else:
@@ -410,10 +457,11 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
             progress.remove_task(step_task)
             progress.update(epoch_task, advance=1, loss=running, rate=record["maps_per_s"])
         log(f"epoch {epoch + 1}: loss {running:.4f}, val BCE {figures['val_bce']:.4f}, MSE {figures['val_mse']:.4f}, "
-            f"PSNR {figures['val_psnr']:.2f} dB, SSIM {figures['val_ssim']:.4f}, {record['maps_per_s']:.0f} maps/s, "
+            f"PSNR {figures['val_psnr']:.2f} dB, SSIM {figures['val_ssim']:.4f}, unmasked MSE {figures['val_unmasked_mse']:.5f} "
+            f"({10 * math.log10(1 / max(figures['val_unmasked_mse'], 1e-10)):.2f} dB), {record['maps_per_s']:.0f} maps/s, "
             f"peak {record['peak_memory_mb']:.0f} MB{' (best)' if improved else ''}")
         if since_best >= train_config.patience:
-            log(f"stopping: validation BCE has not improved for {since_best} epochs (converged)")
+            log(f"stopping: {criterion} has not improved for {since_best} epochs (converged)")
             stopped_early = True
             break
         elapsed = time.perf_counter() - run_started
