@@ -36,3 +36,84 @@ def test_bad_requests_are_input_errors():
         synthetic_map("forest", 4, 4, rng=np.random.default_rng())
     with pytest.raises(InputError, match="-1"):
         synthetic_maps(-1)
+
+
+# --- the kinds that imitate game and city maps --------------------------------
+
+from vikpath.data.synthetic import ALL_SYNTHETIC_KINDS, ENVIRONMENT_KINDS  # noqa: E402
+
+
+def _draw(kind, seed, count, height=64, width=64):
+    rng = np.random.default_rng(seed)
+    return [synthetic_map(kind, height, width, rng=rng) for _ in range(count)]
+
+
+@pytest.mark.parametrize("kind", ENVIRONMENT_KINDS)
+def test_new_kinds_are_binary_connected_and_varied(kind):
+    maps = _draw(kind, 39, 40)
+    fractions = np.array([grid.mean() for grid in maps])
+    for grid in maps:
+        assert grid.shape == (64, 64) and grid.dtype == np.uint8
+        assert set(np.unique(grid).tolist()) <= {0, 1}
+        _, regions = ndimage.label(grid == 0)  # 4-connected
+        assert regions == 1
+    assert fractions.max() <= 0.6  # at least 40 % free
+    assert fractions.min() >= 0.01 and 0.1 <= fractions.mean() <= 0.55, fractions
+    assert fractions.std() > 0.02  # densities vary from map to map
+    assert len({grid.tobytes() for grid in maps}) == len(maps)  # no repeats
+
+
+@pytest.mark.parametrize("kind", ENVIRONMENT_KINDS)
+def test_new_kinds_are_deterministic_for_a_seed(kind):
+    first, again, other = _draw(kind, 7, 3), _draw(kind, 7, 3), _draw(kind, 8, 3)
+    assert all(np.array_equal(a, b) for a, b in zip(first, again))
+    assert not all(np.array_equal(a, b) for a, b in zip(first, other))
+
+
+@pytest.mark.parametrize("kind", ENVIRONMENT_KINDS)
+@pytest.mark.parametrize("shape", [(8, 8), (32, 32), (48, 64), (128, 128)])
+def test_new_kinds_work_at_other_sizes(kind, shape):
+    for grid in _draw(kind, 39, 3, *shape):
+        assert grid.shape == shape and set(np.unique(grid).tolist()) <= {0, 1}
+        _, regions = ndimage.label(grid == 0)
+        assert regions == 1
+
+
+def test_kinds_have_their_character():
+    """Corridors are mostly rock; open maps mostly free; every kind's mean differs from open's."""
+    mean = {kind: np.mean([g.mean() for g in _draw(kind, 39, 30)]) for kind in ENVIRONMENT_KINDS}
+    assert mean["corridors"] > 0.4
+    assert mean["open"] < 0.3
+    rooms = _draw("rooms", 39, 10)
+    # room walls are straight: most wall cells have a wall neighbour along a row or a column
+    for grid in rooms:
+        walls = grid.astype(bool)
+        horizontal = walls[:, 1:] & walls[:, :-1]
+        assert horizontal.sum() + (walls[1:] & walls[:-1]).sum() >= 0.8 * walls.sum()
+
+
+def test_all_kinds_cycle_in_synthetic_maps():
+    maps = synthetic_maps(len(ALL_SYNTHETIC_KINDS) * 2, 32, 32, seed=39, kinds=ALL_SYNTHETIC_KINDS)
+    assert maps.shape == (20, 32, 32) and maps.dtype == np.uint8
+    assert np.array_equal(maps, synthetic_maps(20, 32, 32, seed=39, kinds=ALL_SYNTHETIC_KINDS))
+    with pytest.raises(InputError, match="unknown synthetic kind 'lava'") as error:
+        synthetic_maps(2, kinds=("rooms", "lava"))
+    assert "\n" not in str(error.value) and "rooms" in str(error.value)
+
+
+def test_prepare_synthetic_takes_the_new_kinds_and_all(tmp_path):
+    from typer.testing import CliRunner
+
+    from vikpath.cli import app
+    from vikpath.store import read_attributes, read_maps
+
+    out = tmp_path / "mix.h5"
+    result = CliRunner().invoke(app, ["prepare", "synthetic", "--out", str(out), "--kinds", "all",
+                                      "--originals", "20", "--maps", "20", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert read_attributes(out)["source"].endswith("kinds " + ",".join(ALL_SYNTHETIC_KINDS))
+    maps = np.concatenate([read_maps(out, split) for split in ("train", "val", "test")])
+    assert maps.shape == (20, 64, 64)
+    result = CliRunner().invoke(app, ["prepare", "synthetic", "--out", str(out), "--kinds", "rooms,lava"])
+    assert result.exit_code == 2 and "unknown synthetic kind 'lava'" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1

@@ -183,7 +183,7 @@ def prepare(
     min_obstacles: float = typer.Option(0.05, help="Crops: least obstacle fraction."),
     max_obstacles: float = typer.Option(0.6, help="Crops: largest obstacle fraction."),
     min_connected: float = typer.Option(0.95, help="Crops: least share of free cells in the largest free region."),
-    kinds: Optional[str] = typer.Option(None, help="MP types or synthetic kinds, comma-separated."),
+    kinds: Optional[str] = typer.Option(None, help="MP types or synthetic kinds, comma-separated (synthetic: forest,bugtraps,gaps,maze by default; also rooms,corridors,streets,caves,open,mixed, or all)."),
     quiet: bool = typer.Option(False, help="No progress bars."),
 ) -> None:
     """Build a map store (maps and start-goal tasks, HDF5) from a public data set."""

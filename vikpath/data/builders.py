@@ -14,7 +14,7 @@ mp          1,000 MP PNGs, 64×64 (all 8 types)  36,000     4 rotations × 9 shi
 bf          1,000 bugtrap_forest PNGs, 64×64    64,000     8 rotations/mirrors × 8 shifts
 tmp         4,000 2×2 tiles of 32×32 MP maps    64,000     8 rotations/mirrors × 2 shifts
 city, game  1,000 64×64 crops of MovingAI maps  1,000      none (all in test)
-synthetic   generated (forest, bugtraps, …)     1,000      none
+synthetic   generated (forest, …, rooms, caves) 1,000      none
 ==========  ==================================  =========  ======================
 
 The paper does not say which 1,000 of the 8,000 MP PNGs make up MP: we take
@@ -430,12 +430,14 @@ def _by_split(maps: np.ndarray, options: PrepareOptions, rng, tasks: np.ndarray 
 
 
 def build_synthetic(source, options: PrepareOptions, bars) -> Originals:
-    from .synthetic import SYNTHETIC_KINDS, synthetic_map
+    from .synthetic import ALL_SYNTHETIC_KINDS, SYNTHETIC_KINDS, synthetic_map
 
     kinds = options.kinds or SYNTHETIC_KINDS
-    unknown = [kind for kind in kinds if kind not in SYNTHETIC_KINDS]
+    if "all" in kinds:  # --kinds all: every kind, old and new
+        kinds = tuple(dict.fromkeys(ALL_SYNTHETIC_KINDS + tuple(k for k in kinds if k != "all")))
+    unknown = [kind for kind in kinds if kind not in ALL_SYNTHETIC_KINDS]
     if unknown:
-        raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(SYNTHETIC_KINDS)}")
+        raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(ALL_SYNTHETIC_KINDS)} or all")
     size = options.size or 64
     n_originals = options.originals or 1000
     copies = copies_per_original(options, n_originals, 1)
