@@ -228,6 +228,19 @@ def inspect(
             typer.echo(f"wrote {written}")
 
 
+def _int_list(option: str, text: str | None) -> tuple | None:
+    """``16,16,8,3`` -> (16, 16, 8, 3); None stays None."""
+    if text is None:
+        return None
+    try:
+        values = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise InputError(f"{option} must be positive integers separated by commas, got {text!r}") from None
+    if not values or min(values) < 1:
+        raise InputError(f"{option} must be positive integers separated by commas, got {text!r}")
+    return values
+
+
 def _model_progress(*fields: str):
     """A rich progress bar for the model commands (loss / throughput / ETA)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -241,9 +254,11 @@ def _model_progress(*fields: str):
 @app.command()
 @user_errors
 def train(
-    data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with train (and val) splits."),
+    data: list[Path] = typer.Argument(..., metavar="DATA.h5...",
+                                      help="Map stores with train (and val) splits; several are joined."),
     out: Path = typer.Option(..., help="Best model file; the latest epoch goes beside it as *.last.pt."),
-    preset: str = typer.Option("tiny", help="paper (Section 4.2) or tiny (CPU-sized)."),
+    preset: str = typer.Option("tiny", help="paper (Section 4.2), tiny (CPU-sized) or general (the bundled "
+                                            "model's: tiny with our options below)."),
     epochs: Optional[int] = typer.Option(None, help="Epochs (default: the preset's)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint, with its settings "
@@ -258,6 +273,17 @@ def train(
     max_minutes: float = typer.Option(0.0, help="Stop after the last epoch that fits this budget (0: none)."),
     maps_per_epoch: Optional[int] = typer.Option(None, help="Train maps per epoch, a fresh random subset "
                                                              "each epoch (default: the preset's; 0: all)."),
+    visible_weight: Optional[float] = typer.Option(None, help="Ours: weight of the BCE over the visible cells "
+                                                              "beside the masked cells' (paper: 0)."),
+    unmasked_fraction: Optional[float] = typer.Option(None, help="Ours: share of maps fed with no mask (paper: 0)."),
+    select_by: Optional[str] = typer.Option(None, help="val_bce (paper) or val_unmasked_mse: what picks the "
+                                                       "best epoch and stops early."),
+    mask_channel: Optional[bool] = typer.Option(None, "--mask-channel/--no-mask-channel",
+                                                help="Ours: the mask M as a second input channel."),
+    head_skip: Optional[bool] = typer.Option(None, "--head-skip/--no-head-skip",
+                                             help="Ours: the head's convolutions also see the input."),
+    conv_channels: Optional[str] = typer.Option(None, help="The head's convolution widths, e.g. 16,16,8,3 "
+                                                           "(the last is C, averaged into A)."),
 ) -> None:
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from dataclasses import replace
@@ -277,11 +303,15 @@ def train(
     chosen = get_preset(preset, backbone=backbone, epochs=epochs)
     if maps_per_epoch is not None and maps_per_epoch < 0:
         raise InputError(f"--maps-per-epoch must be >= 0, got {maps_per_epoch}")
-    chosen = replace(chosen, train=replace(chosen.train, seed=seed, maps_per_epoch=chosen.train.maps_per_epoch
-                                           if maps_per_epoch is None else maps_per_epoch))
+    train_changes = {"visible_weight": visible_weight, "unmasked_fraction": unmasked_fraction,
+                     "select_by": select_by, "maps_per_epoch": maps_per_epoch}
+    model_changes = {"mask_channel": mask_channel, "head_skip": head_skip,
+                     "conv_channels": _int_list("--conv-channels", conv_channels)}
+    chosen = replace(chosen, model=replace(chosen.model, **{k: v for k, v in model_changes.items() if v is not None}),
+                     train=replace(chosen.train, seed=seed, **{k: v for k, v in train_changes.items() if v is not None}))
     with _model_progress("loss", "rate") as progress:
         try:
-            result = run_training(data, out, chosen, preset_name=preset, device=device, resume=resume,
+            result = run_training(list(data), out, chosen, preset_name=preset, device=device, resume=resume,
                                   teacher=teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights,
                                   progress=progress, log=progress.console.print, max_minutes=max_minutes,
                                   epochs=epochs)

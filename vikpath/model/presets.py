@@ -110,6 +110,13 @@ PRESETS = {
                     maps_per_epoch=14400, weight_decay=0.02, weight_decay_end=0.1, max_val_maps=2000),
     ),
 }
+# ``general``: the bundled model's settings, ``tiny`` with our options on
+# (docs/model.md, "Training the bundled model", has the ablation behind them).
+PRESETS["general"] = Preset(
+    replace(PRESETS["tiny"].model, mask_channel=True, head_skip=True, conv_channels=(16, 16, 8, 3)),
+    replace(PRESETS["tiny"].train, visible_weight=1.0, unmasked_fraction=0.25, select_by="val_unmasked_mse",
+            epochs=40, patience=6),
+)
 
 
 def get_preset(name: str, *, backbone: str | None = None, epochs: int | None = None) -> Preset:

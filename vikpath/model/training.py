@@ -147,8 +147,10 @@ def load_training_maps(paths, model: ModelConfig, train: TrainConfig) -> tuple[n
         if maps.shape[1:] != parts[0][0].shape[1:]:
             raise InputError(f"{path}: maps are {maps.shape[1]}x{maps.shape[2]}, those of {paths[0]} "
                              f"{parts[0][0].shape[1]}x{parts[0][0].shape[2]}; train on stores of one map size")
+    # a cap on validation maps takes an equal share of each store's first maps
+    val_share = -(-train.max_val_maps // len(parts)) if train.max_val_maps else None
     maps = np.concatenate([part[0] for part in parts])
-    val = np.concatenate([part[1] for part in parts])
+    val = np.concatenate([part[1][:val_share] for part in parts])
     note = "; ".join(part[2] for part in parts if part[2])
     if train.max_train_maps:
         maps = maps[: train.max_train_maps]
