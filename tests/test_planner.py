@@ -31,7 +31,7 @@ def test_plan_returns_the_documented_fields(corridor):
     assert result.metrics["length_ratio"] >= 1.0
     assert result.settings == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "connectivity": 4,
                                "cost": "geometric", "prune_dominated": True,
-                               "turn_aware_heuristic": True}
+                               "turn_aware_heuristic": True, "border": "free"}
 
 
 def test_geometric_cost_is_optimal_and_equals_passing_the_map(corridor):

@@ -2,8 +2,11 @@
 exact Euclidean distance to the nearest obstacle, and the geometric P.
 
 All arrays are indexed ``[y, x]``; occupancy is 1 = obstacle, 0 = free.
-Cells outside the map count as free (not as obstacles) everywhere here, as
-in ``scipy.ndimage`` with its default border value.
+By default (``border="free"``) cells outside the map count as free, as in
+``scipy.ndimage`` with its default border value: the paper's convention,
+which R(I) and training assume. ``border="obstacle"`` is for maps whose edge
+is a wall: the outside counts as obstacle, exactly as if the map were padded
+with a ring of obstacle cells (:func:`with_border`) and the result cropped.
 """
 
 from __future__ import annotations
@@ -11,7 +14,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .errors import InputError
 from .occupancy import validate_occupancy
+
+#: What lies outside the map: ``free`` (the default, the paper's convention)
+#: or ``obstacle`` (a walled map).
+BORDERS = ("free", "obstacle")
 
 #: Rings of the proximity target and their weights rho_1..rho_L (rho_0 = 1 on
 #: obstacles). The paper fixes neither L nor rho; a linear fall-off over four
@@ -24,7 +32,7 @@ DEFAULT_CLEARANCE_RADIUS = 6.0
 _NOT_REACHED = np.iinfo(np.int32).max
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dilation_steps(occupancy, connectivity, max_steps):
     """For each cell, the first dilation step that covers it (0 on obstacles).
 
@@ -69,6 +77,23 @@ def _dilation_steps(occupancy, connectivity, max_steps):
     return steps
 
 
+def check_border(border) -> bool:
+    """Whether ``border`` (``"free"`` or ``"obstacle"``) makes the outside an
+    obstacle; anything else is an :class:`~vikpath.errors.InputError`."""
+    if border not in BORDERS:
+        raise InputError(f"border must be 'free' or 'obstacle', got {border!r}")
+    return border == "obstacle"
+
+
+def with_border(occupancy: np.ndarray, width: int = 1) -> np.ndarray:
+    """``occupancy`` inside a ring of obstacle cells ``width`` wide (uint8).
+
+    >>> with_border(np.zeros((1, 2), dtype=np.uint8)).tolist()
+    [[1, 1, 1, 1], [1, 0, 0, 1], [1, 1, 1, 1]]
+    """
+    return np.pad(np.asarray(occupancy, dtype=np.uint8), width, constant_values=1)
+
+
 def _check_connectivity(connectivity: int) -> None:
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -91,7 +116,7 @@ def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8)
 
 
 def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS,
-                     connectivity: int = 8) -> np.ndarray:
+                     connectivity: int = 8, border: str = "free") -> np.ndarray:
     """The paper's reconstruction target R(I) (eqs. iterative_expansion to
     pseudo_label): 1 on obstacles, ``ring_weights[l-1]`` on the cells the
     l-th dilation adds, 0 beyond the last ring. float32, shape of the map.
@@ -103,12 +128,16 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
     rho = np.asarray(ring_weights, dtype=np.float64)
     if rho.ndim != 1 or np.any(rho < 0) or np.any(rho > 1) or np.any(np.diff(rho) > 0):
         raise ValueError(f"ring_weights must be non-increasing values in [0, 1], got {ring_weights!r}")
-    steps = _dilation_steps(validate_occupancy(occupancy), connectivity, len(rho))
+    occupancy = validate_occupancy(occupancy)
+    if check_border(border):  # one ring is enough: every ring of R(I) starts at the nearest outside cell
+        steps = _dilation_steps(with_border(occupancy), connectivity, len(rho))[1:-1, 1:-1]
+    else:
+        steps = _dilation_steps(occupancy, connectivity, len(rho))
     table = np.concatenate([[1.0], rho, [0.0]]).astype(np.float32)
     return table[np.minimum(steps, len(rho) + 1)]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _squared_distance_1d(f, out, hull_at, hull_from):
     """Felzenszwalb & Huttenlocher's lower envelope of parabolas: ``out[q] =
     min_p (q - p)^2 + f[p]`` in O(n). ``f`` may hold inf (no site)."""
@@ -146,7 +175,7 @@ def _squared_distance_1d(f, out, hull_at, hull_from):
         out[q] = (q - p) * (q - p) + f[p]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _distance_kernel(occupancy):
     height, width = occupancy.shape
     squared = np.empty((height, width), dtype=np.float64)
@@ -170,27 +199,32 @@ def _distance_kernel(occupancy):
     return np.sqrt(squared)
 
 
-def obstacle_distance(occupancy: np.ndarray) -> np.ndarray:
+def obstacle_distance(occupancy: np.ndarray, *, border: str = "free") -> np.ndarray:
     """Exact Euclidean distance (in cells) from each cell to the nearest
-    obstacle cell: 0 on obstacles, ``inf`` everywhere if there is none.
+    obstacle cell: 0 on obstacles, ``inf`` everywhere if there is none (with
+    ``border="obstacle"`` the cells just outside the map count too).
 
     >>> obstacle_distance(np.array([[1, 0, 0], [0, 0, 0]]))
     array([[0.        , 1.        , 2.        ],
            [1.        , 1.41421356, 2.23606798]])
     """
-    return _distance_kernel(validate_occupancy(occupancy))
+    occupancy = validate_occupancy(occupancy)
+    if check_border(border):
+        return np.ascontiguousarray(_distance_kernel(with_border(occupancy))[1:-1, 1:-1])
+    return _distance_kernel(occupancy)
 
 
 def geometric_prob_map(occupancy: np.ndarray, *, radius: float = DEFAULT_CLEARANCE_RADIUS,
-                       distance: np.ndarray | None = None) -> np.ndarray:
+                       distance: np.ndarray | None = None, border: str = "free") -> np.ndarray:
     """The analytic obstacle-proximity map ("Improved A* with obstacle
     proximity" in the paper's Table 3): ``P = clip(1 - d / radius, 0, 1)``
     with d the Euclidean obstacle distance, so 1 on obstacles and 0 at
     ``radius`` cells or more from any obstacle. float64 in [0, 1].
 
-    ``distance`` may pass a precomputed :func:`obstacle_distance`.
+    ``distance`` may pass a precomputed :func:`obstacle_distance` (of the
+    same ``border``).
     """
     if not radius > 0:
         raise ValueError(f"radius must be > 0, got {radius!r}")
-    d = obstacle_distance(occupancy) if distance is None else distance
+    d = obstacle_distance(occupancy, border=border) if distance is None else distance
     return np.clip(1.0 - d / radius, 0.0, 1.0)

@@ -32,6 +32,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .search.astar import _search_kernel, trace_path
+
 #: Names of the per-path metrics, in the order :func:`path_metrics` returns them.
 PATH_METRICS = (
     "path_safety_score",
@@ -43,15 +45,27 @@ PATH_METRICS = (
 )
 
 
-@njit(cache=True)
-def _path_metrics_kernel(xs, ys, distance, prob_map):
-    n = xs.shape[0]
-    clearance = 0.0
+@njit(cache=True, nogil=True)
+def path_length(path):
+    """Sum of the segment lengths of an (N, 2) path, start to goal."""
+    length = 0.0
+    for i in range(path.shape[0] - 1):
+        dx = float(path[i + 1, 0] - path[i, 0])
+        dy = float(path[i + 1, 1] - path[i, 1])
+        length += math.sqrt(dx * dx + dy * dy)
+    return length
+
+
+@njit(cache=True, nogil=True)
+def _path_values(path, clearance, prob_map):
+    """The :data:`PATH_METRICS` of ``path`` given each of its cells' obstacle
+    distance (``clearance``), as a tuple."""
+    n = path.shape[0]
+    total_clearance = 0.0
     cost = 0.0
     for i in range(n):
-        clearance += distance[ys[i], xs[i]]
-        cost += prob_map[ys[i], xs[i]]
-    length = 0.0
+        total_clearance += clearance[i]
+        cost += prob_map[path[i, 1], path[i, 0]]
     angle_sum = 0.0
     angle_sq = 0.0
     n_seg = n - 1
@@ -59,11 +73,11 @@ def _path_metrics_kernel(xs, ys, distance, prob_map):
     unwrapped = 0.0
     turns = 0
     for i in range(n_seg):
-        dx = float(xs[i + 1] - xs[i])
-        dy = float(ys[i + 1] - ys[i])
-        if i > 0 and (xs[i + 1] - xs[i] != xs[i] - xs[i - 1] or ys[i + 1] - ys[i] != ys[i] - ys[i - 1]):
+        dx = float(path[i + 1, 0] - path[i, 0])
+        dy = float(path[i + 1, 1] - path[i, 1])
+        if i > 0 and (path[i + 1, 0] - path[i, 0] != path[i, 0] - path[i - 1, 0]
+                      or path[i + 1, 1] - path[i, 1] != path[i, 1] - path[i - 1, 1]):
             turns += 1
-        length += math.sqrt(dx * dx + dy * dy)
         raw = math.atan2(dy, dx)
         if i == 0:
             unwrapped = raw
@@ -81,7 +95,71 @@ def _path_metrics_kernel(xs, ys, distance, prob_map):
     if n_seg >= 2:
         mean = angle_sum / n_seg
         deviation = math.sqrt(max(angle_sq / n_seg - mean * mean, 0.0))
-    return clearance, clearance / n, deviation, cost / n, length, turns
+    return (total_clearance, total_clearance / n, deviation, cost / n, path_length(path),
+            float(turns))
+
+
+@njit(cache=True, nogil=True)
+def _path_metrics_kernel(path, distance, prob_map):
+    clearance = np.empty(path.shape[0], dtype=np.float64)
+    for i in range(path.shape[0]):
+        clearance[i] = distance[path[i, 1], path[i, 0]]
+    return _path_values(path, clearance, prob_map)
+
+
+@njit(cache=True, nogil=True)
+def path_clearance(path, column_sq, border_obstacle):
+    """The exact Euclidean obstacle distance at each cell of ``path``, from
+    ``column_sq`` (:func:`vikpath.search.grid.prepare_checked`): the second
+    pass of the distance transform, done for the path's cells only. Equal to
+    :func:`vikpath.costmaps.obstacle_distance` there (same integers, same
+    square root). With ``border_obstacle`` the columns just left and right
+    of the map count as obstacles."""
+    width = column_sq.shape[1]
+    out = np.empty(path.shape[0], dtype=np.float64)
+    for i in range(path.shape[0]):
+        x = path[i, 0]
+        row = column_sq[path[i, 1]]
+        best = np.inf
+        if border_obstacle:
+            best = float(min(x + 1, width - x) ** 2)
+        # outwards from x: once the column offset alone reaches the best, stop
+        for other in range(x, width):
+            offset = float((other - x) * (other - x))
+            if offset >= best:
+                break
+            best = min(best, offset + row[other])
+        for other in range(x - 1, -1, -1):
+            offset = float((x - other) * (x - other))
+            if offset >= best:
+                break
+            best = min(best, offset + row[other])
+        out[i] = math.sqrt(best)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def query_metrics_kernel(path, column_sq, border_obstacle, prob_map, passable, zero_cost, row_stride,
+                         offsets, move_rows, move_cols, corner_a, corner_b, step_length, turn_angle,
+                         turn_bound, start, goal, g, parent, stamp, generation, heap_items, heap_keys,
+                         heap_position):
+    """Everything :class:`vikpath.Planner` measures about one found path, in
+    one call: the :data:`PATH_METRICS` (obstacle distance from
+    :func:`path_clearance`), then the standard A* the exploration reduction
+    and the length ratio compare with (cell states, ``w_h = 1``, no entry
+    cost, on the workspace arrays given: the path must already be traced).
+    Returns the six path metrics, the reference's expansions and its path
+    length (-1 and inf when it finds none, which cannot happen for a goal the
+    path reached)."""
+    values = _path_values(path, path_clearance(path, column_sq, border_obstacle), prob_map)
+    goal_state, expanded = _search_kernel(
+        passable, zero_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
+        step_length, turn_angle, turn_bound, start, goal, 1.0, 0.0, 0.0, False, True,
+        g, parent, stamp, generation, heap_items, heap_keys, heap_position)
+    shortest = np.inf
+    if goal_state >= 0:
+        shortest = path_length(trace_path(parent, goal_state, 1, row_stride))
+    return values, expanded, shortest
 
 
 def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:
@@ -95,9 +173,8 @@ def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -
     >>> m["path_safety_score"], m["path_length"]
     (4.0, 2.0)
     """
-    path = np.asarray(path, dtype=np.int64)
-    values = _path_metrics_kernel(np.ascontiguousarray(path[:, 0]), np.ascontiguousarray(path[:, 1]),
-                                  distance, prob_map)
+    path = np.ascontiguousarray(path, dtype=np.int64)
+    values = _path_metrics_kernel(path, distance, prob_map)
     return dict(zip(PATH_METRICS, (float(v) for v in values)))
 
 

@@ -1,8 +1,18 @@
 """VikPath's planner: the public entry point for planning on one map.
 
-:class:`Planner` does the per-map work once (validation, P, the obstacle
-distance, the search layout); :meth:`Planner.plan` answers queries on it.
-:func:`plan` is the one-call form of both.
+:class:`Planner` does the per-map work once (validation, P, the search
+layout, the first pass of the obstacle distance); :meth:`Planner.plan`
+answers queries on it. :func:`plan` is the one-call form of both, and
+:func:`vikpath.batch.plan_many` runs many queries on every core.
+
+The per-map work of an array P is one compiled call
+(:func:`vikpath.search.grid.prepare_checked`: check the map and P, lay out
+the padded grid); a query is one compiled call for the search and, with the
+metrics, one more for all of them (:func:`vikpath.metrics.query_metrics_kernel`:
+the path metrics and the standard A* they compare with), after one per map
+for what they need of it (:func:`vikpath.search.grid.column_distances`, the
+first pass of the obstacle distance: the second is done at the path's cells
+only).
 
 Coordinates are ``(x, y)``: x = column, y = row, origin top-left. Occupancy is
 1 = obstacle, 0 = free.
@@ -10,19 +20,21 @@ Coordinates are ``(x, y)``: x = column, y = row, origin top-left. Occupancy is
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .costmaps import geometric_prob_map, obstacle_distance, proximity_target
+from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
 from .errors import InputError
+from .metrics import PATH_METRICS, exploration_reduction, path_length, query_metrics_kernel
 from .occupancy import validate_occupancy
-from .metrics import exploration_reduction, path_metrics
-from .search.astar import load_kernels, search
-from .search.grid import prepare_grid
-from .search.workspace import SearchWorkspace
+from .search.astar import _search_and_trace, load_kernels
+from .search.grid import (STEP_LENGTH, TURN_ANGLE, column_distances, grid_from_padded,
+                          prepare_checked, zero_cost)
+from .search.workspace import SearchWorkspace, default_workspace
 
 #: The paper's settings (Section 4.2).
 DEFAULT_W_H = 1.0
@@ -37,6 +49,15 @@ GEOMETRIC = "geometric"
 #: learned P is held against.
 TARGET = "target"
 
+#: With ``border="obstacle"`` the learned P is inferred on the map inside a
+#: ring of obstacles this wide, then cropped: as wide as R(I)'s rings (the
+#: four of ``costmaps.DEFAULT_RING_WEIGHTS``), the reach of an obstacle in
+#: the target the model imitates, so the model sees the edge as a wall at
+#: least as thick as anything that could show inside the map.
+LEARNED_BORDER_WIDTH = 4
+
+_OCCUPANCY_KINDS = "buif"  # bool, int, uint, float: checked by the compiled pass
+
 
 @dataclass(frozen=True)
 class PlanResult:
@@ -47,7 +68,12 @@ class PlanResult:
     ``expanded``: states taken off the open list, re-expansions included.
     ``latency_ms``: the search alone (not P, not the metrics).
     ``metrics``: see :mod:`vikpath.metrics`; path metrics are ``None`` when
-    no path was found.
+    no path was found, and only the timings are there with
+    ``with_metrics=False``.
+    ``error``: ``None``, or for a query :func:`vikpath.plan_many` could not
+    run (a start on an obstacle, a goal off the map...) the one-line message
+    :func:`plan` would have raised as :class:`InputError`; then ``found`` is
+    False, ``path`` None and ``expanded`` 0.
     """
 
     found: bool
@@ -58,10 +84,12 @@ class PlanResult:
     latency_ms: float
     metrics: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
+    error: str | None = None
 
     def to_dict(self) -> dict:
-        """A JSON-ready dict (non-finite numbers become ``None``)."""
-        return {
+        """A JSON-ready dict (non-finite numbers become ``None``); ``error``
+        appears only on an error result."""
+        answer = {
             "found": self.found,
             "path": None if self.path is None else self.path.tolist(),
             "length": _finite_or_none(self.length),
@@ -71,6 +99,9 @@ class PlanResult:
             "metrics": {k: _finite_or_none(v) for k, v in self.metrics.items()},
             "settings": self.settings,
         }
+        if self.error is not None:
+            answer["error"] = self.error
+        return answer
 
 
 def _finite_or_none(value):
@@ -84,7 +115,7 @@ def _check_weight(name: str, value, minimum: float = 0.0) -> float:
         number = float(value)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(number) or number < minimum:
+    if not math.isfinite(number) or number < minimum:
         raise InputError(f"{name} must be a finite number >= {minimum:g}, got {value!r}")
     return number
 
@@ -120,19 +151,37 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     return x, y
 
 
-def learned_prob_map(occupancy: np.ndarray, model=None) -> tuple[np.ndarray, str, float]:
+def learned_prob_map(occupancy: np.ndarray, model=None, *,
+                     border: str = "free") -> tuple[np.ndarray, str, float]:
     """P from a trained Vision Kansformer (``model``: a file, or None for the
     bundled one), with a label naming the model and the inference time in ms.
-    torch is imported here, on first use, and the model is cached."""
+    With ``border="obstacle"`` the map is padded with
+    :data:`LEARNED_BORDER_WIDTH` cells of obstacle first and P cropped back.
+    The model is loaded on first use and cached."""
     from .model.inference import load_model, model_attributes, predict_prob_maps
 
     network = load_model(model)
+    walled = check_border(border)
     began = time.perf_counter()
-    prob_map = predict_prob_maps(network, occupancy)
+    if walled:
+        pad = LEARNED_BORDER_WIDTH
+        prob_map = predict_prob_maps(network, with_border(occupancy, pad))[pad:-pad, pad:-pad]
+    else:
+        prob_map = predict_prob_maps(network, occupancy)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     info = model_attributes(network)
     name = Path(info.get("model_path", "model")).name
     return prob_map, f"model {name} sha256:{info['model_sha256'][:12]}", elapsed_ms
+
+
+def _raw_occupancy(occupancy) -> tuple[np.ndarray, bool]:
+    """``occupancy`` as an array the compiled pass can check, and whether it
+    is already known to be valid (an unusual dtype goes through
+    :func:`validate_occupancy`, which refuses it or makes it uint8)."""
+    array = np.asarray(occupancy)
+    if array.ndim == 2 and array.size and array.dtype.kind in _OCCUPANCY_KINDS and array.dtype.isnative:
+        return (array.view(np.uint8) if array.dtype == np.bool_ else array), False
+    return validate_occupancy(array), True
 
 
 class Planner:
@@ -145,6 +194,7 @@ class Planner:
       ``None`` too;
     - ``"geometric"``: the analytic P from the obstacle distance
       (:func:`vikpath.costmaps.geometric_prob_map`; no torch involved);
+    - ``"target"``: R(I), the proximity target the model is trained on;
     - an array of the map's shape with values in [0, 1].
 
     Move cost ``d_step + w_o·P(next) + w_s·turn angle``; priority
@@ -154,92 +204,164 @@ class Planner:
     the two exact speed-ups of :mod:`vikpath.search.astar` (both off:
     Algorithm 1 as printed, with the paper's h0; same cost, more states
     expanded).
+
+    ``border``: what lies outside the map. ``"free"`` (the default, the
+    paper's convention, which R(I) and training assume) or ``"obstacle"``
+    for a map whose edge is a wall: then the outside counts as obstacle for
+    the obstacle distance, the geometric P, R(I), the metrics and the learned
+    P (see :data:`LEARNED_BORDER_WIDTH`). An array P is used as given.
+
+    ``workspace``: the search's scratch arrays (default: the process-wide
+    one). A Planner is not thread-safe unless each thread plans with its own
+    workspace (:meth:`plan` takes one per call).
     """
 
     def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
                  w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
-                 turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None) -> None:
-        self.occupancy = validate_occupancy(occupancy)
+                 turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
+                 border: str = "free") -> None:
+        raw, checked = _raw_occupancy(occupancy)
         if connectivity not in (4, 8):
             raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
         self.w_h = _check_weight("w_h", w_h)
         self.w_o = _check_weight("w_o", w_o)
         self.w_s = _check_weight("w_s", w_s)
+        self.border = border
+        self._walled = check_border(border)
         self.connectivity = connectivity
         self.prune_dominated = bool(prune_dominated)
         self.turn_aware_heuristic = bool(turn_aware_heuristic)
-        self.distance = obstacle_distance(self.occupancy)
         self.prob_map_ms = 0.0  # time to infer a learned P (not part of the search latency)
+        self._distance = None
         if model is not None and prob_map is not None:
             raise InputError("give either prob_map or model, not both")
-        if isinstance(prob_map, str):
-            if prob_map == GEOMETRIC:
-                self.prob_map = geometric_prob_map(self.occupancy, distance=self.distance)
-            elif prob_map == TARGET:
-                self.prob_map = proximity_target(self.occupancy).astype(np.float64)
-            else:
+        if isinstance(prob_map, str) or prob_map is None:
+            if prob_map not in (GEOMETRIC, TARGET, None):
                 raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, "
                                  f"got {prob_map!r}")
-            self.cost_source = prob_map
-        elif prob_map is None:
-            learned, self.cost_source, self.prob_map_ms = learned_prob_map(self.occupancy, model)
-            self.prob_map = validate_prob_map(learned, self.occupancy.shape)
+            raw = validate_occupancy(raw) if not checked else raw  # P is made from it
+            checked = True
+            if prob_map == GEOMETRIC:
+                self._distance = obstacle_distance(raw, border=border)
+                prob = geometric_prob_map(raw, distance=self._distance)
+                self.cost_source = prob_map
+            elif prob_map == TARGET:
+                prob = proximity_target(raw, border=border).astype(np.float64)
+                self.cost_source = prob_map
+            else:
+                learned, self.cost_source, self.prob_map_ms = learned_prob_map(raw, model, border=border)
+                prob = validate_prob_map(learned, raw.shape)
         else:
-            self.prob_map = validate_prob_map(prob_map, self.occupancy.shape)
+            prob = np.asarray(prob_map, dtype=np.float64)
+            if prob.shape != raw.shape:
+                raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
             self.cost_source = "prob_map"
-        self._grid = prepare_grid(self.occupancy, self.w_o * self.prob_map,
-                                  connectivity=connectivity)
-        # Standard A* on the same map: the reference for exploration and length.
-        self._reference_grid = replace(self._grid, enter_cost=np.zeros_like(self._grid.enter_cost))
+        bad, non_finite, p_min, p_max, passable, enter_cost = prepare_checked(raw, prob, self.w_o)
+        if bad:
+            validate_occupancy(raw)  # raises, naming the first bad value
+        if non_finite or p_min < 0.0 or p_max > 1.0:
+            validate_prob_map(prob, raw.shape)  # raises, with the count or the range
+        self.occupancy = raw if raw.dtype == np.uint8 else raw.astype(np.uint8)  # 0/1 by now
+        self.occupancy = np.ascontiguousarray(self.occupancy)
+        self.prob_map = np.ascontiguousarray(prob)
+        height, width = self.occupancy.shape
+        self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
+        grid = self._grid
+        directional = self.w_s > 0.0
+        self._n_slots = connectivity + 1 if directional else 1
+        self._n_states = grid.passable.shape[0] * self._n_slots
+        self._search_map = (grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.move_rows,
+                            grid.move_cols, grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
+                            grid.turn_bound)
+        self._search_settings = (self.w_h, self.w_s, self.w_s if self.turn_aware_heuristic else 0.0,
+                                 directional, self.prune_dominated)
+        self._metrics_map = None  # what the metrics need of the map, made on first use
         self._workspace = workspace
+        self._settings = {"w_h": self.w_h, "w_o": self.w_o, "w_s": self.w_s,
+                          "connectivity": self.connectivity, "cost": self.cost_source,
+                          "prune_dominated": self.prune_dominated,
+                          "turn_aware_heuristic": self.turn_aware_heuristic, "border": border}
         load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
     def settings(self) -> dict:
-        return {"w_h": self.w_h, "w_o": self.w_o, "w_s": self.w_s,
-                "connectivity": self.connectivity, "cost": self.cost_source,
-                "prune_dominated": self.prune_dominated,
-                "turn_aware_heuristic": self.turn_aware_heuristic}
+        return dict(self._settings)
 
-    def plan(self, start, goal, *, with_metrics: bool = True) -> PlanResult:
-        """Plan from ``start`` to ``goal`` (``(x, y)`` each, free cells of the map)."""
+    @property
+    def distance(self) -> np.ndarray:
+        """The exact obstacle distance of every cell (with this planner's
+        border), made on first use: the metrics need it only at a path's
+        cells and work it out there."""
+        if self._distance is None:
+            self._distance = obstacle_distance(self.occupancy, border=self.border)
+        return self._distance
+
+    def plan(self, start, goal, *, with_metrics: bool = True,
+             workspace: SearchWorkspace | None = None) -> PlanResult:
+        """Plan from ``start`` to ``goal`` (``(x, y)`` each, free cells of the map).
+
+        ``with_metrics=False`` skips the path metrics and the standard A*
+        they compare with (``metrics`` then holds the timings only).
+        ``workspace``: scratch arrays for this call (one per thread when
+        threads share a Planner); default: the planner's.
+        """
         start = _check_point("start", start, self.occupancy)
         goal = _check_point("goal", goal, self.occupancy)
+        ws = workspace or self._workspace or default_workspace()
+        stride = self._grid.row_stride
+        start_cell = (start[1] + 1) * stride + start[0] + 1
+        goal_cell = (goal[1] + 1) * stride + goal[0] + 1
         began = time.perf_counter()
-        outcome = search(self._grid, start, goal, w_h=self.w_h, w_s=self.w_s,
-                         prune_dominated=self.prune_dominated,
-                         turn_aware_heuristic=self.turn_aware_heuristic, workspace=self._workspace)
+        # search(), without its per-call look-ups: the arguments are laid out once per map
+        generation = ws.begin(self._n_states)
+        expanded, cost, path = _search_and_trace(
+            *self._search_map, start_cell, goal_cell, *self._search_settings, ws.g, ws.parent,
+            ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, self._n_slots)
         latency_ms = (time.perf_counter() - began) * 1e3
         metrics = {"search_latency_ms": latency_ms, "prob_map_ms": self.prob_map_ms}
-        length = float("inf")
-        if outcome.found:
-            path_values = path_metrics(outcome.path, self.distance, self.prob_map)
-            length = path_values["path_length"]
-            if with_metrics:
-                metrics.update(path_values)
-                metrics.update(self._reference_metrics(start, goal, outcome.expanded, length))
-        return PlanResult(outcome.found, outcome.path, outcome.cost, length,
-                          outcome.expanded, latency_ms, metrics, self.settings)
+        if path.shape[0] == 0:
+            return PlanResult(False, None, float("inf"), float("inf"), int(expanded), latency_ms,
+                              metrics, dict(self._settings))
+        if with_metrics:
+            metrics.update(self._metrics(path, start_cell, goal_cell, int(expanded), ws))
+            length = metrics["path_length"]
+        else:
+            length = float(path_length(path))
+        return PlanResult(True, path, float(cost), length, int(expanded), latency_ms, metrics,
+                          dict(self._settings))
 
-    def _reference_metrics(self, start, goal, expanded: int, length: float) -> dict:
-        reference = search(self._reference_grid, start, goal, w_h=1.0, w_s=0.0,
-                           workspace=self._workspace)
-        shortest = path_metrics(reference.path, self.distance, self.prob_map)["path_length"]
-        return {
-            "node_exploration_reduction": exploration_reduction(expanded, reference.expanded),
-            "reference_expanded": reference.expanded,
-            "shortest_path_length": shortest,
-            "length_ratio": length / shortest if shortest > 0 else 1.0,
-        }
+    def _metrics(self, path, start_cell: int, goal_cell: int, expanded: int,
+                 ws: SearchWorkspace) -> dict:
+        """The path metrics and the comparison with standard A*, in one compiled call."""
+        if self._metrics_map is None:
+            grid = self._grid
+            column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
+            self._metrics_map = (
+                column_sq, self._walled, self.prob_map, grid.passable, zero_cost(grid.passable.shape[0]),
+                grid.row_stride, grid.offsets, grid.move_rows, grid.move_cols, grid.corner_a,
+                grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound)
+        generation = ws.begin(self._grid.passable.shape[0])
+        values, reference_expanded, shortest = query_metrics_kernel(
+            path, *self._metrics_map, start_cell, goal_cell, ws.g, ws.parent, ws.stamp, generation,
+            ws.heap_items, ws.heap_keys, ws.heap_position)
+        answer = dict(zip(PATH_METRICS, values))
+        length = answer["path_length"]
+        answer["node_exploration_reduction"] = exploration_reduction(expanded, reference_expanded)
+        answer["reference_expanded"] = reference_expanded
+        answer["shortest_path_length"] = shortest
+        answer["length_ratio"] = length / shortest if shortest > 0 else 1.0
+        return answer
 
 
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
-         connectivity: int = DEFAULT_CONNECTIVITY) -> PlanResult:
+         connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
+         border: str = "free") -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
     to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
-    default P comes from the bundled Vision Kansformer.
+    default P comes from the bundled Vision Kansformer. ``with_metrics=False``
+    skips the path metrics (and the standard A* they compare with).
 
     >>> import numpy as np
     >>> occupancy = np.zeros((3, 5), dtype=np.uint8); occupancy[0:2, 2] = 1
@@ -252,4 +374,4 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity).plan(start, goal)
+                   connectivity=connectivity, border=border).plan(start, goal, with_metrics=with_metrics)

@@ -89,7 +89,7 @@ def goal_sector(d_row, d_col):
 # No NRT (numba's reference counting) in the kernel: it allocates nothing, and
 # with NRT on, every inlined heap call increfs and decrefs each array it is
 # given, several atomic calls per expansion (measured: 1.8x slower).
-@njit(cache=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
                    prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position):
@@ -213,7 +213,7 @@ def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, gene
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def trace_path(parent, goal_state, n_slots, row_stride):
     """The path as (N, 2) ``(x, y)`` from start to goal, following ``parent``
     back from ``goal_state`` (padded flat cells -> map coordinates). Shared by
@@ -266,13 +266,28 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
     n_slots = grid.connectivity + 1 if directional else 1
     ws = workspace if workspace is not None else default_workspace()
     generation = ws.begin(grid.passable.shape[0] * n_slots)
-    goal_state, expanded = _search_kernel(
+    expanded, cost, path = _search_and_trace(
         grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.move_rows, grid.move_cols,
         grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound,
         grid.cell(start), grid.cell(goal),
         float(w_h), float(w_s), float(w_s) if turn_aware_heuristic else 0.0, directional, prune_dominated,
-        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
-    if goal_state < 0:
+        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, n_slots)
+    if path.shape[0] == 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
-    path = trace_path(ws.parent, goal_state, n_slots, grid.row_stride)
-    return SearchOutcome(True, path, float(ws.g[goal_state]), int(expanded))
+    return SearchOutcome(True, path, cost, int(expanded))
+
+
+@njit(cache=True, nogil=True)
+def _search_and_trace(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
+                      corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
+                      directional, prune_dominated, g, parent, stamp, generation, heap_items,
+                      heap_keys, heap_position, n_slots):
+    """:func:`_search_kernel` and :func:`trace_path` in one call: ``(expanded,
+    cost, path)``, the path empty (0, 2) when the goal is not reached."""
+    goal_state, expanded = _search_kernel(
+        passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
+        step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
+        prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position)
+    if goal_state < 0:
+        return expanded, np.inf, np.empty((0, 2), dtype=np.int64)
+    return expanded, g[goal_state], trace_path(parent, goal_state, n_slots, row_stride)

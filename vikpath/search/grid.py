@@ -13,6 +13,7 @@ two obstacles that touch at a corner.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -136,6 +137,28 @@ class SearchGrid:
         return np.stack([cols - 1, rows - 1], axis=1)
 
 
+@functools.lru_cache(maxsize=64)
+def _move_tables(connectivity: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(offsets, move_rows, move_cols, corner_b)`` for a padded row of
+    ``stride`` cells (read-only: shared by every grid of that width)."""
+    moves = MOVES[:connectivity]
+    tables = (moves[:, 1] * stride + moves[:, 0], moves[:, 1].copy(), moves[:, 0].copy(),
+              moves[:, 1] * stride)
+    for table in tables:
+        table.flags.writeable = False
+    return tables
+
+
+def grid_from_padded(height: int, width: int, connectivity: int, passable: np.ndarray,
+                     enter_cost: np.ndarray) -> SearchGrid:
+    """A :class:`SearchGrid` around flat padded ``passable`` and ``enter_cost``
+    arrays that are already laid out (as :func:`prepare_grid` or
+    :func:`prepare_checked` make them)."""
+    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
+    return SearchGrid(height, width, connectivity, passable, enter_cost, offsets, move_rows,
+                      move_cols, corner_b)
+
+
 def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
                  connectivity: int = 4) -> SearchGrid:
     """Lay out ``occupancy`` (1 = obstacle) and ``enter_cost`` for the kernels.
@@ -151,7 +174,79 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
     cost = np.zeros((height + 2, stride), dtype=np.float64)
     if enter_cost is not None:
         cost[1:-1, 1:-1] = enter_cost
-    moves = MOVES[:connectivity]
-    offsets = moves[:, 1] * stride + moves[:, 0]
-    return SearchGrid(height, width, connectivity, passable.ravel(), cost.ravel(),
-                      offsets, moves[:, 1].copy(), moves[:, 0].copy(), moves[:, 1] * stride)
+    return grid_from_padded(height, width, connectivity, passable.ravel(), cost.ravel())
+
+
+@njit(cache=True, nogil=True)
+def prepare_checked(occupancy, prob_map, w_o):
+    """The per-map work of :class:`vikpath.Planner` in one pass.
+
+    ``occupancy``: any numeric 2-D array (not yet known to be 0/1);
+    ``prob_map``: float64 of the same shape (not yet known to be in [0, 1]).
+    Returns ``(bad, non_finite, p_min, p_max, passable, enter_cost)``:
+    ``bad``, how many cells of ``occupancy`` are neither 0 nor 1;
+    ``non_finite``, how many values of P are NaN or infinite;
+    ``p_min``/``p_max``, the range of P when all are finite (the caller
+    refuses the map on any of these, and then the arrays mean nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and padded
+    as :func:`prepare_grid` makes them.
+    """
+    height, width = occupancy.shape
+    stride = width + 2
+    passable = np.zeros((height + 2) * stride, dtype=np.uint8)
+    enter_cost = np.zeros((height + 2) * stride, dtype=np.float64)
+    bad = 0
+    non_finite = 0
+    p_min = np.inf
+    p_max = -np.inf
+    for y in range(height):  # no branches: the loop is one stream of loads and stores
+        base = (y + 1) * stride + 1
+        row = occupancy[y]
+        prob_row = prob_map[y]
+        for x in range(width):
+            value = row[x]
+            passable[base + x] = value == 0
+            bad += (value != 0) & (value != 1)
+            p = prob_row[x]
+            non_finite += not (p - p == 0.0)  # NaN and +-inf give NaN
+            p_min = min(p_min, p)
+            p_max = max(p_max, p)
+            enter_cost[base + x] = w_o * p
+    return bad, non_finite, p_min, p_max, passable, enter_cost
+
+
+@njit(cache=True, nogil=True)
+def column_distances(passable, height, width, border_obstacle):
+    """What the metrics need of a map, from its padded ``passable``:
+    ``column_sq``, float64 (H, W), the squared
+    distance from each cell to the nearest obstacle *in its own column* (inf
+    if none), the first pass of an exact Euclidean distance transform, which
+    :func:`vikpath.metrics.path_clearance` finishes at the cells of a path
+    only; with ``border_obstacle`` the rows just above and below the map
+    count as obstacles."""
+    stride = width + 2
+    column_sq = np.empty((height, width), dtype=np.float64)
+    far = float(height + width + 2)  # beyond any in-map distance: "no obstacle"
+    last = np.empty(width, dtype=np.float64)  # row of the last obstacle seen, per column
+    last[:] = -1.0 if border_obstacle else -far
+    for y in range(height):
+        base = (y + 1) * stride + 1
+        for x in range(width):
+            if passable[base + x] == 0:
+                last[x] = y
+            column_sq[y, x] = y - last[x]
+    last[:] = float(height) if border_obstacle else float(height) + far
+    for y in range(height - 1, -1, -1):
+        base = (y + 1) * stride + 1
+        for x in range(width):
+            if passable[base + x] == 0:
+                last[x] = y
+            d = min(column_sq[y, x], last[x] - y)
+            column_sq[y, x] = d * d if d < far else np.inf
+    return column_sq
+
+
+@functools.lru_cache(maxsize=4)
+def zero_cost(n_cells: int) -> np.ndarray:
+    """A padded entry cost of zeros (``n_cells`` long), shared: the standard
+    A* the metrics compare with. Nothing writes to it."""
+    return np.zeros(n_cells, dtype=np.float64)
