@@ -12,13 +12,16 @@ The planner is imported on first use, so ``import vikpath`` stays cheap.
 
 __version__ = "0.1.0"
 
-__all__ = ["plan", "Planner", "PlanResult", "InputError", "__version__"]
+__all__ = ["plan", "plan_many", "Planner", "PlanResult", "InputError", "__version__"]
 
 
 def __getattr__(name):
     if name in ("plan", "Planner", "PlanResult"):
         from . import planner
         return getattr(planner, name)
+    if name == "plan_many":
+        from .batch import plan_many
+        return plan_many
     if name == "InputError":
         from .errors import InputError
         return InputError

@@ -1,0 +1,151 @@
+"""The public API against pyastar2d, and plan_many against a loop (issue 12).
+
+    pip install -e '.[bench]'
+    python benchmarks/bench_api.py [--maps 200] [--batch 1000] [--json FILE]
+
+Part 1, one call on a fresh map: the maps and queries of
+``bench_planner.py`` (64×64 synthetic maps of every kind, one far-apart
+query each, P the geometric map given as an array, 4-connected). Each call
+is timed as the best of 3 (the calls take turns going first on a map: a
+search repeated on the same map runs faster, its branches learnt), and the
+median over the maps is reported with its
+ratio to ``pyastar2d.astar_path`` on the same cost (``1 + w_o·P``, which it
+allocates for per call; its weight array is made outside the timer), all in
+the same run:
+
+- ``vikpath.plan(occ, s, g, prob_map=P, with_metrics=False)``, full
+  (w_s = 0.2) and plain (w_s = 0): everything from the raw map;
+- ``vikpath.plan(occ, s, g, prob_map=P)``, full, with the metrics;
+- ``Planner(occ, prob_map=P)`` built outside the timer, ``.plan(s, g)``
+  with the metrics;
+- the search kernel alone (``search(grid, ...)``, grid made outside), for
+  scale.
+
+Part 2, throughput: ``--batch`` fresh 64×64 queries (a map each) through a
+one-thread loop of ``vikpath.plan`` and through ``vikpath.plan_many`` on the
+stack (default workers, and ``workers=1``), metrics on, same run, best of 3
+passes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_planner import make_problems  # noqa: E402
+
+import vikpath  # noqa: E402
+from vikpath.planner import Planner  # noqa: E402
+from vikpath.search.astar import search  # noqa: E402
+from vikpath.search.grid import prepare_grid  # noqa: E402
+
+W_O = 0.5
+W_S = 0.2
+TARGETS = {"plan full, no metrics": 1.0, "plan plain, no metrics": 0.6,
+           "plan full, metrics": 1.5, "Planner.plan full, metrics": 1.0}
+
+
+def best_of(call, repeats: int = 3) -> float:
+    times = []
+    for _ in range(repeats):
+        began = time.perf_counter_ns()
+        call()
+        times.append((time.perf_counter_ns() - began) / 1e3)
+    return min(times)
+
+
+def one_call(problems) -> dict[str, float]:
+    import pyastar2d
+
+    times: dict[str, list[float]] = {}
+    for occupancy, prob_map, start, goal in problems:
+        weights = np.where(occupancy == 1, np.inf, 1.0 + W_O * prob_map).astype(np.float32)
+        (sx, sy), (gx, gy) = start, goal
+        planner = Planner(occupancy, prob_map=prob_map, w_o=W_O, w_s=W_S)
+        grid = prepare_grid(occupancy, W_O * prob_map)
+        calls = {
+            "pyastar2d": lambda: pyastar2d.astar_path(weights, (sy, sx), (gy, gx), allow_diagonal=False),
+            "plan full, no metrics": lambda: vikpath.plan(occupancy, start, goal, prob_map=prob_map,
+                                                          w_o=W_O, w_s=W_S, with_metrics=False),
+            "plan plain, no metrics": lambda: vikpath.plan(occupancy, start, goal, prob_map=prob_map,
+                                                           w_o=W_O, w_s=0.0, with_metrics=False),
+            "plan full, metrics": lambda: vikpath.plan(occupancy, start, goal, prob_map=prob_map,
+                                                       w_o=W_O, w_s=W_S),
+            "Planner.plan full, metrics": lambda: planner.plan(start, goal),
+            "search kernel full": lambda: search(grid, start, goal, w_s=W_S),
+            "search kernel plain": lambda: search(grid, start, goal, w_s=0.0),
+        }
+        # The same search run again runs faster (the branch predictor learns it), so
+        # the calls take turns going first: map k starts with the k-th call.
+        names = list(calls)
+        shift = len(times.get("pyastar2d", [])) % len(names)
+        for name in names[shift:] + names[:shift]:
+            times.setdefault(name, []).append(best_of(calls[name]))
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
+def throughput(problems, passes: int = 3) -> dict[str, float]:
+    maps = np.stack([p[0] for p in problems])
+    probs = np.stack([p[1] for p in problems])
+    starts = np.array([p[2] for p in problems])
+    goals = np.array([p[3] for p in problems])
+    vikpath.plan_many(maps[:4], starts[:4], goals[:4], prob_map=probs[:4])  # threads' first calls
+    best = {"loop of plan": np.inf, "plan_many": np.inf, "plan_many workers=1": np.inf}
+    for _ in range(passes):
+        began = time.perf_counter()
+        for i in range(len(problems)):
+            vikpath.plan(maps[i], problems[i][2], problems[i][3], prob_map=probs[i])
+        best["loop of plan"] = min(best["loop of plan"], time.perf_counter() - began)
+        began = time.perf_counter()
+        vikpath.plan_many(maps, starts, goals, prob_map=probs)
+        best["plan_many"] = min(best["plan_many"], time.perf_counter() - began)
+        began = time.perf_counter()
+        vikpath.plan_many(maps, starts, goals, prob_map=probs, workers=1)
+        best["plan_many workers=1"] = min(best["plan_many workers=1"], time.perf_counter() - began)
+    return {name: len(problems) / seconds for name, seconds in best.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--maps", type=int, default=200, help="maps for the one-call timings")
+    parser.add_argument("--batch", type=int, default=1000, help="queries for the throughput")
+    parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    args = parser.parse_args()
+
+    warm = make_problems(16, 1)[0]
+    for w_s in (0.0, W_S):
+        vikpath.plan(warm[0], warm[2], warm[3], prob_map=warm[1], w_s=w_s)
+    report = {"cpus": os.cpu_count(), "load_average": os.getloadavg()}
+    medians = one_call(make_problems(64, args.maps))
+    reference = medians["pyastar2d"]
+    print(f"one call, {args.maps} fresh 64x64 maps, P given, 4-connected, best of 3, median "
+          f"(load average {report['load_average'][0]:.1f} on {report['cpus']} CPUs)")
+    print(f"{'call':>28} {'median us':>10} {'vs pyastar2d':>13} {'target':>8}")
+    for name, value in medians.items():
+        target = TARGETS.get(name)
+        verdict = "" if target is None else f"<= {target:.1f}x " + ("met" if value / reference <= target else "MISSED")
+        print(f"{name:>28} {value:>10.1f} {value / reference:>12.2f}x {verdict:>8}")
+    report["one_call_median_us"] = medians
+    report["one_call_ratio"] = {name: value / reference for name, value in medians.items()}
+
+    rates = throughput(make_problems(64, args.batch, seed=1012))
+    print(f"\nthroughput, {args.batch} fresh 64x64 queries with metrics, best of 3 passes")
+    for name, rate in rates.items():
+        print(f"{name:>28} {rate:>10.0f} queries/s {rate / rates['loop of plan']:>6.2f}x the loop")
+    ratio = rates["plan_many"] / rates["loop of plan"]
+    print(f"plan_many / loop: {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
+    report["throughput_queries_per_s"] = rates
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,231 @@
+"""The public API's compiled fast path and plan_many, against the pipeline
+they replace: the full obstacle distance, prepare_grid, search and
+path_metrics as separate steps (what Planner.plan did before issue 12)."""
+
+import numpy as np
+import pytest
+from scipy.ndimage import distance_transform_edt
+
+import vikpath
+from vikpath.costmaps import obstacle_distance
+from vikpath.metrics import exploration_reduction, path_clearance, path_metrics
+from vikpath.search.astar import search
+from vikpath.search.grid import column_distances, prepare_grid
+
+TIMINGS = ("search_latency_ms", "prob_map_ms")
+
+
+def reference_plan(occupancy, start, goal, prob_map, *, w_h=1.0, w_o=0.5, w_s=0.2, connectivity=4):
+    """The result the step-by-step pipeline gives: (path, cost, length, expanded, metrics)."""
+    occupancy = occupancy.astype(np.uint8)
+    distance = obstacle_distance(occupancy)
+    grid = prepare_grid(occupancy, w_o * prob_map, connectivity=connectivity)
+    outcome = search(grid, start, goal, w_h=w_h, w_s=w_s)
+    if not outcome.found:
+        return None, outcome.cost, float("inf"), outcome.expanded, {}
+    values = path_metrics(outcome.path, distance, prob_map)
+    reference = search(prepare_grid(occupancy, connectivity=connectivity), start, goal, w_h=1.0, w_s=0.0)
+    shortest = path_metrics(reference.path, distance, prob_map)["path_length"]
+    values.update(node_exploration_reduction=exploration_reduction(outcome.expanded, reference.expanded),
+                  reference_expanded=reference.expanded, shortest_path_length=shortest,
+                  length_ratio=values["path_length"] / shortest if shortest > 0 else 1.0)
+    return outcome.path, outcome.cost, values["path_length"], outcome.expanded, values
+
+
+def random_problem(rng, height=None, width=None, density=None):
+    height = height or int(rng.integers(2, 40))
+    width = width or int(rng.integers(2, 40))
+    occupancy = (rng.random((height, width)) < (density if density is not None else rng.uniform(0, 0.4)))
+    occupancy = occupancy.astype(np.uint8)
+    free = np.argwhere(occupancy == 0)
+    if len(free) < 2:
+        occupancy[0, 0] = occupancy[-1, -1] = 0
+        free = np.argwhere(occupancy == 0)
+    a, b = free[rng.choice(len(free), 2, replace=len(free) < 2)]
+    prob_map = np.clip(rng.random((height, width)) * rng.uniform(0, 1.5), 0, 1)
+    return occupancy, prob_map, (int(a[1]), int(a[0])), (int(b[1]), int(b[0]))
+
+
+def assert_same(result, expected):
+    path, cost, length, expanded, values = expected
+    if path is None:
+        assert not result.found and result.path is None
+    else:
+        assert result.found
+        np.testing.assert_array_equal(result.path, path)
+    assert result.cost == cost and result.length == length and result.expanded == expanded
+    assert {k: v for k, v in result.metrics.items() if k not in TIMINGS} == values
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+@pytest.mark.parametrize("w_s", [0.0, 0.2])
+def test_plan_equals_the_step_by_step_pipeline_on_random_maps(connectivity, w_s):
+    rng = np.random.default_rng(12 + connectivity + int(10 * w_s))
+    found = 0
+    for _ in range(60):
+        occupancy, prob_map, start, goal = random_problem(rng)
+        expected = reference_plan(occupancy, start, goal, prob_map, w_s=w_s, connectivity=connectivity)
+        result = vikpath.plan(occupancy, start, goal, prob_map=prob_map, w_s=w_s, connectivity=connectivity)
+        assert_same(result, expected)
+        found += result.found
+        quick = vikpath.plan(occupancy, start, goal, prob_map=prob_map, w_s=w_s,
+                             connectivity=connectivity, with_metrics=False)
+        assert (quick.found, quick.cost, quick.length, quick.expanded) == (
+            result.found, result.cost, result.length, result.expanded)
+        assert set(quick.metrics) == set(TIMINGS)
+    assert found > 30
+
+
+def test_planner_on_one_map_equals_the_pipeline_for_every_query():
+    rng = np.random.default_rng(5)
+    occupancy, prob_map, _, _ = random_problem(rng, 48, 48, 0.25)
+    planner = vikpath.Planner(occupancy, prob_map=prob_map)
+    free = np.argwhere(occupancy == 0)
+    for _ in range(40):
+        (ay, ax), (by, bx) = free[rng.choice(len(free), 2)]
+        start, goal = (int(ax), int(ay)), (int(bx), int(by))
+        assert_same(planner.plan(start, goal), reference_plan(occupancy, start, goal, prob_map))
+
+
+@pytest.mark.parametrize("dtype", [bool, np.int64, np.float32])
+def test_other_occupancy_dtypes_plan_as_uint8(dtype):
+    rng = np.random.default_rng(3)
+    occupancy, prob_map, start, goal = random_problem(rng, 20, 30, 0.2)
+    expected = vikpath.plan(occupancy, start, goal, prob_map=prob_map)
+    result = vikpath.plan(occupancy.astype(dtype), start, goal, prob_map=prob_map.astype(np.float32))
+    same_p = vikpath.plan(occupancy.astype(dtype), start, goal, prob_map=prob_map.astype(np.float32).astype(float))
+    assert result.cost == same_p.cost and result.expanded == same_p.expanded
+    assert expected.found == result.found
+    # a non-contiguous view is read as it is
+    wide = np.zeros((20, 60), dtype=dtype)
+    wide[:, ::2] = occupancy
+    view = vikpath.plan(wide[:, ::2], start, goal, prob_map=prob_map)
+    assert view.cost == expected.cost and view.metrics == {**expected.metrics, **{k: view.metrics[k] for k in TIMINGS}}
+
+
+@pytest.mark.parametrize("border", ["free", "obstacle"])
+def test_path_clearance_is_the_exact_distance_transform(border):
+    rng = np.random.default_rng(8)
+    for density in (0.0, 0.02, 0.2, 0.6):
+        occupancy = (rng.random((23, 31)) < density).astype(np.uint8)
+        walled = border == "obstacle"
+        padded = np.pad(occupancy, 1, constant_values=1) if walled else occupancy
+        if padded.any():
+            expected = distance_transform_edt(padded == 0)
+            expected = expected[1:-1, 1:-1] if walled else expected
+        else:
+            expected = np.full(occupancy.shape, np.inf)
+        np.testing.assert_array_equal(obstacle_distance(occupancy, border=border), expected)
+        passable = prepare_grid(occupancy).passable
+        cells = np.argwhere(np.ones(occupancy.shape, bool))[:, ::-1].copy()  # every (x, y)
+        column_sq = column_distances(passable, *occupancy.shape, walled)
+        got = path_clearance(cells, column_sq, walled).reshape(occupancy.shape)
+        np.testing.assert_array_equal(got, expected)
+
+
+def test_bad_values_are_still_named():
+    occupancy = np.zeros((4, 5))
+    occupancy[2, 3] = 0.5
+    with pytest.raises(vikpath.InputError, match=r"0\.5\)? at x=3, y=2"):
+        vikpath.plan(occupancy, (0, 0), (4, 0), prob_map=np.zeros((4, 5)))
+    prob_map = np.zeros((4, 5))
+    prob_map[1, 1] = np.inf
+    with pytest.raises(vikpath.InputError, match="found 1 NaN or infinite"):
+        vikpath.plan(np.zeros((4, 5)), (0, 0), (4, 0), prob_map=prob_map)
+    prob_map[1, 1] = -0.25
+    with pytest.raises(vikpath.InputError, match=r"found range \[-0\.25, 0\]"):
+        vikpath.plan(np.zeros((4, 5)), (0, 0), (4, 0), prob_map=prob_map)
+
+
+# plan_many -----------------------------------------------------------------------
+
+def _without_timings(result):
+    return {k: v for k, v in result.metrics.items() if k not in TIMINGS}
+
+
+def assert_results_equal(got, expected):
+    assert len(got) == len(expected)
+    for a, b in zip(got, expected):
+        assert (a.found, a.cost, a.length, a.expanded, a.error, a.settings) == (
+            b.found, b.cost, b.length, b.expanded, b.error, b.settings)
+        assert (a.path is None) == (b.path is None)
+        if a.path is not None:
+            np.testing.assert_array_equal(a.path, b.path)
+        assert _without_timings(a) == _without_timings(b)
+
+
+def _stack(rng, n=40, side=24):
+    maps, probs, starts, goals = [], [], [], []
+    for _ in range(n):
+        occupancy, prob_map, start, goal = random_problem(rng, side, side)
+        maps.append(occupancy), probs.append(prob_map), starts.append(start), goals.append(goal)
+    return np.stack(maps), np.stack(probs), np.array(starts), np.array(goals)
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+@pytest.mark.parametrize("with_metrics", [True, False])
+def test_plan_many_on_a_stack_equals_a_loop_of_plan(workers, with_metrics):
+    maps, probs, starts, goals = _stack(np.random.default_rng(workers))
+    expected = [vikpath.plan(m, tuple(s), tuple(g), prob_map=p, with_metrics=with_metrics)
+                for m, p, s, g in zip(maps, probs, starts, goals)]
+    got = vikpath.plan_many(maps, starts, goals, prob_map=probs, with_metrics=with_metrics, workers=workers)
+    assert_results_equal(got, expected)
+    for cost in ("geometric", "target"):
+        expected = [vikpath.plan(m, tuple(s), tuple(g), prob_map=cost, w_s=0.0, connectivity=8)
+                    for m, s, g in zip(maps, starts, goals)]
+        got = vikpath.plan_many(maps, starts, goals, prob_map=cost, w_s=0.0, connectivity=8, workers=workers)
+        assert_results_equal(got, expected)
+
+
+def test_plan_many_on_one_map_equals_a_loop_of_plan():
+    rng = np.random.default_rng(21)
+    occupancy, prob_map, _, _ = random_problem(rng, 40, 40, 0.2)
+    free = np.argwhere(occupancy == 0)[:, ::-1]
+    starts, goals = free[rng.choice(len(free), 50)], free[rng.choice(len(free), 50)]
+    expected = [vikpath.plan(occupancy, tuple(s), tuple(g), prob_map=prob_map) for s, g in zip(starts, goals)]
+    assert_results_equal(vikpath.plan_many(occupancy, starts, goals, prob_map=prob_map, workers=2), expected)
+
+
+def test_plan_many_gives_each_bad_query_its_error_and_runs_the_rest():
+    maps, probs, starts, goals = _stack(np.random.default_rng(4), n=8)
+    maps[2, 0, 0] = 1
+    starts[2] = (0, 0)  # on an obstacle
+    goals[4] = (24, 3)  # off the map
+    maps[6, 5, 5] = 7  # not a 0/1 map
+    results = vikpath.plan_many(maps, starts, goals, prob_map=probs, workers=2)
+    for i in (2, 4, 6):
+        with pytest.raises(vikpath.InputError) as caught:
+            vikpath.plan(maps[i], tuple(starts[i]), tuple(goals[i]), prob_map=probs[i])
+        assert results[i].error == str(caught.value)
+        assert not results[i].found and results[i].path is None and results[i].expanded == 0
+        assert results[i].to_dict()["error"] == str(caught.value)
+    good = [i for i in range(8) if i not in (2, 4, 6)]
+    assert_results_equal([results[i] for i in good],
+                         [vikpath.plan(maps[i], tuple(starts[i]), tuple(goals[i]), prob_map=probs[i])
+                          for i in good])
+    assert all(results[i].error is None and "error" not in results[i].to_dict() for i in good)
+    # one map: a bad point is that query's error too
+    one = vikpath.plan_many(maps[0], [(0, 0), (-1, 0), tuple(starts[0])], [tuple(goals[0])] * 3,
+                            prob_map=probs[0])
+    assert one[1].error == "start (-1, 0) is outside the 24x24 map (x in 0..23, y in 0..23)"
+    assert one[2].error is None
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(starts=np.zeros((3, 3))), r"starts must be an \(5, 2\) array"),
+    (dict(goals=np.zeros((4, 2))), r"goals must be an \(5, 2\) array"),
+    (dict(occupancy=np.zeros(5)), "one \\(H, W\\) map or an \\(N, H, W\\) stack"),
+    (dict(prob_map=np.zeros((5, 3, 3))), "prob_map has shape"),
+    (dict(w_o=-1.0), "w_o"),
+    (dict(connectivity=6), "connectivity"),
+    (dict(workers=0), "workers"),
+    (dict(border="wall"), "border"),
+    (dict(prob_map="learned"), "'geometric'"),
+])
+def test_plan_many_refuses_arguments_that_concern_every_query(kwargs, message):
+    arguments = dict(occupancy=np.zeros((5, 6, 6), dtype=np.uint8), starts=np.zeros((5, 2), int),
+                     goals=np.ones((5, 2), int), prob_map="geometric")
+    arguments.update(kwargs)
+    with pytest.raises(vikpath.InputError, match=message):
+        vikpath.plan_many(arguments.pop("occupancy"), arguments.pop("starts"), arguments.pop("goals"),
+                          **arguments)
