@@ -44,6 +44,16 @@ def test_nonzero_values_become_obstacles_and_p_store(tmp_path):
         read_maps(p_path, "test")
 
 
+@pytest.mark.parametrize("compress", [False, True])
+def test_p_stores_are_raw_unless_asked_to_compress(tmp_path, compress):
+    field = np.random.default_rng(0).random((40, 32, 32)).astype(np.float32)
+    path = tmp_path / "p.h5"
+    write_prob_store(path, {"val": field}, compress=compress)
+    assert np.array_equal(read_prob_map(path, "val", 7), field[7])
+    with h5py.File(path) as handle:
+        assert handle["val/P"].compression == ("gzip" if compress else None)
+
+
 def test_same_content_same_bytes(tmp_path):
     maps = np.zeros((5, 8, 8), dtype=np.uint8)
     for name in ("a.h5", "b.h5"):

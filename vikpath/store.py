@@ -146,7 +146,7 @@ def _attribute(value):
     return json.dumps(value, sort_keys=True, default=str)
 
 
-def _write(path, file_format: str, splits: dict, attrs: dict) -> None:
+def _write(path, file_format: str, splits: dict, attrs: dict, *, compress: bool = True) -> None:
     import h5py
 
     with atomic_path(path) as tmp:
@@ -163,10 +163,11 @@ def _write(path, file_format: str, splits: dict, attrs: dict) -> None:
                 for name, array in datasets.items():
                     array = np.asarray(array)
                     chunks = _chunks(array)
+                    compressed = compress and bool(chunks)
                     group.create_dataset(name, data=array, chunks=chunks, track_times=False,
-                                         compression="gzip" if chunks else None,
-                                         compression_opts=4 if chunks else None,
-                                         shuffle=bool(chunks) and array.dtype.itemsize > 1)
+                                         compression="gzip" if compressed else None,
+                                         compression_opts=4 if compressed else None,
+                                         shuffle=compressed and array.dtype.itemsize > 1)
 
 
 def read_attributes(path) -> dict:
@@ -208,7 +209,13 @@ def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: di
     _write(path, MAP_FORMAT, prepared, attrs or {})
 
 
-def write_prob_store(path, splits: dict[str, np.ndarray], *, attrs: dict | None = None) -> None:
-    """Write ``{split: P (N, H, W)}`` atomically, as float32."""
+def write_prob_store(path, splits: dict[str, np.ndarray], *, attrs: dict | None = None,
+                     compress: bool = False) -> None:
+    """Write ``{split: P (N, H, W)}`` atomically, as float32.
+
+    Uncompressed unless ``compress``: P's float32 noise shrinks by only
+    about a third under gzip (2,048 64x64 maps: 33 MB raw, 22 MB gzip),
+    and gzip took 0.7-1.1 s of a 2,048-map ``vikpath probmap`` against
+    0.04 s raw. Readers do not care either way (HDF5 records the filter)."""
     prepared = {split: {"P": np.asarray(field, dtype=np.float32)} for split, field in splits.items()}
-    _write(path, PROB_FORMAT, prepared, attrs or {})
+    _write(path, PROB_FORMAT, prepared, attrs or {}, compress=compress)

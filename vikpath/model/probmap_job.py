@@ -33,11 +33,12 @@ def _stores_splits(source: str) -> list[str]:
 
 def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu", batch_size: int = 64,
                        threads: int | None = None, splits=None, invert: bool = False, threshold: int = 128,
-                       progress=None) -> dict:
+                       compress: bool = False, progress=None) -> dict:
     """Compute P for ``source`` and write the P store ``out``.
 
     ``source``: a map store (every split, or those in ``splits``) or any one
     map spec that ``vikpath plan`` reads (stored under split ``test``, index 0).
+    ``compress``: gzip the store (``store.write_prob_store``).
     ``progress``: a rich Progress or None. Returns {split: number of maps}.
     """
     model = load_model(model_path, device=device)
@@ -64,5 +65,5 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
         done += len(stack)
     attrs = {**model_attributes(model), "source": str(source), "command": " ".join(sys.argv),
              "vikpath_version": __version__, "batch_size": int(batch_size), "device": str(device)}
-    write_prob_store(out, fields, attrs=attrs)
+    write_prob_store(out, fields, attrs={**attrs, "compressed": bool(compress)}, compress=compress)
     return {split: len(field) for split, field in fields.items()}
