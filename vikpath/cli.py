@@ -336,6 +336,7 @@ def probmap(
     split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+    compress: bool = typer.Option(False, help="gzip the P store (a third smaller, about 0.5 ms more per 64x64 map)."),
 ) -> None:
     """Compute obstacle probability maps P with a trained model."""
     from .startup import skip_numba_blas_probe
@@ -347,7 +348,7 @@ def probmap(
     with _model_progress() as progress:
         counts = compute_prob_store(source, out, model_path=model, device=resolve_device(device),
                                     batch_size=batch_size, threads=threads or None, splits=split,
-                                    invert=invert, threshold=threshold,
+                                    invert=invert, threshold=threshold, compress=compress,
                                     progress=progress)
     typer.echo(f"wrote {out}: " + ", ".join(f"{split} {n} maps" for split, n in counts.items()))
 
