@@ -65,6 +65,11 @@ class OutputFormat(str, Enum):
     text = "text"
 
 
+class Border(str, Enum):
+    free = "free"
+    obstacle = "obstacle"
+
+
 class Connectivity(str, Enum):
     four = "4"
     eight = "8"
@@ -107,6 +112,9 @@ def plan(
     world: bool = typer.Option(False, "--world", help="ROS maps: --start/--goal are metres in the map frame; "
                                                       "the JSON adds path_world (the path in metres, "
                                                       "cell centres), csv/text print metres."),
+    border: Border = typer.Option(Border.free, help="What lies outside the map: 'free' (the paper's "
+                                                    "convention) or 'obstacle' for a map whose edge is a "
+                                                    "wall (obstacle distance, P, metrics)."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries)."""
     if queries is not None:
@@ -127,14 +135,16 @@ def plan(
         raise typer.Exit(stream_queries(map_spec, queries, output_format=output_format.value, cost=cost,
                                         model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                         connectivity=int(connectivity.value), invert=invert,
-                                        threshold=threshold, unknown=unknown, world=world))
+                                        threshold=threshold, unknown=unknown, world=world,
+                                        border=border.value))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
     report = plan_on_map(map_spec, parse("--start", start), parse("--goal", goal),
                          cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                          connectivity=int(connectivity.value), render=render,
-                         invert=invert, threshold=threshold, unknown=unknown, world=world)
+                         invert=invert, threshold=threshold, unknown=unknown, world=world,
+                         border=border.value)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(json.dumps(report.to_dict()))
@@ -382,6 +392,9 @@ def evaluate(
                                                 "a panel per planner's path plus P."),
     figure_count: Optional[int] = typer.Option(None, "--figure-count", metavar="N",
                                                help="Figures for the first N queries (default 4)."),
+    border: Border = typer.Option(Border.free, help="What lies outside the maps: 'free' (the paper's "
+                                                    "convention) or 'obstacle' (obstacle distance, metrics, "
+                                                    "geometric P, R(I), a P the model computes)."),
 ) -> None:
     """Compare planners on a map store, as the paper's tables (docs/results.md)."""
     from .startup import skip_numba_blas_probe
@@ -393,7 +406,7 @@ def evaluate(
                  assignments=assignments, out=out, json_path=json_path, markdown=markdown,
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo,
-                 figures=figures, figure_count=figure_count)
+                 figures=figures, figure_count=figure_count, border=border.value)
 
 
 @app.command()

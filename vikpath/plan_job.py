@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .costmaps import BORDERS
 from .errors import InputError
 from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
 from .planner import GEOMETRIC, TARGET, Planner, PlanResult
@@ -139,8 +140,10 @@ class PlanMap:
         return _world_cell(name, point, self.ros_map, self.occupancy) if self.world else point
 
 
-def check_options(*, cost: str, model: Path | None, unknown: str | None) -> None:
+def check_options(*, cost: str, model: Path | None, unknown: str | None, border: str = "free") -> None:
     """Option errors found before any file is read."""
+    if border not in BORDERS:
+        raise InputError(f"bad --border {border!r}: expected free or obstacle")
     if model is not None and cost != "model":
         raise InputError(f"--model needs --cost model (got --cost {cost})")
     if unknown is not None and unknown not in UNKNOWN_POLICIES:
@@ -166,7 +169,7 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
 
 
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
-                 w_h: float, w_o: float, w_s: float, connectivity: int) -> Planner:
+                 w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free") -> Planner:
     """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
     if cost == "model":
         prob_map = None
@@ -175,26 +178,28 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
     else:
         prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity)
+                   connectivity=connectivity, border=border)
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
                 w_h: float, w_o: float, w_s: float, connectivity: int,
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
-                unknown: str | None = None, world: bool = False) -> PlanReport:
+                unknown: str | None = None, world: bool = False, border: str = "free") -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
     or a P file (see :func:`load_prob_map`). ``unknown`` (ROS maps only):
     ``obstacle`` (the default) or ``free``. ``world`` (ROS maps only):
     ``start`` and ``goal`` are ``(x, y)`` metres in the map frame.
+    ``border``: what lies outside the map, ``free`` or ``obstacle``
+    (:class:`~vikpath.planner.Planner`).
     """
-    check_options(cost=cost, model=model, unknown=unknown)
+    check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
     # metres are checked before P is made: a bad point fails at once
     start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                           connectivity=connectivity)
+                           connectivity=connectivity, border=border)
     result = planner.plan(start, goal)
     if render is not None:
         from .render import render_path, save_png

@@ -176,7 +176,8 @@ def open_queries(spec: str) -> Iterator[BinaryIO]:
 def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", cost: str = "model",
                    model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
-                   world: bool = False, out: TextIO | None = None, err: TextIO | None = None) -> int:
+                   world: bool = False, border: str = "free", out: TextIO | None = None,
+                   err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
     every query line of ``queries``; the exit status (see the module doc).
     Errors before the first query (options, files, the map, P) are
@@ -185,10 +186,10 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
         raise InputError(f"bad format {output_format!r}: expected json, csv or text")
     if map_spec == "-" and queries == "-":
         raise InputError("MAP and --queries cannot both be - (stdin): give one of them as a file")
-    check_options(cost=cost, model=model, unknown=unknown)
+    check_options(cost=cost, model=model, unknown=unknown, border=border)
     with open_queries(queries) as source:
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                               connectivity=connectivity)
+                               connectivity=connectivity, border=border)
         answers = answer_queries(plan_map, planner, read_lines(source))
         return write_answers(answers, output_format, out=out, err=err)

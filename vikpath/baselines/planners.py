@@ -52,6 +52,7 @@ class MapContext:
     occupancy: np.ndarray  # (H, W) uint8, 1 = obstacle
     distance: np.ndarray  # (H, W) Euclidean distance to the nearest obstacle
     learned_p: np.ndarray | None = None
+    border: str = "free"  # what lies outside the map; ``distance`` was made with it
     _geometric_p: np.ndarray | None = field(default=None, repr=False)
     _target_p: np.ndarray | None = field(default=None, repr=False)
 
@@ -65,7 +66,7 @@ class MapContext:
     def target_p(self) -> np.ndarray:
         """R(I), the proximity target the P model is trained to reproduce."""
         if self._target_p is None:
-            self._target_p = proximity_target(self.occupancy).astype(np.float64)
+            self._target_p = proximity_target(self.occupancy, border=self.border).astype(np.float64)
         return self._target_p
 
 

@@ -21,7 +21,7 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
                  markdown: Path | None, latex: Path | None, shard: str | None, merge_shards: bool,
                  workers: int | None, limit: int | None, paper: str | None, title: str,
                  progress: bool, echo, figures: Path | None = None,
-                 figure_count: int | None = None) -> EvaluationResult:
+                 figure_count: int | None = None, border: str = "free") -> EvaluationResult:
     n_figures = check_figure_options(figures, figure_count, merging=merge_shards)
     if paper is not None and paper not in ALL_TABLES:
         raise InputError(f"unknown --paper {paper!r} (known: {', '.join(ALL_TABLES)})")
@@ -51,7 +51,7 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
             overrides=parse_overrides(assignments), probmap_path=probmap,
             model_path=None if model in (None, "bundled") else model, use_model=model is not None,
             shard=None if shard is None else ShardSpec.parse(shard), workers=workers,
-            limit=limit, progress=progress, figure_count=n_figures)
+            limit=limit, progress=progress, figure_count=n_figures, border=border)
     for warning in result.warnings:
         echo(f"vikpath eval: {warning}", err=True)
 

@@ -48,6 +48,7 @@ class Chunk:
     prob_maps: np.ndarray | None
     planners: tuple[tuple[str, dict], ...]  # (name, parameters)
     keep_paths: frozenset = field(default_factory=frozenset)
+    border: str = "free"  # what lies outside the maps (costmaps.BORDERS)
 
 
 def evaluate_chunk(chunk: Chunk) -> list[dict]:
@@ -57,9 +58,9 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
     rows: list[dict] = []
     for local_map in np.unique(chunk.tasks[:, 0]):
         occupancy = chunk.maps[local_map]
-        distance = obstacle_distance(occupancy)
+        distance = obstacle_distance(occupancy, border=chunk.border)
         learned_p = None if chunk.prob_maps is None else chunk.prob_maps[local_map].astype(np.float64)
-        context = MapContext(occupancy, distance, learned_p)
+        context = MapContext(occupancy, distance, learned_p, chunk.border)
         metric_p = learned_p if learned_p is not None else context.geometric_p
         reference = reference_planner.prepare(context)
         queries = [planner.prepare(context) for planner in planners]

@@ -117,8 +117,11 @@ def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
     return prob.astype(np.float32)
 
 
-def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarray, dict]:
-    """P from the Vision Kansformer (``None`` = the bundled model) and how long it took."""
+def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
+                    border: str = "free") -> tuple[np.ndarray, dict]:
+    """P from the Vision Kansformer (``None`` = the bundled model) and how long
+    it took. ``border="obstacle"``: each map inside a ring of
+    :data:`~vikpath.planner.LEARNED_BORDER_WIDTH` obstacle cells, P cropped."""
     try:
         from ..model.inference import load_model, model_attributes, predict_prob_maps
     except ImportError as error:
@@ -128,7 +131,13 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray) -> tuple[np.ndarra
         raise InputError(f"--model: no such file: {model_path}")
     model = load_model(model_path)
     began = time.perf_counter()
-    prob = np.asarray(predict_prob_maps(model, maps), dtype=np.float32)
+    if border == "obstacle":
+        from ..planner import LEARNED_BORDER_WIDTH as pad
+
+        walled = np.pad(maps, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
+        prob = np.asarray(predict_prob_maps(model, walled), dtype=np.float32)[:, pad:-pad, pad:-pad]
+    else:
+        prob = np.asarray(predict_prob_maps(model, maps), dtype=np.float32)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     if prob.shape != maps.shape:
         raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")
@@ -146,7 +155,7 @@ def bundled_model_available() -> bool:
 
 
 def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
-            keep_paths: frozenset = frozenset()) -> list[Chunk]:
+            keep_paths: frozenset = frozenset(), border: str = "free") -> list[Chunk]:
     """Contiguous runs of tasks, each with only the maps it needs."""
     chunks = []
     for part in np.array_split(np.arange(len(task_ids)), n_chunks):
@@ -157,7 +166,7 @@ def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
         local_tasks[:, 0] = local
         chunks.append(Chunk(task_ids[part], local_tasks, maps[map_ids], map_ids,
                             None if prob is None else prob[map_ids], planner_specs,
-                            keep_paths & frozenset(int(t) for t in task_ids[part])))
+                            keep_paths & frozenset(int(t) for t in task_ids[part]), border))
     return chunks
 
 
@@ -175,7 +184,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                    probmap_path=None, model_path=None, use_model: bool = False,
                    shard: ShardSpec | None = None, workers: int | None = None,
                    limit: int | None = None, progress: bool = True,
-                   figure_count: int = 0) -> EvaluationResult:
+                   figure_count: int = 0, border: str = "free") -> EvaluationResult:
     """Evaluate ``planner_names`` on the ``split`` tasks of the map store ``data_path``.
 
     ``explicit_names``: planners the user named (not via a group); those are
@@ -183,7 +192,13 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     ``use_model``: take P from ``model_path`` (``None`` = bundled model).
     ``figure_count``: keep the paths of the first that many evaluated tasks
     in ``figure_queries`` (the other paths are not kept).
+    ``border``: what lies outside the maps, ``free`` (the paper's convention)
+    or ``obstacle`` (for the obstacle distance, the metrics, the geometric P,
+    R(I) and a P the model computes here; a P store is used as it is).
     """
+    from ..costmaps import check_border
+
+    check_border(border)
     overrides = overrides or {}
     explicit_names = set(planner_names) if explicit_names is None else explicit_names
     planners = [make_planner(name, **overrides.get(name, {})) for name in planner_names]
@@ -206,7 +221,8 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                       "data_sha256": file_sha256(data_path), "split": split,
                       "n_tasks_in_split": int(len(tasks)), "n_tasks": int(len(task_ids)),
                       "shard": None if shard is None else str(shard),
-                      "first_task": int(task_ids[0]), "last_task": int(task_ids[-1])}
+                      "first_task": int(task_ids[0]), "last_task": int(task_ids[-1]),
+                      "border": border}
     warnings: list[str] = []
     for planner in list(planners):  # e.g. a learned baseline whose weights are not there
         reason = planner.unavailable_reason()
@@ -217,7 +233,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
         warnings.append(f"skipped {planner.name}: {reason}")
         planners.remove(planner)
     prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps,
-                                  needed=any(p.needs_learned_p for p in planners))
+                                  needed=any(p.needs_learned_p for p in planners), border=border)
     settings["learned_p"] = p_settings
     if prob is None:
         missing = [p.name for p in planners if p.needs_learned_p]
@@ -246,32 +262,32 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
     figure_ids = [int(t) for t in task_ids[:max(figure_count, 0)]]
     chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks,
-                     frozenset(figure_ids))
+                     frozenset(figure_ids), border)
     rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
     paths = {(row["task"], row["planner"]): row.pop("path") for row in rows if "path" in row}
-    figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths)
+    figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths, border)
                for task in figure_ids]
     return EvaluationResult(rows, settings, warnings, figures)
 
 
-def _figure_query(task, task_row, maps, prob, names, paths) -> FigureQuery:
+def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free") -> FigureQuery:
     """One figure query: its map, the P the evaluation used (the geometric P
     when it had no learned P, as the planners' metrics), and every path."""
     from ..costmaps import geometric_prob_map
 
     m, sx, sy, gx, gy = (int(v) for v in task_row)
-    p = geometric_prob_map(maps[m]) if prob is None else prob[m].astype(np.float64)
+    p = geometric_prob_map(maps[m], border=border) if prob is None else prob[m].astype(np.float64)
     return FigureQuery(task=task, map_index=m, occupancy=maps[m], prob_map=p, start=(sx, sy),
                        goal=(gx, gy), paths={name: paths[(task, name)] for name in names})
 
 
-def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool):
+def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool, border: str = "free"):
     if probmap_path is not None and use_model:
         raise InputError("give either --probmap or --model, not both")
     if probmap_path == "geometric":  # a stand-in for the learned P, labelled as such
         from ..costmaps import geometric_prob_map
 
-        prob = np.stack([geometric_prob_map(m) for m in maps]).astype(np.float32)
+        prob = np.stack([geometric_prob_map(m, border=border) for m in maps]).astype(np.float32)
         return prob, {"source": "geometric stand-in (not a learned P)", "file": None,
                       "sha256": None, "p_inference_ms_per_map": None}
     if probmap_path is not None:
@@ -282,7 +298,7 @@ def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool
                       "model_sha256": made_by.get("model_sha256"), "model_path": made_by.get("model_path"),
                       "p_inference_ms_per_map": None}
     if use_model or (needed and bundled_model_available()):
-        prob, timing = model_prob_maps(model_path, maps)
+        prob, timing = model_prob_maps(model_path, maps, border=border)
         return prob, {"source": "model", "file": str(model_path) if model_path else "bundled",
                       "sha256": file_sha256(model_path) if model_path else None, **timing}
     return None, {"source": "none"}
