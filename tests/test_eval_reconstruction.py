@@ -116,3 +116,11 @@ def test_the_command_writes_markdown_and_json(store, tmp_path):
     document = json.loads((tmp_path / "t4.json").read_text())
     assert document["settings"]["n_maps"] == 6 and document["rows"][0]["backbone"] == "kansformer"
     assert "Vision Kansformer" in (tmp_path / "t4.md").read_text()
+
+
+def test_trained_on_names_every_store_of_a_joined_run():
+    from vikpath.evaluate.reconstruction import trained_on
+
+    assert trained_on({"path": "a/b/mp.h5"}) == "mp.h5"
+    assert trained_on({"path": "x, y", "paths": ["d/mp.h5", "d/tmp.h5"]}) == "mp.h5 + tmp.h5"
+    assert trained_on({}) == "?"

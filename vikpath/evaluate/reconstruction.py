@@ -92,7 +92,7 @@ def score_models(data: str | Path, model_paths: list, *, split: str = "val", lim
         row = ReconstructionRow(
             model=str(path), sha256=network.vikpath_info["model_sha256"],
             backbone=network.config.backbone, parameters=sum(p.numel() for p in network.parameters()),
-            trained_on=Path(str((content.get("data") or {}).get("path", "?"))).name,
+            trained_on=trained_on(content.get("data") or {}),
             epochs=content.get("epoch"))
         for protocol in PROTOCOLS:
             figures = validate(network, maps, masks[protocol], targets, torch.device(device), batch_size)
@@ -106,6 +106,12 @@ def score_models(data: str | Path, model_paths: list, *, split: str = "val", lim
                 "n_maps": int(len(maps)), "seed": seed, "mask_ratio": list(defaults.mask_ratio),
                 "mask_group": list(defaults.mask_group), "vikpath_version": __version__}
     return rows, settings
+
+
+def trained_on(data: dict) -> str:
+    """The training stores' file names, from a checkpoint's ``data`` record."""
+    paths = data.get("paths") or [data.get("path", "?")]
+    return " + ".join(Path(str(path)).name for path in paths)
 
 
 def split_psnr(mse: float) -> float:
