@@ -372,10 +372,17 @@ def _corridors(height: int, width: int, rng: np.random.Generator) -> np.ndarray:
             _paint_corridor(grid, y1, x2, y2, x2, narrow)
         nodes.append((y1, x1))
     while (window == 0).mean() < min(target, 0.45):  # still crowded: widen every corridor by one
+        # in all four directions: grown only down and right, corridors lying
+        # above or left of the window would never reach it (an endless loop)
         free = grid == 0
-        free[1:] |= free[:-1].copy()
-        free[:, 1:] |= free[:, :-1].copy()
-        grid[free] = 0
+        grown = free.copy()
+        grown[1:] |= free[:-1]
+        grown[:-1] |= free[1:]
+        grown[:, 1:] |= free[:, :-1]
+        grown[:, :-1] |= free[:, 1:]
+        if not grown.any():
+            grown[top + height // 2, left + width // 2] = True
+        grid[grown] = 0
     return _orient(window, rng)
 
 
