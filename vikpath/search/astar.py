@@ -140,10 +140,9 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     octile = n_moves == 8
 
     first = start * n_slots + start_slot
-    stamp[first] = generation
+    _touch(start, n_slots, g, stamp, generation, heap_position)
     g[first] = 0.0
     parent[first] = -1
-    heap_position[first] = -1
     start_row = start // row_stride
     d_row, d_col = goal_row - start_row, goal_col - (start - start_row * row_stride)
     h_start = offset_heuristic(d_row, d_col, octile)
@@ -175,19 +174,13 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
                     continue
                 if slot != start_slot:
                     tentative += w_s * turn_angle[slot, move]
-                nbr_state = nbr * n_slots + move
-                if prune_dominated and _dominated(nbr * n_slots, move, tentative, n_moves, w_s,
-                                                  turn_angle, g, stamp, generation):
-                    continue
-            else:
-                nbr_state = nbr
-            # A state not seen in this query (stale stamp) counts as g = inf. Read
-            # with selects rather than a branch: one hard-to-predict branch per
-            # neighbour instead of two (measured: 15% less time on a fresh query).
-            seen = stamp[nbr_state] == generation
-            if tentative < (g[nbr_state] if seen else np.inf):
-                stamp[nbr_state] = generation
-                heap_position[nbr_state] = heap_position[nbr_state] if seen else -1
+            # A cell first reached in this query gets g = inf in all its states.
+            _touch(nbr, n_slots, g, stamp, generation, heap_position)
+            nbr_state = nbr * n_slots + move if directional else nbr
+            if directional and prune_dominated and _dominated(nbr * n_slots, move, tentative,
+                                                              n_moves, w_s, turn_angle, g):
+                continue
+            if tentative < g[nbr_state]:
                 g[nbr_state] = tentative
                 parent[nbr_state] = state
                 d_row = goal_d_row - move_rows[move]
@@ -202,15 +195,29 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
 
 
 @njit(cache=True, inline="always")
-def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g, stamp, generation):
+def _touch(cell, n_slots, g, stamp, generation, heap_position):
+    """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
+    and in no open list, unless it is stamped already. One stamp per cell,
+    not per state: a state's ``g`` is then read with no check of its own."""
+    if stamp[cell] != generation:
+        stamp[cell] = generation
+        first = cell * n_slots
+        for slot in range(n_slots):
+            g[first + slot] = np.inf
+            heap_position[first + slot] = -1
+
+
+@njit(cache=True, inline="always")
+def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g):
     """Whether another incoming move at the same cell reaches it at ``cost`` or
-    less, counting the turn onto ``move`` (see the module doc)."""
+    less, counting the turn onto ``move`` (see the module doc). The state
+    itself is counted too (its turn onto ``move`` is 0): if it reaches the
+    cell at ``cost`` or less the new path is no improvement either, so the
+    answer is the same. A min over the moves, without branches."""
+    best = np.inf
     for other in range(n_moves):
-        other_state = first_state + other
-        if (other != move and stamp[other_state] == generation
-                and g[other_state] + w_s * turn_angle[other, move] <= cost):
-            return True
-    return False
+        best = min(best, g[first_state + other] + w_s * turn_angle[other, move])
+    return best <= cost
 
 
 @njit(cache=True, nogil=True)

@@ -60,11 +60,13 @@ def _sift_up(items, keys, position, i, item, key):
 def _sift_down(items, keys, position, size, i, item, key):
     while True:
         child = 2 * i + 1
-        if child >= size:
+        if child + 1 < size:
+            # both children there: the smaller (the left on a tie) picked by
+            # arithmetic, not a branch; which child wins is a coin toss, the
+            # one branch of a pop the predictor could never learn
+            child += keys[child + 1] < keys[child]
+        elif child >= size:
             break
-        right = child + 1
-        if right < size and keys[right] < keys[child]:
-            child = right
         if keys[child] >= key:
             break
         items[i] = items[child]
