@@ -229,3 +229,70 @@ def test_plan_many_refuses_arguments_that_concern_every_query(kwargs, message):
     with pytest.raises(vikpath.InputError, match=message):
         vikpath.plan_many(arguments.pop("occupancy"), arguments.pop("starts"), arguments.pop("goals"),
                           **arguments)
+
+
+def _same_result(a, b):
+    assert (a.found, a.cost, a.length, a.expanded, a.settings, a.error) == \
+        (b.found, b.cost, b.length, b.expanded, b.settings, b.error)
+    assert type(a.expanded) is int and type(a.cost) is float and type(a.length) is float
+    if a.path is None:
+        assert b.path is None
+    else:
+        np.testing.assert_array_equal(a.path, b.path)
+    strip = lambda m: {k: v for k, v in m.items() if k not in TIMINGS}  # noqa: E731
+    assert strip(a.metrics) == strip(b.metrics) and set(a.metrics) == set(b.metrics)
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+@pytest.mark.parametrize("border", ["free", "obstacle"])
+def test_one_call_fast_path_equals_a_planner(connectivity, border):
+    """vikpath.plan with an array P runs without a Planner, on the thread's
+    scratch arrays of the last map shape: maps of changing and repeating
+    shapes, both modes, with and without metrics, give what Planner gives."""
+    rng = np.random.default_rng(1212)
+    shapes = [(9, 13), (9, 13), (20, 7), (9, 13), (31, 31), (31, 31)]
+    for height, width in shapes * 3:
+        occupancy, prob_map, start, goal = random_problem(rng, height, width)
+        for w_s in (0.0, 0.2):
+            for with_metrics in (True, False):
+                options = dict(prob_map=prob_map, w_s=w_s, connectivity=connectivity, border=border)
+                fast = vikpath.plan(occupancy, start, goal, with_metrics=with_metrics, **options)
+                slow = vikpath.Planner(occupancy, **options).plan(start, goal, with_metrics=with_metrics)
+                _same_result(fast, slow)
+                if not with_metrics:
+                    assert set(fast.metrics) == set(TIMINGS)
+
+
+def test_one_call_fast_path_leaves_odd_inputs_to_the_planner():
+    """Points as numpy integers or arrays, bool maps, float32 P, integer
+    weights: the same answers; bad ones raise what Planner raises."""
+    rng = np.random.default_rng(7)
+    occupancy, prob_map, start, goal = random_problem(rng, 15, 17, density=0.2)
+    expected = vikpath.Planner(occupancy, prob_map=prob_map).plan(start, goal)
+    for variant in (dict(start=np.array(start), goal=list(goal)),
+                    dict(start=(np.int64(start[0]), start[1])),
+                    dict(occupancy=occupancy.astype(bool)),
+                    dict(w_h=1, w_o=0.5)):
+        arguments = dict(occupancy=occupancy, start=start, goal=goal, prob_map=prob_map) | variant
+        _same_result(vikpath.plan(**arguments), expected)
+    blocked = tuple(int(v) for v in np.argwhere(occupancy == 1)[0][::-1])
+    for kwargs, message in ((dict(start=blocked), "is on an obstacle"),
+                            (dict(goal=(17, 0)), "outside the 17x15 map"),
+                            (dict(prob_map=prob_map + 1.5), r"values in \[0, 1\]"),
+                            (dict(w_s=float("nan")), "w_s must be"),
+                            (dict(connectivity=6), "connectivity must be 4 or 8")):
+        arguments = dict(occupancy=occupancy, start=start, goal=goal, prob_map=prob_map) | kwargs
+        with pytest.raises(vikpath.InputError, match=message):
+            vikpath.plan(**arguments)
+
+
+def test_default_workspace_is_one_per_thread():
+    import threading
+
+    from vikpath.search.workspace import default_workspace
+
+    seen = []
+    thread = threading.Thread(target=lambda: seen.append(default_workspace()))
+    thread.start()
+    thread.join()
+    assert seen[0] is not default_workspace() and default_workspace() is default_workspace()

@@ -29,11 +29,13 @@ import numpy as np
 
 from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
 from .errors import InputError
-from .metrics import PATH_METRICS, exploration_reduction, path_length, query_metrics_kernel
+from .metrics import (PATH_METRICS, exploration_reduction, map_query_metrics_kernel, path_length,
+                      query_metrics_kernel)
 from .occupancy import validate_occupancy
+from .search import astar
 from .search.astar import _search_and_trace, load_kernels
-from .search.grid import (STEP_LENGTH, TURN_ANGLE, column_distances, grid_from_padded,
-                          prepare_checked, zero_cost)
+from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
+                          grid_from_padded, prepare_checked, prepare_into, zero_cost)
 from .search.workspace import SearchWorkspace, default_workspace
 
 #: The paper's settings (Section 4.2).
@@ -57,6 +59,9 @@ TARGET = "target"
 LEARNED_BORDER_WIDTH = 4
 
 _OCCUPANCY_KINDS = "buif"  # bool, int, uint, float: checked by the compiled pass
+_BORDERS = ("free", "obstacle")
+_FLOAT64 = np.dtype(np.float64)
+_BOOL = np.dtype(np.bool_)
 
 
 @dataclass(frozen=True)
@@ -102,6 +107,52 @@ class PlanResult:
         if self.error is not None:
             answer["error"] = self.error
         return answer
+
+
+_new_object = object.__new__
+
+
+def _result(found: bool, path, cost: float, length: float, expanded: int, latency_ms: float,
+            metrics: dict, settings: dict) -> PlanResult:
+    """A :class:`PlanResult` (no error) without the frozen dataclass's
+    ``__init__``, which sets each field through ``object.__setattr__``
+    (1.4 µs a result against 0.4 µs): the same object, fields and all."""
+    result = _new_object(PlanResult)
+    result.__dict__.update(found=found, path=path, cost=cost, length=length, expanded=expanded,
+                           latency_ms=latency_ms, metrics=metrics, settings=settings, error=None)
+    return result
+
+
+def _metric_values(values, reference_expanded, shortest, expanded: int) -> dict:
+    """The metrics dict from what the compiled metrics return."""
+    answer = dict(zip(PATH_METRICS, values))
+    length = answer["path_length"]
+    answer["node_exploration_reduction"] = exploration_reduction(expanded, reference_expanded)
+    answer["reference_expanded"] = reference_expanded
+    answer["shortest_path_length"] = shortest
+    answer["length_ratio"] = length / shortest if shortest > 0 else 1.0
+    return answer
+
+
+def _plain_point(point, height: int, width: int):
+    """``point`` as ``(x, y)`` when it is a tuple or list of two Python ints
+    inside a ``width`` x ``height`` map, else None (then
+    :func:`_check_point` decides, and names what is wrong)."""
+    if (type(point) is tuple or type(point) is list) and len(point) == 2:
+        x, y = point
+        if type(x) is int and type(y) is int and 0 <= x < width and 0 <= y < height:
+            return x, y
+    return None
+
+
+def _plain_weight(value):
+    """``value`` as a float when it is a Python int or float, finite and >= 0,
+    else None (then :func:`_check_weight` decides)."""
+    if type(value) is float or type(value) is int:
+        number = float(value)
+        if 0.0 <= number < math.inf:
+            return number
+    return None
 
 
 def _finite_or_none(value):
@@ -266,6 +317,7 @@ class Planner:
         self.occupancy = np.ascontiguousarray(self.occupancy)
         self.prob_map = np.ascontiguousarray(prob)
         height, width = self.occupancy.shape
+        self._height, self._width = height, width
         self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
         grid = self._grid
         directional = self.w_s > 0.0
@@ -306,12 +358,18 @@ class Planner:
         ``workspace``: scratch arrays for this call (one per thread when
         threads share a Planner); default: the planner's.
         """
-        start = _check_point("start", start, self.occupancy)
-        goal = _check_point("goal", goal, self.occupancy)
+        height, width = self._height, self._width
+        stride = width + 2
+        passable = self._grid.passable
+        point = _plain_point(start, height, width)
+        if point is None or not passable[(point[1] + 1) * stride + point[0] + 1]:
+            point = _check_point("start", start, self.occupancy)  # raises, or a point of another type
+        start_cell = (point[1] + 1) * stride + point[0] + 1
+        point = _plain_point(goal, height, width)
+        if point is None or not passable[(point[1] + 1) * stride + point[0] + 1]:
+            point = _check_point("goal", goal, self.occupancy)
+        goal_cell = (point[1] + 1) * stride + point[0] + 1
         ws = workspace or self._workspace or default_workspace()
-        stride = self._grid.row_stride
-        start_cell = (start[1] + 1) * stride + start[0] + 1
-        goal_cell = (goal[1] + 1) * stride + goal[0] + 1
         began = time.perf_counter()
         # search(), without its per-call look-ups: the arguments are laid out once per map
         generation = ws.begin(self._n_states)
@@ -321,15 +379,14 @@ class Planner:
         latency_ms = (time.perf_counter() - began) * 1e3
         metrics = {"search_latency_ms": latency_ms, "prob_map_ms": self.prob_map_ms}
         if path.shape[0] == 0:
-            return PlanResult(False, None, float("inf"), float("inf"), int(expanded), latency_ms,
-                              metrics, dict(self._settings))
+            inf = math.inf
+            return _result(False, None, inf, inf, expanded, latency_ms, metrics, self._settings.copy())
         if with_metrics:
-            metrics.update(self._metrics(path, start_cell, goal_cell, int(expanded), ws))
+            metrics.update(self._metrics(path, start_cell, goal_cell, expanded, ws))
             length = metrics["path_length"]
         else:
-            length = float(path_length(path))
-        return PlanResult(True, path, float(cost), length, int(expanded), latency_ms, metrics,
-                          dict(self._settings))
+            length = path_length(path)
+        return _result(True, path, cost, length, expanded, latency_ms, metrics, self._settings.copy())
 
     def _metrics(self, path, start_cell: int, goal_cell: int, expanded: int,
                  ws: SearchWorkspace) -> dict:
@@ -345,13 +402,72 @@ class Planner:
         values, reference_expanded, shortest = query_metrics_kernel(
             path, *self._metrics_map, start_cell, goal_cell, ws.g, ws.parent, ws.stamp, generation,
             ws.heap_items, ws.heap_keys, ws.heap_position)
-        answer = dict(zip(PATH_METRICS, values))
-        length = answer["path_length"]
-        answer["node_exploration_reduction"] = exploration_reduction(expanded, reference_expanded)
-        answer["reference_expanded"] = reference_expanded
-        answer["shortest_path_length"] = shortest
-        answer["length_ratio"] = length / shortest if shortest > 0 else 1.0
-        return answer
+        return _metric_values(values, reference_expanded, shortest, expanded)
+
+
+def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, with_metrics,
+               border) -> PlanResult | None:
+    """:func:`plan` for an array P without a :class:`Planner`: the same
+    checks, kernels and result, with the padded grid and the column
+    distances in the thread's scratch arrays of the last map shape
+    (:meth:`SearchWorkspace.map_buffers`) and no per-map objects. Returns
+    None for anything it does not take as plainly valid (an unusual type, a
+    bad value): then :class:`Planner` runs, which raises the error or plans
+    as before."""
+    if (type(occupancy) is not np.ndarray or occupancy.ndim != 2 or prob_map.dtype != _FLOAT64
+            or occupancy.dtype.kind not in _OCCUPANCY_KINDS or not occupancy.dtype.isnative
+            or prob_map.shape != occupancy.shape or occupancy.size == 0
+            or type(connectivity) is not int or (connectivity != 4 and connectivity != 8)
+            or (border != "free" and border != "obstacle")):
+        return None
+    w_h, w_o, w_s = _plain_weight(w_h), _plain_weight(w_o), _plain_weight(w_s)
+    if w_h is None or w_o is None or w_s is None:
+        return None
+    height, width = occupancy.shape
+    start = _plain_point(start, height, width)
+    goal = _plain_point(goal, height, width)
+    if start is None or goal is None:
+        return None
+    ws = default_workspace()
+    passable, enter_cost, column_sq = ws.map_buffers(height, width)
+    raw = occupancy.view(np.uint8) if occupancy.dtype == _BOOL else occupancy
+    bad, non_finite, p_min, p_max = prepare_into(raw, prob_map, w_o, passable, enter_cost)
+    stride = width + 2
+    start_cell = (start[1] + 1) * stride + start[0] + 1
+    goal_cell = (goal[1] + 1) * stride + goal[0] + 1
+    if (bad or non_finite or p_min < 0.0 or p_max > 1.0 or not passable[start_cell]
+            or not passable[goal_cell]):
+        return None
+    if not astar._kernels_loaded:
+        load_kernels()
+    directional = w_s > 0.0
+    n_slots = connectivity + 1 if directional else 1
+    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, stride)
+    turn_bound = TURN_BOUND[connectivity]
+    began = time.perf_counter()
+    generation = ws.begin(passable.shape[0] * n_slots)
+    expanded, cost, path = _search_and_trace(
+        passable, enter_cost, stride, offsets, move_rows, move_cols, move_cols, corner_b,
+        STEP_LENGTH, TURN_ANGLE, turn_bound, start_cell, goal_cell, w_h, w_s, w_s, directional, True,
+        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, n_slots)
+    latency_ms = (time.perf_counter() - began) * 1e3
+    settings = {"w_h": w_h, "w_o": w_o, "w_s": w_s, "connectivity": connectivity, "cost": "prob_map",
+                "prune_dominated": True, "turn_aware_heuristic": True, "border": border}
+    metrics = {"search_latency_ms": latency_ms, "prob_map_ms": 0.0}
+    if path.shape[0] == 0:
+        return _result(False, None, math.inf, math.inf, expanded, latency_ms, metrics, settings)
+    if with_metrics:
+        generation = ws.begin(passable.shape[0])
+        values, reference_expanded, shortest = map_query_metrics_kernel(
+            path, passable, height, width, column_sq, border == "obstacle", prob_map,
+            zero_cost(passable.shape[0]), stride, offsets, move_rows, move_cols, move_cols, corner_b,
+            STEP_LENGTH, TURN_ANGLE, turn_bound, start_cell, goal_cell, ws.g, ws.parent, ws.stamp,
+            generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        metrics.update(_metric_values(values, reference_expanded, shortest, expanded))
+        length = metrics["path_length"]
+    else:
+        length = path_length(path)
+    return _result(True, path, cost, length, expanded, latency_ms, metrics, settings)
 
 
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
@@ -373,5 +489,26 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     ...
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
+    if model is None and type(prob_map) is np.ndarray:  # the common case, without a Planner
+        result = _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity,
+                            with_metrics, border)
+        if result is not None:
+            return result
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border).plan(start, goal, with_metrics=with_metrics)
+
+
+def _register_on_package() -> None:
+    """Put this module's public names on the ``vikpath`` package itself:
+    ``vikpath/__init__.py`` imports them lazily through a module
+    ``__getattr__`` that runs again (an import statement, ~2 µs) on every
+    ``vikpath.plan`` until the name is a real attribute."""
+    import sys
+
+    package = sys.modules.get(__name__.rpartition(".")[0])
+    if package is not None:
+        for name in ("plan", "Planner", "PlanResult"):
+            vars(package).setdefault(name, globals()[name])
+
+
+_register_on_package()

@@ -178,22 +178,13 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
 
 
 @njit(cache=True, nogil=True)
-def prepare_checked(occupancy, prob_map, w_o):
-    """The per-map work of :class:`vikpath.Planner` in one pass.
-
-    ``occupancy``: any numeric 2-D array (not yet known to be 0/1);
-    ``prob_map``: float64 of the same shape (not yet known to be in [0, 1]).
-    Returns ``(bad, non_finite, p_min, p_max, passable, enter_cost)``:
-    ``bad``, how many cells of ``occupancy`` are neither 0 nor 1;
-    ``non_finite``, how many values of P are NaN or infinite;
-    ``p_min``/``p_max``, the range of P when all are finite (the caller
-    refuses the map on any of these, and then the arrays mean nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and padded
-    as :func:`prepare_grid` makes them.
-    """
+def prepare_into(occupancy, prob_map, w_o, passable, enter_cost):
+    """:func:`prepare_checked` into caller-owned flat padded ``passable`` and
+    ``enter_cost`` whose padding ring is already zero (only the map's own
+    cells are written): ``(bad, non_finite, p_min, p_max)``. Lets a caller
+    that plans one query per map reuse the arrays of the last map's shape."""
     height, width = occupancy.shape
     stride = width + 2
-    passable = np.zeros((height + 2) * stride, dtype=np.uint8)
-    enter_cost = np.zeros((height + 2) * stride, dtype=np.float64)
     bad = 0
     non_finite = 0
     p_min = np.inf
@@ -211,6 +202,27 @@ def prepare_checked(occupancy, prob_map, w_o):
             p_min = min(p_min, p)
             p_max = max(p_max, p)
             enter_cost[base + x] = w_o * p
+    return bad, non_finite, p_min, p_max
+
+
+@njit(cache=True, nogil=True)
+def prepare_checked(occupancy, prob_map, w_o):
+    """The per-map work of :class:`vikpath.Planner` in one pass.
+
+    ``occupancy``: any numeric 2-D array (not yet known to be 0/1);
+    ``prob_map``: float64 of the same shape (not yet known to be in [0, 1]).
+    Returns ``(bad, non_finite, p_min, p_max, passable, enter_cost)``:
+    ``bad``, how many cells of ``occupancy`` are neither 0 nor 1;
+    ``non_finite``, how many values of P are NaN or infinite;
+    ``p_min``/``p_max``, the range of P when all are finite (the caller
+    refuses the map on any of these, and then the arrays mean nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and padded
+    as :func:`prepare_grid` makes them.
+    """
+    height, width = occupancy.shape
+    size = (height + 2) * (width + 2)
+    passable = np.zeros(size, dtype=np.uint8)
+    enter_cost = np.zeros(size, dtype=np.float64)
+    bad, non_finite, p_min, p_max = prepare_into(occupancy, prob_map, w_o, passable, enter_cost)
     return bad, non_finite, p_min, p_max, passable, enter_cost
 
 
@@ -223,8 +235,15 @@ def column_distances(passable, height, width, border_obstacle):
     :func:`vikpath.metrics.path_clearance` finishes at the cells of a path
     only; with ``border_obstacle`` the rows just above and below the map
     count as obstacles."""
-    stride = width + 2
     column_sq = np.empty((height, width), dtype=np.float64)
+    column_distances_into(passable, height, width, border_obstacle, column_sq)
+    return column_sq
+
+
+@njit(cache=True, nogil=True)
+def column_distances_into(passable, height, width, border_obstacle, column_sq):
+    """:func:`column_distances` into a caller-owned (H, W) float64 array."""
+    stride = width + 2
     far = float(height + width + 2)  # beyond any in-map distance: "no obstacle"
     last = np.empty(width, dtype=np.float64)  # row of the last obstacle seen, per column
     last[:] = -1.0 if border_obstacle else -far
@@ -242,7 +261,6 @@ def column_distances(passable, height, width, border_obstacle):
                 last[x] = y
             d = min(column_sq[y, x], last[x] - y)
             column_sq[y, x] = d * d if d < far else np.inf
-    return column_sq
 
 
 @functools.lru_cache(maxsize=4)

@@ -8,6 +8,8 @@ size (number of states) before every query, each query gets a new
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 _GENERATION_LIMIT = np.iinfo(np.int32).max
@@ -17,14 +19,35 @@ _STATE_LIMIT = np.iinfo(np.int32).max  # states are int32 indices
 class SearchWorkspace:
     """Scratch arrays for up to ``capacity`` states; grows on demand.
 
-    Not thread-safe: give each thread its own workspace (evaluation uses
-    processes, each with the module default).
+    Not thread-safe: give each thread its own workspace (the default one,
+    :func:`default_workspace`, is one per thread).
+
+    It also keeps, for :func:`vikpath.plan`, the padded grid arrays and the
+    column distances of the last map shape it was given
+    (:meth:`map_buffers`), so that a query on a new map of the same shape
+    allocates nothing.
     """
 
     def __init__(self, capacity: int = 0) -> None:
         self.capacity = 0
         self.generation = 0
+        self._buffers_shape = None
+        self._buffers = None
         self._allocate(capacity)
+
+    def map_buffers(self, height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(passable, enter_cost, column_sq)`` scratch for one (H, W) map:
+        flat padded uint8 and float64 arrays whose padding ring is zero and
+        stays so (callers write the map's own cells only, as
+        :func:`vikpath.search.grid.prepare_into` does), and an (H, W) float64
+        array. The same arrays come back while the shape stays the same:
+        nothing returned may outlive the query it serves."""
+        if self._buffers_shape != (height, width):
+            size = (height + 2) * (width + 2)
+            self._buffers = (np.zeros(size, dtype=np.uint8), np.zeros(size, dtype=np.float64),
+                             np.empty((height, width), dtype=np.float64))
+            self._buffers_shape = (height, width)
+        return self._buffers
 
     def _allocate(self, capacity: int) -> None:
         self.capacity = capacity
@@ -49,9 +72,15 @@ class SearchWorkspace:
         return self.generation
 
 
-_default = SearchWorkspace()
+_local = threading.local()
 
 
 def default_workspace() -> SearchWorkspace:
-    """The process-wide workspace used when a caller passes none."""
-    return _default
+    """The workspace used when a caller passes none: one per thread, so that
+    threads calling :func:`vikpath.plan` at once (the kernels release the
+    GIL) do not share scratch arrays."""
+    try:
+        return _local.workspace
+    except AttributeError:
+        _local.workspace = SearchWorkspace()
+        return _local.workspace
