@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from vikpath.cli import app
 from vikpath.store import write_map_store, write_prob_store
+from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO = Path(__file__).resolve().parents[1]
 runner = CliRunner()
@@ -199,7 +200,7 @@ def test_bad_files(tmp_path):
 
 def test_default_cost_is_the_bundled_model(png):
     answer = json.loads(runner.invoke(app, ["plan", str(png), "--start", "0,0", "--goal", "7,0"]).stdout)
-    assert answer["found"] and answer["settings"]["cost"].startswith("model vikpath-tiny-mp.pt")
+    assert answer["found"] and answer["settings"]["cost"].startswith(f"model {BUNDLED_MODEL_NAME}")
     assert answer["metrics"]["prob_map_ms"] > 0
 
 

@@ -136,7 +136,9 @@ def test_a_mask_channel_model_sees_the_mask():
 def _bundled_model_files():
     from vikpath.model.inference import BUNDLED_MODEL_NAME, bundled_model_path
 
-    return [bundled_model_path().parent / BUNDLED_MODEL_NAME]
+    files = sorted(bundled_model_path().parent.glob("vikpath-*.pt"))
+    assert bundled_model_path().parent / BUNDLED_MODEL_NAME in files
+    return files
 
 
 @pytest.mark.parametrize("path", _bundled_model_files(), ids=lambda p: p.name)

@@ -21,6 +21,7 @@ from vikpath.cli import app
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.errors import InputError
 from vikpath.query_stream import parse_query
+from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO = Path(__file__).resolve().parents[1]
 runner = CliRunner()
@@ -103,7 +104,7 @@ def test_streamed_answers_with_the_bundled_model(tmp_path):
     map_path, queries = next(random_maps(tmp_path, count=1, side=32, seed=3))
     queries = queries[:3]
     answers = json_lines(stream(map_path, "".join(f"{s},{g}\n" for s, g in queries), "--cost", "model"))
-    assert answers[0]["settings"]["cost"].startswith("model vikpath-tiny-mp.pt")
+    assert answers[0]["settings"]["cost"].startswith(f"model {BUNDLED_MODEL_NAME}")
     for answer, (start, goal) in zip(answers, queries):
         _, expected = single(map_path, start, goal, "--cost", "model")
         assert without_clocks(answer) == without_clocks(expected)

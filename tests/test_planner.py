@@ -8,6 +8,7 @@ import pytest
 import vikpath
 from reference import euclidean_distance, optimal_cost
 from vikpath.costmaps import geometric_prob_map
+from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 
 @pytest.fixture
@@ -119,7 +120,7 @@ def test_bad_arguments_raise_value_error_naming_the_value(corridor, kwargs, mess
 def test_default_p_is_the_bundled_model(corridor):
     result = vikpath.plan(corridor, (0, 6), (11, 6))
     assert result.found
-    assert result.settings["cost"].startswith("model vikpath-tiny-mp.pt sha256:")
+    assert result.settings["cost"].startswith(f"model {BUNDLED_MODEL_NAME} sha256:")
     assert result.metrics["prob_map_ms"] > 0
     # Obstacles weigh more than open space in the learned P too.
     planner = vikpath.Planner(corridor)

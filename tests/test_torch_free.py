@@ -15,6 +15,7 @@ import pytest
 from vikpath.store import write_map_store
 
 from test_eval_runner import random_store
+from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO_EXAMPLE = "examples/forest_64.png"
 
@@ -51,7 +52,7 @@ def test_plan_with_the_bundled_model_does_not_import_torch():
     assert report["code"] == 0, report["stderr"]
     assert report["torch_modules"] == []
     result = json.loads(report["stdout"])
-    assert result["found"] and result["settings"]["cost"].startswith("model vikpath-tiny-mp.pt")
+    assert result["found"] and result["settings"]["cost"].startswith(f"model {BUNDLED_MODEL_NAME}")
 
 
 def test_probmap_and_eval_do_not_import_torch(tmp_path):
