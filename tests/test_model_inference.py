@@ -95,16 +95,19 @@ def test_bad_maps_are_clear_errors(model_file):
 def test_the_bundled_model_ships_and_predicts():
     path = inference.bundled_model_path()
     assert path.is_file(), f"bundled model missing at {path}"
-    assert path.stat().st_size <= 20 * 2 ** 20
+    assert sum(f.stat().st_size for f in path.parent.glob("*.pt")) <= 20 * 2 ** 20   # every bundled file
     model = inference.load_model(None)
     saved = read_checkpoint(path)
-    assert "optimizer_state" not in saved and saved["preset"] == "tiny"
+    assert "optimizer_state" not in saved and saved["preset"] == "general"
     assert (path.parent / "MODEL_CARD.md").is_file()
-    # a wall: P is high on and near it and low far from it
+    # a wall: P is high on and near it and low far from it, and close to R(I)
+    from vikpath import costmaps
+
     occupancy = np.zeros((64, 64), dtype=np.uint8)
     occupancy[:, 30:34] = 1
     prob = inference.predict_prob_maps(model, occupancy)
-    assert prob[:, 30:34].mean() > 0.7 and prob[:, 0:5].mean() < 0.3 and prob[:, 58:].mean() < 0.3
+    assert prob[:, 30:34].mean() > 0.9 and prob[:, 0:5].mean() < 0.1 and prob[:, 58:].mean() < 0.1
+    assert ((prob - costmaps.proximity_target(occupancy)) ** 2).mean() < 0.01
 
 
 def test_probmap_command_on_a_store_and_on_one_map(tmp_path, model_file):

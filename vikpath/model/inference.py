@@ -38,7 +38,7 @@ from .presets import ModelConfig
 from .torch_file import NEEDS_TORCH
 from .windows import blended_scores
 
-BUNDLED_MODEL_NAME = "vikpath-tiny-mp.pt"
+BUNDLED_MODEL_NAME = "vikpath-general.pt"
 ENGINES = ("numpy", "torch")
 NEEDS_TRAIN_EXTRA = "install the train extra for it: pip install 'vikpath[train]'"
 
