@@ -31,21 +31,16 @@ from .mamba import VisionMamba
 from .presets import ModelConfig
 
 
-def input_channels(config: ModelConfig) -> int:
-    """Channels of the network's input: Î, and M with ``mask_channel``."""
-    return 2 if config.mask_channel else 1
-
-
 def build_encoder(config: ModelConfig) -> nn.Module:
     """The encoder named by ``config.backbone``."""
     if config.backbone == "mamba":
         return VisionMamba(image_size=config.image_size, patch_size=config.patch_size, dim=config.dim,
-                           depth=config.depth, drop_path=config.drop_path, in_channels=input_channels(config))
+                           depth=config.depth, drop_path=config.drop_path, in_channels=config.input_channels)
     return VisionKansformer(
         image_size=config.image_size, patch_size=config.patch_size, dim=config.dim,
         depth=config.depth, heads=config.heads, backbone=config.backbone,
         mlp_ratio=config.mlp_ratio, grid_size=config.grid_size,
-        spline_order=config.spline_order, drop_path=config.drop_path, in_channels=input_channels(config))
+        spline_order=config.spline_order, drop_path=config.drop_path, in_channels=config.input_channels)
 
 
 class ProbabilityMapNetwork(nn.Module):
@@ -57,7 +52,7 @@ class ProbabilityMapNetwork(nn.Module):
             dim=config.dim, patch_size=config.patch_size, hidden=config.head_hidden,
             out=config.head_out, conv_channels=config.conv_channels,
             grid_size=config.grid_size, spline_order=config.spline_order,
-            skip_channels=input_channels(config) if config.head_skip else 0)
+            skip_channels=config.input_channels if config.head_skip else 0)
         self.student_projection = nn.Linear(config.dim, config.student_dim)
 
     def _padded_input(self, occupancy: torch.Tensor, visible: torch.Tensor | None) -> torch.Tensor:

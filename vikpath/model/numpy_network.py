@@ -156,8 +156,7 @@ class NumpyNetwork:
         if config.image_size % p:
             raise InputError(f"image size {config.image_size} is not a multiple of patch size {p}")
         weights = _Weights(state)
-        channels = 2 if config.mask_channel else 1
-        embed = weights.get("encoder.patch_embed.weight", (dim, channels, p, p))
+        embed = weights.get("encoder.patch_embed.weight", (dim, config.input_channels, p, p))
         self.patch_t = np.ascontiguousarray(embed[:, 0].reshape(dim, -1).T)
         self.patch_bias = weights.get("encoder.patch_embed.bias", (dim,))
         if config.mask_channel:
@@ -176,7 +175,7 @@ class NumpyNetwork:
         self.upsample = np.ascontiguousarray(upsample.reshape(out, -1))          # already (in, out * p * p)
         self.upsample_bias = np.repeat(weights.get("head.upsample.bias", (3,)), p * p)
         self.convs = []
-        self.skip_channels = channels if config.head_skip else 0
+        self.skip_channels = config.input_channels if config.head_skip else 0
         channels = (3 + self.skip_channels,) + tuple(config.conv_channels)
         for index, (c_in, c_out) in enumerate(zip(channels, channels[1:])):
             self.convs.append((np.ascontiguousarray(weights.get(f"head.convs.{index}.weight", (c_out, c_in, 3, 3))),

@@ -36,6 +36,11 @@ class ModelConfig:
     mask_channel: bool = False      # ours: M as a second input channel beside Î (network.py)
     head_skip: bool = False         # ours: the head's convolutions also see the input (head.py)
 
+    @property
+    def input_channels(self) -> int:
+        """Channels of the network's input: Î, and M with ``mask_channel``."""
+        return 2 if self.mask_channel else 1
+
     def to_dict(self) -> dict:
         values = asdict(self)
         values["conv_channels"] = list(self.conv_channels)

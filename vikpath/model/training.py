@@ -130,12 +130,11 @@ def _store_splits(path) -> tuple[np.ndarray, np.ndarray, str]:
     return maps, val, note
 
 
-def load_training_maps(paths, model: ModelConfig, train: TrainConfig) -> tuple[np.ndarray, np.ndarray, str]:
-    """(train maps, validation maps, note) from one map store or several
+def load_training_maps(paths: list, model: ModelConfig, train: TrainConfig) -> tuple[np.ndarray, np.ndarray, str]:
+    """(train maps, validation maps, note) from a list of map stores
     (their train splits, and their val splits, joined in the order given).
     Without a ``val`` split the last 5% of a store's ``train`` is held out
     (and the note says so)."""
-    paths = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
     if not paths:
         raise InputError("give at least one map store to train on")
     parts = [_store_splits(path) for path in paths]
