@@ -22,7 +22,7 @@ from .costmaps import check_border
 from .errors import InputError
 from .occupancy import validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
-                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight)
+                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, plan_settings)
 from .search.workspace import SearchWorkspace
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
@@ -157,9 +157,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
             if per_map.shape != occupancy.shape:
                 raise InputError(f"prob_map has shape {per_map.shape}, the maps have shape {occupancy.shape}")
         label = learned[1] if learned else (prob_map if isinstance(prob_map, str) else "prob_map")
-        settings = {"w_h": float(w_h), "w_o": float(w_o), "w_s": float(w_s),
-                    "connectivity": connectivity, "cost": label, "prune_dominated": True,
-                    "turn_aware_heuristic": True, "border": border}
+        settings = plan_settings(float(w_h), float(w_o), float(w_s), connectivity, label, border)
 
         def run(indices) -> list[PlanResult]:
             ws = workspace()

@@ -330,10 +330,9 @@ class Planner:
                                  directional, self.prune_dominated)
         self._metrics_map = None  # what the metrics need of the map, made on first use
         self._workspace = workspace
-        self._settings = {"w_h": self.w_h, "w_o": self.w_o, "w_s": self.w_s,
-                          "connectivity": self.connectivity, "cost": self.cost_source,
-                          "prune_dominated": self.prune_dominated,
-                          "turn_aware_heuristic": self.turn_aware_heuristic, "border": border}
+        self._settings = plan_settings(self.w_h, self.w_o, self.w_s, self.connectivity, self.cost_source, border,
+                                       prune_dominated=self.prune_dominated,
+                                       turn_aware_heuristic=self.turn_aware_heuristic)
         load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
@@ -405,6 +404,14 @@ class Planner:
         return _metric_values(values, reference_expanded, shortest, expanded)
 
 
+def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,
+                  prune_dominated: bool = True, turn_aware_heuristic: bool = True) -> dict:
+    """The ``settings`` record of a :class:`PlanResult` (one layout for
+    :class:`Planner`, the fast path of :func:`plan` and ``plan_many``)."""
+    return {"w_h": w_h, "w_o": w_o, "w_s": w_s, "connectivity": connectivity, "cost": cost,
+            "prune_dominated": prune_dominated, "turn_aware_heuristic": turn_aware_heuristic, "border": border}
+
+
 def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, with_metrics,
                border) -> PlanResult | None:
     """:func:`plan` for an array P without a :class:`Planner`: the same
@@ -451,8 +458,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
         STEP_LENGTH, TURN_ANGLE, turn_bound, start_cell, goal_cell, w_h, w_s, w_s, directional, True,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, n_slots)
     latency_ms = (time.perf_counter() - began) * 1e3
-    settings = {"w_h": w_h, "w_o": w_o, "w_s": w_s, "connectivity": connectivity, "cost": "prob_map",
-                "prune_dominated": True, "turn_aware_heuristic": True, "border": border}
+    settings = plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border)
     metrics = {"search_latency_ms": latency_ms, "prob_map_ms": 0.0}
     if path.shape[0] == 0:
         return _result(False, None, math.inf, math.inf, expanded, latency_ms, metrics, settings)
