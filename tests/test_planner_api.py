@@ -296,3 +296,76 @@ def test_default_workspace_is_one_per_thread():
     thread.start()
     thread.join()
     assert seen[0] is not default_workspace() and default_workspace() is default_workspace()
+
+
+def _serpentine(height: int, width: int) -> np.ndarray:
+    """Walls across every other row, with a gap at alternating ends: the only
+    path from top to bottom runs the whole width on every corridor."""
+    occupancy = np.zeros((height, width), dtype=np.uint8)
+    for row in range(1, height - 1, 2):
+        occupancy[row, :] = 1
+        occupancy[row, width - 1 if row % 4 == 1 else 0] = 0
+    return occupancy
+
+
+def test_plan_many_keeps_every_path_when_they_outgrow_the_first_buffer():
+    """One chunk of long paths (each longer than H + W, 40 of them: past the
+    kernel's first path buffer, which must then grow without losing any)."""
+    occupancy = _serpentine(21, 21)
+    starts = np.array([(x % 21, 0) for x in range(40)])
+    goals = np.array([((3 * x) % 21, 20) for x in range(40)])
+    expected = [vikpath.plan(occupancy, tuple(s), tuple(g), prob_map="geometric")
+                for s, g in zip(starts, goals)]
+    assert sum(len(result.path) for result in expected) > 1024
+    got = vikpath.plan_many(occupancy, starts, goals, prob_map="geometric", workers=1)
+    assert_results_equal(got, expected)
+
+
+def test_plan_many_takes_float_points_and_names_bad_ones():
+    rng = np.random.default_rng(33)
+    occupancy, prob_map, start, goal = random_problem(rng, 12, 12, density=0.0)
+    starts = np.array([start, (1.5, 0.0), start, (np.nan, 0.0)], dtype=float)
+    goals = np.array([goal, goal, (float(goal[0]), 1e300), goal], dtype=float)
+    results = vikpath.plan_many(occupancy, starts, goals, prob_map=prob_map)
+    assert_results_equal([results[0]], [vikpath.plan(occupancy, start, goal, prob_map=prob_map)])
+    assert results[1].error == "start must be a pair of integers (x, y), got (1.5, 0.0)"
+    assert results[2].error.endswith("is outside the 12x12 map (x in 0..11, y in 0..11)")
+    assert results[3].error == "start must be a pair of integers (x, y), got (nan, 0.0)"
+
+
+def test_plan_many_times_each_search():
+    """The kernel's clock: every search gets its own positive time, in ms,
+    and none longer than the whole call."""
+    import time
+
+    maps, probs, starts, goals = _stack(np.random.default_rng(8), n=30, side=32)
+    began = time.perf_counter()
+    results = vikpath.plan_many(maps, starts, goals, prob_map=probs, workers=2)
+    elapsed_ms = (time.perf_counter() - began) * 1e3
+    latencies = [r.latency_ms for r in results if r.error is None]
+    assert latencies and all(0.0 < t < elapsed_ms for t in latencies)
+    assert all(r.metrics["search_latency_ms"] == r.latency_ms for r in results if r.error is None)
+
+
+def test_the_compiled_clock_reads_the_monotonic_clock():
+    import time
+
+    from numba import njit
+
+    from vikpath.search.clock import HAVE_CLOCK, monotonic_ns
+
+    @njit
+    def two_readings():
+        first = monotonic_ns()
+        total = 0.0
+        for i in range(200_000):
+            total += i ** 0.5
+        return first, monotonic_ns(), total
+
+    if not HAVE_CLOCK:
+        assert two_readings()[0] == -1
+        return
+    before = time.monotonic_ns()
+    first, second, _ = two_readings()
+    after = time.monotonic_ns()
+    assert before <= first <= second <= after

@@ -1,33 +1,168 @@
 """Many queries at once, on every core: :func:`plan_many`.
 
-The search, the per-map preparation and the metrics are numba kernels that
-release the GIL (``nogil=True``), so a thread pool runs them side by side;
-each thread has its own search workspace. Queries are split into contiguous
-chunks, one thread per chunk at a time, and the results come back in query
-order. A query that cannot run (its start on an obstacle, its goal off the
-map, its map not 0/1...) becomes that query's error result
-(:attr:`PlanResult.error <vikpath.planner.PlanResult.error>`, with the
-message :func:`vikpath.plan` would raise) and the others go on.
+The queries are split into contiguous chunks, and each chunk is one call of
+a compiled kernel (:func:`_plan_chunk`) that does, query after query, what
+:func:`vikpath.plan` does: check the map and P and lay out the padded grid
+(once per map), check the start and goal, search, trace the path, and
+measure it. The kernel releases the GIL, so a thread pool runs chunks on
+every core at once, each thread with its own search workspace; Python only
+hands out the chunks and turns each chunk's arrays into
+:class:`~vikpath.planner.PlanResult` objects (with one compiled call per
+chunk rather than a few per query, the GIL no longer serialises the
+threads). Each query's search is timed inside the kernel
+(:func:`vikpath.search.clock.monotonic_ns`).
+
+A query the kernel finds wrong (its start on an obstacle, its goal off the
+map, its map not 0/1, its P outside [0, 1]) runs again through
+:class:`~vikpath.planner.Planner`, which names what is wrong: it becomes
+that query's error result (:attr:`PlanResult.error
+<vikpath.planner.PlanResult.error>`, with the message :func:`vikpath.plan`
+would raise) and the others go on.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from numba import njit
 
-from .costmaps import check_border
+from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target
 from .errors import InputError
+from .metrics import path_length, query_metrics_kernel
 from .occupancy import validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
-                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, plan_settings)
+                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _metric_values, _result,
+                      plan_settings)
+from .search.astar import _search_and_trace
+from .search.clock import HAVE_CLOCK, monotonic_ns
+from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances_into,
+                          prepare_into, zero_cost)
 from .search.workspace import SearchWorkspace
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
 #: the end, few enough that handing them out costs nothing.
 CHUNKS_PER_WORKER = 8
+
+# What the kernel says of a query: it ran, or what it found wrong (then
+# Planner runs it again and names the fault).
+_RAN, _BAD_MAP, _BAD_PROB, _BAD_START, _BAD_GOAL = 0, 1, 2, 3, 4
+_GENERATION_LIMIT = np.iinfo(np.int32).max
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _next_generation(generation, stamp):
+    """The workspace's next generation (see :mod:`vikpath.search.workspace`),
+    clearing the stamps when the counter would overflow."""
+    generation += 1
+    if generation == _GENERATION_LIMIT:
+        stamp[:] = 0
+        generation = 1
+    return generation
+
+
+@njit(cache=True, inline="always")
+def _padded_cell(x, y, height, width):
+    """The padded flat cell of map point ``(x, y)``, or -1 outside the map."""
+    if x < 0 or x >= width or y < 0 or y >= height:
+        return -1
+    return (y + 1) * (width + 2) + x + 1
+
+
+@njit(cache=True, nogil=True)
+def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, directional,
+                with_metrics, border_obstacle, offsets, move_rows, move_cols, corner_b, step_length,
+                turn_angle, turn_bound, n_slots, passable, enter_cost, column_sq, zero,
+                g, parent, stamp, generation, heap_items, heap_keys, heap_position):
+    """Query i from ``start_xy[i]`` to ``goal_xy[i]`` on map ``map_of[i]`` of
+    the ``occupancy`` and ``prob_map`` stacks, for every i, as
+    :func:`vikpath.plan` does it (maps in any numeric dtype, checked here;
+    ``map_of`` runs of equal values share one preparation).
+
+    ``passable``, ``enter_cost`` (padding ring zero) and ``column_sq`` are
+    scratch of one map's shape, the rest the search workspace's arrays.
+    Returns ``(status, expanded, cost, length, latency_ns, path_bounds,
+    values, reference_expanded, shortest, paths, generation)``: per query,
+    ``paths[path_bounds[i, 0]:path_bounds[i, 1]]`` is its path (empty when
+    none was found), ``values`` its six path metrics (``with_metrics``);
+    ``generation`` is the workspace's last one.
+    """
+    n = start_xy.shape[0]
+    height, width = occupancy.shape[1], occupancy.shape[2]
+    stride = width + 2
+    status = np.zeros(n, dtype=np.int8)
+    expanded = np.zeros(n, dtype=np.int64)
+    cost = np.full(n, np.inf)
+    length = np.full(n, np.inf)
+    latency_ns = np.zeros(n, dtype=np.int64)
+    path_bounds = np.zeros((n, 2), dtype=np.int64)
+    values = np.zeros((n, 6))
+    reference_expanded = np.zeros(n, dtype=np.int64)
+    shortest = np.full(n, np.inf)
+    paths = np.empty((max(1024, min(n * (width + height), 1 << 20)), 2), dtype=np.int64)
+    n_points = 0
+    current = -1
+    map_status = _RAN
+    columns_ready = False
+    for i in range(n):
+        m = map_of[i]
+        if m != current:
+            current = m
+            bad, non_finite, p_min, p_max = prepare_into(occupancy[m], prob_map[m], w_o, passable, enter_cost)
+            map_status = _RAN
+            if bad:
+                map_status = _BAD_MAP
+            elif non_finite or p_min < 0.0 or p_max > 1.0:
+                map_status = _BAD_PROB
+            columns_ready = False
+        path_bounds[i, 0] = path_bounds[i, 1] = n_points
+        if map_status != _RAN:
+            status[i] = map_status
+            continue
+        start = _padded_cell(start_xy[i, 0], start_xy[i, 1], height, width)
+        if start < 0 or passable[start] == 0:
+            status[i] = _BAD_START
+            continue
+        goal = _padded_cell(goal_xy[i, 0], goal_xy[i, 1], height, width)
+        if goal < 0 or passable[goal] == 0:
+            status[i] = _BAD_GOAL
+            continue
+        generation = _next_generation(generation, stamp)
+        began = monotonic_ns()
+        expanded[i], cost[i], path = _search_and_trace(
+            passable, enter_cost, stride, offsets, move_rows, move_cols, move_cols, corner_b,
+            step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_s, directional, True,
+            g, parent, stamp, generation, heap_items, heap_keys, heap_position, n_slots)
+        latency_ns[i] = monotonic_ns() - began
+        points = path.shape[0]
+        if points == 0:
+            continue
+        if n_points + points > paths.shape[0]:
+            grown = np.empty((2 * (n_points + points), 2), dtype=np.int64)
+            grown[:n_points] = paths[:n_points]
+            paths = grown
+        paths[n_points:n_points + points] = path
+        n_points += points
+        path_bounds[i, 1] = n_points
+        if not with_metrics:
+            length[i] = path_length(path)
+            continue
+        if not columns_ready:
+            column_distances_into(passable, height, width, border_obstacle, column_sq)
+            columns_ready = True
+        generation = _next_generation(generation, stamp)
+        measured, reference_expanded[i], shortest[i] = query_metrics_kernel(
+            path, column_sq, border_obstacle, prob_map[m], passable, zero, stride, offsets,
+            move_rows, move_cols, move_cols, corner_b, step_length, turn_angle, turn_bound, start,
+            goal, g, parent, stamp, generation, heap_items, heap_keys, heap_position)
+        for k in range(6):
+            values[i, k] = measured[k]
+        length[i] = measured[4]
+    return (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded,
+            shortest, paths[:n_points], generation)
 
 
 def _points(name: str, values, n: int | None) -> np.ndarray:
@@ -38,9 +173,37 @@ def _points(name: str, values, n: int | None) -> np.ndarray:
     return array
 
 
+def _integer_points(points: np.ndarray) -> np.ndarray:
+    """``points`` as int64 for the kernel, with -1 (off the map: the query is
+    then run again by :class:`Planner`, which names the fault) wherever a
+    value is not a plain integer."""
+    if points.dtype.kind in "iu":
+        return points.astype(np.int64)  # values past int64 wrap negative: off the map
+    if points.dtype.kind == "f":
+        whole = np.isfinite(points) & (np.abs(points) < 2.0 ** 62) & (points == np.round(points))
+        return np.where(whole, points, -1).astype(np.int64)
+    return np.full(points.shape, -1, dtype=np.int64)  # bools, objects, strings: Planner decides
+
+
 def _error_result(message: str, settings: dict) -> PlanResult:
     inf = float("inf")
     return PlanResult(False, None, inf, inf, 0, 0.0, {}, dict(settings), error=" ".join(message.split()))
+
+
+def _cost_stack(maps: np.ndarray, kind: str, border: str) -> np.ndarray:
+    """The geometric P or R(I) of each map of a stack; zeros for a map that
+    is not 0/1 (the kernel refuses it)."""
+    prob = np.zeros(maps.shape, dtype=np.float64)
+    for i, one in enumerate(maps):
+        try:
+            occupancy = validate_occupancy(one)
+        except InputError:
+            continue
+        if kind == GEOMETRIC:
+            prob[i] = geometric_prob_map(occupancy, distance=obstacle_distance(occupancy, border=border))
+        else:
+            prob[i] = proximity_target(occupancy, border=border)
+    return prob
 
 
 def _learned_stack(occupancy: np.ndarray, model, border: str) -> tuple[np.ndarray, str, float, list]:
@@ -121,64 +284,106 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     n = len(starts)
     if n == 0:
         return []
-    # Python scalars, so that a bad point is named as vikpath.plan names it
-    starts = [tuple(point) for point in starts.tolist()]
-    goals = [tuple(point) for point in goals.tolist()]
+    start_xy, goal_xy = _integer_points(starts), _integer_points(goals)
 
-    local = threading.local()
-
-    def workspace() -> SearchWorkspace:
-        if not hasattr(local, "workspace"):
-            local.workspace = SearchWorkspace()
-        return local.workspace
+    def points(i: int) -> tuple[tuple, tuple]:
+        # Python scalars, so that a bad point is named as vikpath.plan names it
+        return tuple(starts[i].tolist()), tuple(goals[i].tolist())
 
     if not stack:
         planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
         settings = planner.settings
+        maps, probs, map_of = planner.occupancy[None], planner.prob_map[None], np.zeros(n, dtype=np.int64)
+        prob_map_ms = planner.prob_map_ms
 
-        def run(indices) -> list[PlanResult]:
-            ws = workspace()
-            answers = []
-            for i in indices:
-                try:
-                    answers.append(planner.plan(starts[i], goals[i], with_metrics=with_metrics, workspace=ws))
-                except InputError as error:
-                    answers.append(_error_result(str(error), settings))
-            return answers
+        def plan_alone(i: int) -> PlanResult:
+            return planner.plan(*points(i), with_metrics=with_metrics)
     else:
-        learned = None
-        if isinstance(prob_map, str) or prob_map is None:
-            per_map = [prob_map] * n
-            if prob_map is None:
-                learned = _learned_stack(occupancy, model, border)
-                per_map = learned[0]
+        learned, probs, prob_map_ms = None, None, 0.0
+        if prob_map is None:
+            learned = _learned_stack(occupancy, model, border)
+            probs, label, prob_map_ms = learned[0], learned[1], learned[2]
+        elif isinstance(prob_map, str):
+            label = prob_map  # computed chunk by chunk, on the threads
         else:
-            per_map = np.asarray(prob_map)
-            if per_map.shape != occupancy.shape:
-                raise InputError(f"prob_map has shape {per_map.shape}, the maps have shape {occupancy.shape}")
-        label = learned[1] if learned else (prob_map if isinstance(prob_map, str) else "prob_map")
+            probs = np.ascontiguousarray(prob_map, dtype=np.float64)
+            if probs.shape != occupancy.shape:
+                raise InputError(f"prob_map has shape {probs.shape}, the maps have shape {occupancy.shape}")
+            label = "prob_map"
         settings = plan_settings(float(w_h), float(w_o), float(w_s), connectivity, label, border)
+        maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
+        if maps.dtype.kind not in "iuf" or not maps.dtype.isnative:
+            maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
+        else:
+            maps = np.ascontiguousarray(maps)
 
-        def run(indices) -> list[PlanResult]:
-            ws = workspace()
-            answers = []
-            for i in indices:
-                try:
-                    if learned is not None and learned[3][i] is not None:
-                        raise InputError(learned[3][i])
-                    planner = Planner(occupancy[i], prob_map=per_map[i], workspace=ws, **options)
-                    if learned is not None:
-                        planner.cost_source = learned[1]
-                        planner.prob_map_ms = learned[2]
-                        planner._settings["cost"] = learned[1]
-                    answers.append(planner.plan(starts[i], goals[i], with_metrics=with_metrics))
-                except InputError as error:
-                    answers.append(_error_result(str(error), settings))
-            return answers
+        def plan_alone(i: int) -> PlanResult:
+            if learned is not None and learned[3][i] is not None:
+                raise InputError(learned[3][i])
+            planner = Planner(occupancy[i], prob_map=prob_map if probs is None else probs[i], **options)
+            planner.prob_map_ms = prob_map_ms
+            planner._settings["cost"] = label
+            return planner.plan(*points(i), with_metrics=with_metrics)
+
+    def rerun(i: int) -> PlanResult:
+        """Query i through Planner: its error result (the kernel found it wrong)."""
+        try:
+            return plan_alone(i)
+        except InputError as error:
+            return _error_result(str(error), settings)
+
+    height, width = occupancy.shape[-2:]
+    directional = float(w_s) > 0.0
+    n_slots = connectivity + 1 if directional else 1
+    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
+    n_cells = (height + 2) * (width + 2)
+    local = threading.local()
+
+    def run(bounds: tuple[int, int]) -> list[PlanResult]:
+        first, stop = bounds
+        if maps is None:
+            return [rerun(i) for i in range(first, stop)]
+        if not hasattr(local, "workspace"):
+            local.workspace = SearchWorkspace()
+        ws = local.workspace
+        generation = ws.begin(n_cells * n_slots)
+        passable, enter_cost, column_sq = ws.map_buffers(height, width)
+        if stack:
+            chunk_maps = maps[first:stop]
+            chunk_probs = probs[first:stop] if probs is not None else _cost_stack(chunk_maps, prob_map, border)
+            chunk_map_of = np.arange(stop - first)
+        else:
+            chunk_maps, chunk_probs, chunk_map_of = maps, probs, map_of[first:stop]
+        (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded, shortest,
+         paths, ws.generation) = _plan_chunk(
+            chunk_maps, chunk_probs, chunk_map_of, start_xy[first:stop], goal_xy[first:stop],
+            float(w_h), float(w_o), float(w_s), directional, with_metrics, border == "obstacle", offsets,
+            move_rows, move_cols, corner_b, STEP_LENGTH, TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
+            passable, enter_cost, column_sq, zero_cost(n_cells), ws.g, ws.parent, ws.stamp, generation,
+            ws.heap_items, ws.heap_keys, ws.heap_position)
+        latency_ms = (latency_ns / 1e6).tolist() if HAVE_CLOCK else [math.nan] * (stop - first)
+        expanded, cost, length = expanded.tolist(), cost.tolist(), length.tolist()
+        values, reference_expanded, shortest = values.tolist(), reference_expanded.tolist(), shortest.tolist()
+        answers = []
+        for k, (ran, (a, b)) in enumerate(zip(status.tolist(), path_bounds.tolist())):
+            if ran != _RAN:
+                answers.append(rerun(first + k))
+                continue
+            metrics = {"search_latency_ms": latency_ms[k], "prob_map_ms": prob_map_ms}
+            if a == b:
+                answers.append(_result(False, None, math.inf, math.inf, expanded[k], latency_ms[k], metrics,
+                                       settings.copy()))
+                continue
+            if with_metrics:
+                metrics.update(_metric_values(values[k], reference_expanded[k], shortest[k], expanded[k]))
+            answers.append(_result(True, paths[a:b], cost[k], length[k], expanded[k], latency_ms[k], metrics,
+                                   settings.copy()))
+        return answers
 
     if workers == 1 or n == 1:
-        return run(range(n))
-    chunks = [chunk for chunk in np.array_split(np.arange(n), workers * CHUNKS_PER_WORKER) if chunk.size]
+        return run((0, n))
+    chunks = [(int(chunk[0]), int(chunk[-1]) + 1)
+              for chunk in np.array_split(np.arange(n), workers * CHUNKS_PER_WORKER) if chunk.size]
     with ThreadPoolExecutor(max_workers=workers) as pool:
         results = []
         for answers in pool.map(run, chunks):  # map keeps chunk order
