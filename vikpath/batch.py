@@ -111,12 +111,8 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
         m = map_of[i]
         if m != current:
             current = m
-            bad, non_finite, p_min, p_max = prepare_into(occupancy[m], prob_map[m], w_o, passable, enter_cost)
-            map_status = _RAN
-            if bad:
-                map_status = _BAD_MAP
-            elif non_finite or p_min < 0.0 or p_max > 1.0:
-                map_status = _BAD_PROB
+            bad, bad_prob = prepare_into(occupancy[m], prob_map[m], w_o, passable, enter_cost)
+            map_status = _BAD_MAP if bad else (_BAD_PROB if bad_prob else _RAN)
             columns_ready = False
         path_bounds[i, 0] = path_bounds[i, 1] = n_points
         if map_status != _RAN:

@@ -308,10 +308,10 @@ class Planner:
             if prob.shape != raw.shape:
                 raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
             self.cost_source = "prob_map"
-        bad, non_finite, p_min, p_max, passable, enter_cost = prepare_checked(raw, prob, self.w_o)
+        bad, bad_prob, passable, enter_cost = prepare_checked(raw, prob, self.w_o)
         if bad:
             validate_occupancy(raw)  # raises, naming the first bad value
-        if non_finite or p_min < 0.0 or p_max > 1.0:
+        if bad_prob:
             validate_prob_map(prob, raw.shape)  # raises, with the count or the range
         self.occupancy = raw if raw.dtype == np.uint8 else raw.astype(np.uint8)  # 0/1 by now
         self.occupancy = np.ascontiguousarray(self.occupancy)
@@ -438,12 +438,11 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     ws = default_workspace()
     passable, enter_cost, column_sq = ws.map_buffers(height, width)
     raw = occupancy.view(np.uint8) if occupancy.dtype == _BOOL else occupancy
-    bad, non_finite, p_min, p_max = prepare_into(raw, prob_map, w_o, passable, enter_cost)
+    bad, bad_prob = prepare_into(raw, prob_map, w_o, passable, enter_cost)
     stride = width + 2
     start_cell = (start[1] + 1) * stride + start[0] + 1
     goal_cell = (goal[1] + 1) * stride + goal[0] + 1
-    if (bad or non_finite or p_min < 0.0 or p_max > 1.0 or not passable[start_cell]
-            or not passable[goal_cell]):
+    if bad or bad_prob or not passable[start_cell] or not passable[goal_cell]:
         return None
     if not astar._kernels_loaded:
         load_kernels()

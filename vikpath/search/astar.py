@@ -43,7 +43,7 @@ import numpy as np
 from numba import njit
 
 from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid, open_move
-from .heap import open_pop, open_push
+from .heap import _u, open_pop, open_push
 from .workspace import SearchWorkspace, default_workspace
 
 _SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
@@ -141,8 +141,8 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
 
     first = start * n_slots + start_slot
     _touch(start, n_slots, g, stamp, generation, heap_position)
-    g[first] = 0.0
-    parent[first] = -1
+    g[_u(first)] = 0.0
+    parent[_u(first)] = -1
     start_row = start // row_stride
     d_row, d_col = goal_row - start_row, goal_col - (start - start_row * row_stride)
     h_start = offset_heuristic(d_row, d_col, octile)
@@ -158,7 +158,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
         if cell == goal:
             return state, expanded
         slot = state - cell * n_slots
-        g_here = g[state]
+        g_here = g[_u(state)]
         row = cell // row_stride
         goal_d_row = goal_row - row
         goal_d_col = goal_col - (cell - row * row_stride)
@@ -166,7 +166,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
             if not open_move(passable, cell, move, offsets, corner_a, corner_b):
                 continue
             nbr = cell + offsets[move]
-            tentative = g_here + step_length[move] + enter_cost[nbr]
+            tentative = g_here + step_length[move] + enter_cost[_u(nbr)]
             if directional:
                 # A U-turn leads back to the cell this state came from, where the
                 # state it came from is cheaper even after turning: dominated.
@@ -180,9 +180,9 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
             if directional and prune_dominated and _dominated(nbr * n_slots, move, tentative,
                                                               n_moves, w_s, turn_angle, g):
                 continue
-            if tentative < g[nbr_state]:
-                g[nbr_state] = tentative
-                parent[nbr_state] = state
+            if tentative < g[_u(nbr_state)]:
+                g[_u(nbr_state)] = tentative
+                parent[_u(nbr_state)] = state
                 d_row = goal_d_row - move_rows[move]
                 d_col = goal_d_col - move_cols[move]
                 h = offset_heuristic(d_row, d_col, octile)
@@ -199,12 +199,12 @@ def _touch(cell, n_slots, g, stamp, generation, heap_position):
     """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
     and in no open list, unless it is stamped already. One stamp per cell,
     not per state: a state's ``g`` is then read with no check of its own."""
-    if stamp[cell] != generation:
-        stamp[cell] = generation
+    if stamp[_u(cell)] != generation:
+        stamp[_u(cell)] = generation
         first = cell * n_slots
         for slot in range(n_slots):
-            g[first + slot] = np.inf
-            heap_position[first + slot] = -1
+            g[_u(first + slot)] = np.inf
+            heap_position[_u(first + slot)] = -1
 
 
 @njit(cache=True, inline="always")
@@ -216,7 +216,7 @@ def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g):
     answer is the same. A min over the moves, without branches."""
     best = np.inf
     for other in range(n_moves):
-        best = min(best, g[first_state + other] + w_s * turn_angle[other, move])
+        best = min(best, g[_u(first_state + other)] + w_s * turn_angle[other, move])
     return best <= cost
 
 

@@ -84,9 +84,10 @@ TURN_BOUND = {4: _turn_bound_table(4), 8: _turn_bound_table(8)}
 def open_move(passable, cell, move, offsets, corner_a, corner_b):
     """Whether ``move`` from ``cell`` lands on a free cell, and, for a
     diagonal, passes between two free ones (the rule in the module doc)."""
-    if passable[cell + offsets[move]] == 0:
+    if passable[np.uint64(cell + offsets[move])] == 0:
         return False
-    return move < 4 or (passable[cell + corner_a[move]] != 0 and passable[cell + corner_b[move]] != 0)
+    return move < 4 or (passable[np.uint64(cell + corner_a[move])] != 0
+                        and passable[np.uint64(cell + corner_b[move])] != 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,28 +182,27 @@ def prepare_grid(occupancy: np.ndarray, enter_cost: np.ndarray | None = None, *,
 def prepare_into(occupancy, prob_map, w_o, passable, enter_cost):
     """:func:`prepare_checked` into caller-owned flat padded ``passable`` and
     ``enter_cost`` whose padding ring is already zero (only the map's own
-    cells are written): ``(bad, non_finite, p_min, p_max)``. Lets a caller
-    that plans one query per map reuse the arrays of the last map's shape."""
+    cells are written): ``(bad, bad_prob)``. Lets a caller that plans one
+    query per map reuse the arrays of the last map's shape."""
     height, width = occupancy.shape
     stride = width + 2
     bad = 0
-    non_finite = 0
-    p_min = np.inf
-    p_max = -np.inf
-    for y in range(height):  # no branches: the loop is one stream of loads and stores
-        base = (y + 1) * stride + 1
+    bad_prob = 0
+    # No branches, and unsigned indices (numba tests a signed index for
+    # wraparound): the row loop is one stream of loads, compares and stores
+    # that the compiler vectorises.
+    for y in range(height):
+        base = np.uint64((y + 1) * stride + 1)
         row = occupancy[y]
         prob_row = prob_map[y]
         for x in range(width):
             value = row[x]
-            passable[base + x] = value == 0
+            passable[base + np.uint64(x)] = value == 0
             bad += (value != 0) & (value != 1)
             p = prob_row[x]
-            non_finite += not (p - p == 0.0)  # NaN and +-inf give NaN
-            p_min = min(p_min, p)
-            p_max = max(p_max, p)
-            enter_cost[base + x] = w_o * p
-    return bad, non_finite, p_min, p_max
+            bad_prob += not ((p >= 0.0) & (p <= 1.0))  # NaN fails both tests
+            enter_cost[base + np.uint64(x)] = w_o * p
+    return bad, bad_prob
 
 
 @njit(cache=True, nogil=True)
@@ -211,19 +211,21 @@ def prepare_checked(occupancy, prob_map, w_o):
 
     ``occupancy``: any numeric 2-D array (not yet known to be 0/1);
     ``prob_map``: float64 of the same shape (not yet known to be in [0, 1]).
-    Returns ``(bad, non_finite, p_min, p_max, passable, enter_cost)``:
-    ``bad``, how many cells of ``occupancy`` are neither 0 nor 1;
-    ``non_finite``, how many values of P are NaN or infinite;
-    ``p_min``/``p_max``, the range of P when all are finite (the caller
-    refuses the map on any of these, and then the arrays mean nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and padded
-    as :func:`prepare_grid` makes them.
+    Returns ``(bad, bad_prob, passable, enter_cost)``: ``bad``, how many
+    cells of ``occupancy`` are neither 0 nor 1; ``bad_prob``, how many
+    values of P are outside [0, 1] or NaN (the caller refuses the map on
+    either, and names the fault with
+    :func:`vikpath.occupancy.validate_occupancy` or
+    :func:`vikpath.planner.validate_prob_map`; the arrays then mean
+    nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and
+    padded as :func:`prepare_grid` makes them.
     """
     height, width = occupancy.shape
     size = (height + 2) * (width + 2)
     passable = np.zeros(size, dtype=np.uint8)
     enter_cost = np.zeros(size, dtype=np.float64)
-    bad, non_finite, p_min, p_max = prepare_into(occupancy, prob_map, w_o, passable, enter_cost)
-    return bad, non_finite, p_min, p_max, passable, enter_cost
+    bad, bad_prob = prepare_into(occupancy, prob_map, w_o, passable, enter_cost)
+    return bad, bad_prob, passable, enter_cost
 
 
 @njit(cache=True, nogil=True)
@@ -247,20 +249,25 @@ def column_distances_into(passable, height, width, border_obstacle, column_sq):
     far = float(height + width + 2)  # beyond any in-map distance: "no obstacle"
     last = np.empty(width, dtype=np.float64)  # row of the last obstacle seen, per column
     last[:] = -1.0 if border_obstacle else -far
+    # Branch-free rows on unsigned indices, as in prepare_into: vectorised.
     for y in range(height):
-        base = (y + 1) * stride + 1
+        base = np.uint64((y + 1) * stride + 1)
+        row = column_sq[y]
         for x in range(width):
-            if passable[base + x] == 0:
-                last[x] = y
-            column_sq[y, x] = y - last[x]
+            free = passable[base + np.uint64(x)] != 0
+            seen = last[x] if free else float(y)
+            last[x] = seen
+            row[x] = y - seen
     last[:] = float(height) if border_obstacle else float(height) + far
     for y in range(height - 1, -1, -1):
-        base = (y + 1) * stride + 1
+        base = np.uint64((y + 1) * stride + 1)
+        row = column_sq[y]
         for x in range(width):
-            if passable[base + x] == 0:
-                last[x] = y
-            d = min(column_sq[y, x], last[x] - y)
-            column_sq[y, x] = d * d if d < far else np.inf
+            free = passable[base + np.uint64(x)] != 0
+            seen = last[x] if free else float(y)
+            last[x] = seen
+            d = min(row[x], seen - y)
+            row[x] = d * d if d < far else np.inf
 
 
 @functools.lru_cache(maxsize=4)

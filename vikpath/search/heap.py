@@ -35,7 +35,15 @@ of the expansions. Callers with an inconsistent heuristic (weighted A*) pass
 ``stack_key = -inf``, which turns the stack off.
 """
 
+import numpy as np
 from numba import njit
+
+
+@njit(cache=True, inline="always")
+def _u(index):
+    """``index`` (never negative) as unsigned: numba then indexes without
+    the wraparound test for negative indices it emits for signed ones."""
+    return np.uint64(index)
 
 
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
@@ -45,15 +53,15 @@ from numba import njit
 def _sift_up(items, keys, position, i, item, key):
     while i > 0:
         parent = (i - 1) >> 1
-        if key >= keys[parent]:
+        if key >= keys[_u(parent)]:
             break
-        items[i] = items[parent]
-        keys[i] = keys[parent]
-        position[items[i]] = i
+        items[_u(i)] = items[_u(parent)]
+        keys[_u(i)] = keys[_u(parent)]
+        position[_u(items[_u(i)])] = i
         i = parent
-    items[i] = item
-    keys[i] = key
-    position[item] = i
+    items[_u(i)] = item
+    keys[_u(i)] = key
+    position[_u(item)] = i
 
 
 @njit(cache=True, inline="always")
@@ -64,18 +72,18 @@ def _sift_down(items, keys, position, size, i, item, key):
             # both children there: the smaller (the left on a tie) picked by
             # arithmetic, not a branch; which child wins is a coin toss, the
             # one branch of a pop the predictor could never learn
-            child += keys[child + 1] < keys[child]
+            child += keys[_u(child + 1)] < keys[_u(child)]
         elif child >= size:
             break
-        if keys[child] >= key:
+        if keys[_u(child)] >= key:
             break
-        items[i] = items[child]
-        keys[i] = keys[child]
-        position[items[i]] = i
+        items[_u(i)] = items[_u(child)]
+        keys[_u(i)] = keys[_u(child)]
+        position[_u(items[_u(i)])] = i
         i = child
-    items[i] = item
-    keys[i] = key
-    position[item] = i
+    items[_u(i)] = item
+    keys[_u(i)] = key
+    position[_u(item)] = i
 
 
 @njit(cache=True, inline="always")
@@ -87,7 +95,7 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     (the A* relaxation guarantees it: f falls when g falls, h is fixed).
     """
     if in_heap:
-        _sift_up(items, keys, position, position[item], item, key)
+        _sift_up(items, keys, position, position[_u(item)], item, key)
         return size
     _sift_up(items, keys, position, size, item, key)
     return size + 1
@@ -97,10 +105,10 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
 def heap_pop(items, keys, position, size):
     """Remove the first item; returns ``(item, new_size)``. ``size`` must be > 0."""
     top = items[0]
-    position[top] = -1
+    position[_u(top)] = -1
     size -= 1
     if size > 0:
-        _sift_down(items, keys, position, size, 0, items[size], keys[size])
+        _sift_down(items, keys, position, size, 0, items[_u(size)], keys[_u(size)])
     return top, size
 
 
@@ -111,14 +119,14 @@ def open_push(items, keys, position, size, depth, item, key, stack_key):
     part yet and ``key <= stack_key`` (the key of the state being expanded,
     or -inf for no stack). On the stack already, it stays where it is: its
     key no longer matters."""
-    where = position[item]
+    where = position[_u(item)]
     if where == -2:
         return size, depth
     if where == -1 and key <= stack_key:
         slot = items.shape[0] - 1 - depth
-        items[slot] = item
-        keys[slot] = key
-        position[item] = -2
+        items[_u(slot)] = item
+        keys[_u(slot)] = key
+        position[_u(item)] = -2
         return size, depth + 1
     return heap_push_or_decrease(items, keys, position, size, where >= 0, item, key), depth
 
@@ -129,9 +137,9 @@ def open_pop(items, keys, position, size, depth):
     heap; returns ``(item, key, size, depth)``. The open list must not be empty."""
     if depth > 0:
         slot = items.shape[0] - depth
-        item = items[slot]
-        position[item] = -1
-        return item, keys[slot], size, depth - 1
-    key = keys[0]
+        item = items[_u(slot)]
+        position[_u(item)] = -1
+        return item, keys[_u(slot)], size, depth - 1
+    key = keys[_u(0)]
     item, size = heap_pop(items, keys, position, size)
     return item, key, size, depth
