@@ -23,8 +23,8 @@ the same run:
 
 Part 2, throughput: ``--batch`` fresh 64×64 queries (a map each) through a
 one-thread loop of ``vikpath.plan`` and through ``vikpath.plan_many`` on the
-stack (default workers, and ``workers=1``), metrics on, same run, best of 3
-passes.
+stack (default workers, and ``workers=1``), metrics on, same run, best of
+``--passes`` passes (5: the machine's speed drifts within a run).
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def one_call(problems) -> dict[str, float]:
     return {name: statistics.median(values) for name, values in times.items()}
 
 
-def throughput(problems, passes: int = 3) -> dict[str, float]:
+def throughput(problems, passes: int) -> dict[str, float]:
     maps = np.stack([p[0] for p in problems])
     probs = np.stack([p[1] for p in problems])
     starts = np.array([p[2] for p in problems])
@@ -117,6 +117,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--maps", type=int, default=200, help="maps for the one-call timings")
     parser.add_argument("--batch", type=int, default=1000, help="queries for the throughput")
+    parser.add_argument("--passes", type=int, default=5, help="passes of the throughput part (best kept)")
     parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     args = parser.parse_args()
 
@@ -136,8 +137,8 @@ def main() -> None:
     report["one_call_median_us"] = medians
     report["one_call_ratio"] = {name: value / reference for name, value in medians.items()}
 
-    rates = throughput(make_problems(64, args.batch, seed=1012))
-    print(f"\nthroughput, {args.batch} fresh 64x64 queries with metrics, best of 3 passes")
+    rates = throughput(make_problems(64, args.batch, seed=1012), args.passes)
+    print(f"\nthroughput, {args.batch} fresh 64x64 queries with metrics, best of {args.passes} passes")
     for name, rate in rates.items():
         print(f"{name:>28} {rate:>10.0f} queries/s {rate / rates['loop of plan']:>6.2f}x the loop")
     ratio = rates["plan_many"] / rates["loop of plan"]
