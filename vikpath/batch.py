@@ -22,7 +22,6 @@ would raise) and the others go on.
 
 from __future__ import annotations
 
-import math
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -32,15 +31,12 @@ from numba import njit
 
 from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target
 from .errors import InputError
-from .metrics import path_length, query_metrics_kernel
 from .occupancy import validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
-                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _metric_values, _result,
+                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _query_result,
                       plan_settings)
-from .search.astar import _search_and_trace
-from .search.clock import HAVE_CLOCK, monotonic_ns
-from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances_into,
-                          prepare_into, zero_cost)
+from .query_kernel import plan_query, search_query
+from .search.grid import STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import SearchWorkspace
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
@@ -50,18 +46,6 @@ CHUNKS_PER_WORKER = 8
 # What the kernel says of a query: it ran, or what it found wrong (then
 # Planner runs it again and names the fault).
 _RAN, _BAD_MAP, _BAD_PROB, _BAD_START, _BAD_GOAL = 0, 1, 2, 3, 4
-_GENERATION_LIMIT = np.iinfo(np.int32).max
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _next_generation(generation, stamp):
-    """The workspace's next generation (see :mod:`vikpath.search.workspace`),
-    clearing the stamps when the counter would overflow."""
-    generation += 1
-    if generation == _GENERATION_LIMIT:
-        stamp[:] = 0
-        generation = 1
-    return generation
 
 
 @njit(cache=True, inline="always")
@@ -80,7 +64,8 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
     """Query i from ``start_xy[i]`` to ``goal_xy[i]`` on map ``map_of[i]`` of
     the ``occupancy`` and ``prob_map`` stacks, for every i, as
     :func:`vikpath.plan` does it (maps in any numeric dtype, checked here;
-    ``map_of`` runs of equal values share one preparation).
+    ``map_of`` runs of equal values share one preparation; each query is
+    :func:`~vikpath.query_kernel.plan_query`).
 
     ``passable``, ``enter_cost`` (padding ring zero) and ``column_sq`` are
     scratch of one map's shape, the rest the search workspace's arrays.
@@ -92,7 +77,6 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
     """
     n = start_xy.shape[0]
     height, width = occupancy.shape[1], occupancy.shape[2]
-    stride = width + 2
     status = np.zeros(n, dtype=np.int8)
     expanded = np.zeros(n, dtype=np.int64)
     cost = np.full(n, np.inf)
@@ -126,13 +110,22 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
         if goal < 0 or passable[goal] == 0:
             status[i] = _BAD_GOAL
             continue
-        generation = _next_generation(generation, stamp)
-        began = monotonic_ns()
-        expanded[i], cost[i], path = _search_and_trace(
-            passable, enter_cost, stride, offsets, move_rows, move_cols, move_cols, corner_b,
-            step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_s, directional, True,
-            g, parent, stamp, generation, heap_items, heap_keys, heap_position, n_slots)
-        latency_ns[i] = monotonic_ns() - began
+        if with_metrics:
+            (expanded[i], cost[i], path, latency_ns[i], length[i], measured, reference_expanded[i],
+             shortest[i], generation) = plan_query(
+                passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
+                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_s, directional, True, column_sq,
+                columns_ready, border_obstacle, prob_map[m], zero, g, parent, stamp, generation, heap_items,
+                heap_keys, heap_position)
+            if path.shape[0] > 0:
+                columns_ready = True  # plan_query made them for the path it measured
+                for k in range(6):
+                    values[i, k] = measured[k]
+        else:
+            expanded[i], cost[i], path, latency_ns[i], length[i], generation = search_query(
+                passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
+                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_s, directional, True, g, parent,
+                stamp, generation, heap_items, heap_keys, heap_position)
         points = path.shape[0]
         if points == 0:
             continue
@@ -143,20 +136,6 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
         paths[n_points:n_points + points] = path
         n_points += points
         path_bounds[i, 1] = n_points
-        if not with_metrics:
-            length[i] = path_length(path)
-            continue
-        if not columns_ready:
-            column_distances_into(passable, height, width, border_obstacle, column_sq)
-            columns_ready = True
-        generation = _next_generation(generation, stamp)
-        measured, reference_expanded[i], shortest[i] = query_metrics_kernel(
-            path, column_sq, border_obstacle, prob_map[m], passable, zero, stride, offsets,
-            move_rows, move_cols, move_cols, corner_b, step_length, turn_angle, turn_bound, start,
-            goal, g, parent, stamp, generation, heap_items, heap_keys, heap_position)
-        for k in range(6):
-            values[i, k] = measured[k]
-        length[i] = measured[4]
     return (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded,
             shortest, paths[:n_points], generation)
 
@@ -357,23 +336,17 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
             move_rows, move_cols, corner_b, STEP_LENGTH, TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
             passable, enter_cost, column_sq, zero_cost(n_cells), ws.g, ws.parent, ws.stamp, generation,
             ws.heap_items, ws.heap_keys, ws.heap_position)
-        latency_ms = (latency_ns / 1e6).tolist() if HAVE_CLOCK else [math.nan] * (stop - first)
-        expanded, cost, length = expanded.tolist(), cost.tolist(), length.tolist()
+        # Python numbers, as Planner.plan returns them
+        expanded, cost, length, latency_ns = expanded.tolist(), cost.tolist(), length.tolist(), latency_ns.tolist()
         values, reference_expanded, shortest = values.tolist(), reference_expanded.tolist(), shortest.tolist()
         answers = []
         for k, (ran, (a, b)) in enumerate(zip(status.tolist(), path_bounds.tolist())):
             if ran != _RAN:
                 answers.append(rerun(first + k))
                 continue
-            metrics = {"search_latency_ms": latency_ms[k], "prob_map_ms": prob_map_ms}
-            if a == b:
-                answers.append(_result(False, None, math.inf, math.inf, expanded[k], latency_ms[k], metrics,
-                                       settings.copy()))
-                continue
-            if with_metrics:
-                metrics.update(_metric_values(values[k], reference_expanded[k], shortest[k], expanded[k]))
-            answers.append(_result(True, paths[a:b], cost[k], length[k], expanded[k], latency_ms[k], metrics,
-                                   settings.copy()))
+            answers.append(_query_result(expanded[k], cost[k], paths[a:b], latency_ns[k], length[k], values[k],
+                                         reference_expanded[k], shortest[k], with_metrics, prob_map_ms,
+                                         settings.copy()))
         return answers
 
     if workers == 1 or n == 1:

@@ -33,7 +33,6 @@ import numpy as np
 from numba import njit
 
 from .search.astar import _search_kernel, trace_path
-from .search.grid import column_distances_into
 
 #: Names of the per-path metrics, in the order :func:`path_metrics` returns them.
 PATH_METRICS = (
@@ -161,22 +160,6 @@ def query_metrics_kernel(path, column_sq, border_obstacle, prob_map, passable, z
     if goal_state >= 0:
         shortest = path_length(trace_path(parent, goal_state, 1, row_stride))
     return values, expanded, shortest
-
-
-@njit(cache=True, nogil=True)
-def map_query_metrics_kernel(path, passable, height, width, column_sq, border_obstacle, prob_map,
-                             zero_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
-                             step_length, turn_angle, turn_bound, start, goal, g, parent, stamp,
-                             generation, heap_items, heap_keys, heap_position):
-    """:func:`query_metrics_kernel` for a map seen once (the one-call
-    :func:`vikpath.plan`): the column pass of the obstacle distance
-    (:func:`vikpath.search.grid.column_distances`) is made first, into the
-    caller's (H, W) ``column_sq``, in the same compiled call."""
-    column_distances_into(passable, height, width, border_obstacle, column_sq)
-    return query_metrics_kernel(path, column_sq, border_obstacle, prob_map, passable, zero_cost,
-                                row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
-                                step_length, turn_angle, turn_bound, start, goal, g, parent, stamp,
-                                generation, heap_items, heap_keys, heap_position)
 
 
 def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:

@@ -7,12 +7,12 @@ answers queries on it. :func:`plan` is the one-call form of both, and
 
 The per-map work of an array P is one compiled call
 (:func:`vikpath.search.grid.prepare_checked`: check the map and P, lay out
-the padded grid); a query is one compiled call for the search and, with the
-metrics, one more for all of them (:func:`vikpath.metrics.query_metrics_kernel`:
-the path metrics and the standard A* they compare with), after one per map
-for what they need of it (:func:`vikpath.search.grid.column_distances`, the
-first pass of the obstacle distance: the second is done at the path's cells
-only).
+the padded grid); a query is one more
+(:func:`vikpath.query_kernel.plan_query`: the search and its path, timed,
+and with the metrics the path metrics and the standard A* they compare
+with), after one per map for what the metrics need of it
+(:func:`vikpath.search.grid.column_distances`, the first pass of the
+obstacle distance: the second is done at the path's cells only).
 
 Coordinates are ``(x, y)``: x = column, y = row, origin top-left. Occupancy is
 1 = obstacle, 0 = free.
@@ -29,11 +29,12 @@ import numpy as np
 
 from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
 from .errors import InputError
-from .metrics import (PATH_METRICS, exploration_reduction, map_query_metrics_kernel, path_length,
-                      query_metrics_kernel)
+from .metrics import PATH_METRICS, exploration_reduction
 from .occupancy import validate_occupancy
+from .query_kernel import plan_query, search_query
 from .search import astar
-from .search.astar import _search_and_trace, load_kernels
+from .search.astar import load_kernels
+from .search.clock import HAVE_CLOCK
 from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
                           grid_from_padded, prepare_checked, prepare_into, zero_cost)
 from .search.workspace import SearchWorkspace, default_workspace
@@ -121,6 +122,19 @@ def _result(found: bool, path, cost: float, length: float, expanded: int, latenc
     result.__dict__.update(found=found, path=path, cost=cost, length=length, expanded=expanded,
                            latency_ms=latency_ms, metrics=metrics, settings=settings, error=None)
     return result
+
+
+def _query_result(expanded: int, cost: float, path, latency_ns: int, length: float, values,
+                  reference_expanded: int, shortest: float, with_metrics: bool, prob_map_ms: float,
+                  settings: dict) -> PlanResult:
+    """The :class:`PlanResult` of what :func:`~vikpath.query_kernel.plan_query` returns."""
+    latency_ms = latency_ns / 1e6 if HAVE_CLOCK else math.nan
+    metrics = {"search_latency_ms": latency_ms, "prob_map_ms": prob_map_ms}
+    if path.shape[0] == 0:
+        return _result(False, None, math.inf, math.inf, expanded, latency_ms, metrics, settings)
+    if with_metrics:
+        metrics.update(_metric_values(values, reference_expanded, shortest, expanded))
+    return _result(True, path, cost, length, expanded, latency_ms, metrics, settings)
 
 
 def _metric_values(values, reference_expanded, shortest, expanded: int) -> dict:
@@ -321,14 +335,17 @@ class Planner:
         self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
         grid = self._grid
         directional = self.w_s > 0.0
-        self._n_slots = connectivity + 1 if directional else 1
-        self._n_states = grid.passable.shape[0] * self._n_slots
-        self._search_map = (grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.move_rows,
-                            grid.move_cols, grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE,
-                            grid.turn_bound)
+        n_slots = connectivity + 1 if directional else 1
+        self._n_states = grid.passable.shape[0] * n_slots
+        # plan_query's arguments, laid out once per map
+        self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
+                            grid.move_cols, grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound, n_slots)
         self._search_settings = (self.w_h, self.w_s, self.w_s if self.turn_aware_heuristic else 0.0,
                                  directional, self.prune_dominated)
-        self._metrics_map = None  # what the metrics need of the map, made on first use
+        # What the metrics need of the map; the column distances are made on
+        # the first query that asks for metrics.
+        self._metrics_map = (self._walled, self.prob_map, zero_cost(grid.passable.shape[0]))
+        self._column_sq = None
         self._workspace = workspace
         self._settings = plan_settings(self.w_h, self.w_o, self.w_s, self.connectivity, self.cost_source, border,
                                        prune_dominated=self.prune_dominated,
@@ -369,39 +386,22 @@ class Planner:
             point = _check_point("goal", goal, self.occupancy)
         goal_cell = (point[1] + 1) * stride + point[0] + 1
         ws = workspace or self._workspace or default_workspace()
-        began = time.perf_counter()
-        # search(), without its per-call look-ups: the arguments are laid out once per map
         generation = ws.begin(self._n_states)
-        expanded, cost, path = _search_and_trace(
-            *self._search_map, start_cell, goal_cell, *self._search_settings, ws.g, ws.parent,
-            ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, self._n_slots)
-        latency_ms = (time.perf_counter() - began) * 1e3
-        metrics = {"search_latency_ms": latency_ms, "prob_map_ms": self.prob_map_ms}
-        if path.shape[0] == 0:
-            inf = math.inf
-            return _result(False, None, inf, inf, expanded, latency_ms, metrics, self._settings.copy())
-        if with_metrics:
-            metrics.update(self._metrics(path, start_cell, goal_cell, expanded, ws))
-            length = metrics["path_length"]
-        else:
-            length = path_length(path)
-        return _result(True, path, cost, length, expanded, latency_ms, metrics, self._settings.copy())
-
-    def _metrics(self, path, start_cell: int, goal_cell: int, expanded: int,
-                 ws: SearchWorkspace) -> dict:
-        """The path metrics and the comparison with standard A*, in one compiled call."""
-        if self._metrics_map is None:
+        if not with_metrics:
+            expanded, cost, path, latency_ns, length, ws.generation = search_query(
+                *self._search_map, start_cell, goal_cell, *self._search_settings, ws.g, ws.parent, ws.stamp,
+                generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+            return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
+                                 self.prob_map_ms, self._settings.copy())
+        if self._column_sq is None:
             grid = self._grid
-            column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
-            self._metrics_map = (
-                column_sq, self._walled, self.prob_map, grid.passable, zero_cost(grid.passable.shape[0]),
-                grid.row_stride, grid.offsets, grid.move_rows, grid.move_cols, grid.corner_a,
-                grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound)
-        generation = ws.begin(self._grid.passable.shape[0])
-        values, reference_expanded, shortest = query_metrics_kernel(
-            path, *self._metrics_map, start_cell, goal_cell, ws.g, ws.parent, ws.stamp, generation,
-            ws.heap_items, ws.heap_keys, ws.heap_position)
-        return _metric_values(values, reference_expanded, shortest, expanded)
+            self._column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
+        expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
+            *self._search_map, start_cell, goal_cell, *self._search_settings, self._column_sq, True,
+            *self._metrics_map, ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys,
+            ws.heap_position)
+        return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
+                             True, self.prob_map_ms, self._settings.copy())
 
 
 def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,
@@ -449,30 +449,20 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     directional = w_s > 0.0
     n_slots = connectivity + 1 if directional else 1
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, stride)
-    turn_bound = TURN_BOUND[connectivity]
-    began = time.perf_counter()
     generation = ws.begin(passable.shape[0] * n_slots)
-    expanded, cost, path = _search_and_trace(
-        passable, enter_cost, stride, offsets, move_rows, move_cols, move_cols, corner_b,
-        STEP_LENGTH, TURN_ANGLE, turn_bound, start_cell, goal_cell, w_h, w_s, w_s, directional, True,
-        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, n_slots)
-    latency_ms = (time.perf_counter() - began) * 1e3
+    search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, STEP_LENGTH,
+                  TURN_ANGLE, TURN_BOUND[connectivity], n_slots, start_cell, goal_cell, w_h, w_s, w_s,
+                  directional, True)
     settings = plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border)
-    metrics = {"search_latency_ms": latency_ms, "prob_map_ms": 0.0}
-    if path.shape[0] == 0:
-        return _result(False, None, math.inf, math.inf, expanded, latency_ms, metrics, settings)
-    if with_metrics:
-        generation = ws.begin(passable.shape[0])
-        values, reference_expanded, shortest = map_query_metrics_kernel(
-            path, passable, height, width, column_sq, border == "obstacle", prob_map,
-            zero_cost(passable.shape[0]), stride, offsets, move_rows, move_cols, move_cols, corner_b,
-            STEP_LENGTH, TURN_ANGLE, turn_bound, start_cell, goal_cell, ws.g, ws.parent, ws.stamp,
-            generation, ws.heap_items, ws.heap_keys, ws.heap_position)
-        metrics.update(_metric_values(values, reference_expanded, shortest, expanded))
-        length = metrics["path_length"]
-    else:
-        length = path_length(path)
-    return _result(True, path, cost, length, expanded, latency_ms, metrics, settings)
+    if not with_metrics:
+        expanded, cost, path, latency_ns, length, ws.generation = search_query(
+            *search_map, ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False, 0.0, settings)
+    expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
+        *search_map, column_sq, False, border == "obstacle", prob_map, zero_cost(passable.shape[0]),
+        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+    return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
+                         True, 0.0, settings)
 
 
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,

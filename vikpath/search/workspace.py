@@ -12,7 +12,8 @@ import threading
 
 import numpy as np
 
-_GENERATION_LIMIT = np.iinfo(np.int32).max
+#: Generations count up to this, then the stamps are cleared and they start again.
+GENERATION_LIMIT = np.iinfo(np.int32).max
 _STATE_LIMIT = np.iinfo(np.int32).max  # states are int32 indices
 
 
@@ -66,7 +67,7 @@ class SearchWorkspace:
         if n_states > self.capacity:
             self._allocate(n_states)
         self.generation += 1
-        if self.generation == _GENERATION_LIMIT:
+        if self.generation == GENERATION_LIMIT:
             self.stamp.fill(0)
             self.generation = 1
         return self.generation
