@@ -25,6 +25,12 @@ Part 2, throughput: ``--batch`` fresh 64×64 queries (a map each) through a
 one-thread loop of ``vikpath.plan`` and through ``vikpath.plan_many`` on the
 stack (default workers, and ``workers=1``), metrics on, same run, best of
 ``--passes`` passes (5: the machine's speed drifts within a run).
+
+Part 3, the hardware's bound on part 2: the search kernel alone in a
+compiled loop over the same queries (no Python between them), on one
+thread and on two threads at once (each doing the one thread's work),
+best of ``--passes``: how much faster the second core makes the bare
+search right now, the most a thread pool can gain.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ import json
 import os
 import statistics
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -44,8 +51,10 @@ from bench_planner import make_problems  # noqa: E402
 
 import vikpath  # noqa: E402
 from vikpath.planner import Planner  # noqa: E402
-from vikpath.search.astar import search  # noqa: E402
-from vikpath.search.grid import prepare_grid  # noqa: E402
+from numba import njit  # noqa: E402
+from vikpath.search.astar import _search_kernel, search  # noqa: E402
+from vikpath.search.grid import STEP_LENGTH, TURN_ANGLE, prepare_grid  # noqa: E402
+from vikpath.search.workspace import SearchWorkspace  # noqa: E402
 
 W_O = 0.5
 W_S = 0.2
@@ -113,6 +122,52 @@ def throughput(problems, passes: int) -> dict[str, float]:
     return {name: len(problems) / seconds for name, seconds in best.items()}
 
 
+@njit(nogil=True)
+def _search_loop(passables, costs, starts, goals, row_stride, offsets, move_rows, move_cols, corner_b,
+                 turn_bound, g, parent, stamp, heap_items, heap_keys, heap_position):
+    """The full search (w_s = 0.2) of every query, one after another: the bare kernel."""
+    expanded = 0
+    for i in range(starts.shape[0]):
+        goal_state, count = _search_kernel(
+            passables[i], costs[i], row_stride, offsets, move_rows, move_cols, move_cols, corner_b, STEP_LENGTH,
+            TURN_ANGLE, turn_bound, starts[i], goals[i], 1.0, W_S, W_S, True, True, g, parent, stamp, i + 1,
+            heap_items, heap_keys, heap_position)
+        expanded += count
+    return expanded
+
+
+def kernel_scaling(problems, passes: int) -> float:
+    """Two threads' throughput of the bare search over one thread's (part 3)."""
+    grids = [prepare_grid(occupancy, W_O * prob_map) for occupancy, prob_map, _, _ in problems]
+    passables = np.stack([grid.passable for grid in grids])
+    costs = np.stack([grid.enter_cost for grid in grids])
+    starts = np.array([grid.cell(p[2]) for grid, p in zip(grids, problems)])
+    goals = np.array([grid.cell(p[3]) for grid, p in zip(grids, problems)])
+    tables = (grids[0].row_stride, grids[0].offsets, grids[0].move_rows, grids[0].move_cols, grids[0].corner_b, grids[0].turn_bound)
+
+    def one_thread() -> None:
+        ws = SearchWorkspace()
+        ws.begin(passables.shape[1] * 5)
+        ws.stamp.fill(0)  # the loop numbers its queries' generations 1, 2, ...
+        _search_loop(passables, costs, starts, goals, *tables, ws.g, ws.parent, ws.stamp, ws.heap_items,
+                     ws.heap_keys, ws.heap_position)
+
+    one_thread()
+    best_one = best_two = np.inf
+    for _ in range(passes):
+        began = time.perf_counter()
+        one_thread()
+        best_one = min(best_one, time.perf_counter() - began)
+        threads = [threading.Thread(target=one_thread) for _ in range(2)]
+        began = time.perf_counter()
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        best_two = min(best_two, time.perf_counter() - began)
+    return 2 * best_one / best_two
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--maps", type=int, default=200, help="maps for the one-call timings")
@@ -144,6 +199,10 @@ def main() -> None:
     ratio = rates["plan_many"] / rates["loop of plan"]
     print(f"plan_many / loop: {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
     report["throughput_queries_per_s"] = rates
+    scaling = kernel_scaling(make_problems(64, args.batch, seed=1012), args.passes)
+    print(f"the bare search kernel on two threads: {scaling:.2f}x one thread's throughput "
+          f"(best of {args.passes}; the most a thread pool can gain here now)")
+    report["bare_kernel_two_thread_scaling"] = scaling
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
 
