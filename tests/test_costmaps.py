@@ -74,3 +74,29 @@ def test_geometric_prob_map_hand_checked():
 def test_bad_arguments_raise_value_error(call):
     with pytest.raises(ValueError):
         call()
+
+
+@pytest.mark.parametrize("border", ["free", "obstacle"])
+def test_cost_stack_equals_the_one_map_functions(border):
+    """The compiled stack form (plan_many's threads use it) gives, value for
+    value, geometric_prob_map and proximity_target map by map; a map that is
+    not 0/1 gets zeros; maps of any numeric dtype."""
+    from vikpath.costmaps import cost_stack, geometric_prob_map, obstacle_distance, proximity_target
+
+    rng = np.random.default_rng(61)
+    maps = (rng.random((12, 17, 23)) < rng.uniform(0, 0.5, (12, 1, 1))).astype(np.uint8)
+    maps[3] = 0  # no obstacle at all
+    maps[5] = 1  # all obstacle
+    bad = maps.astype(np.float64)
+    bad[7, 2, 2] = 0.5
+    for stack in (maps, maps.astype(np.int64), bad):
+        geometric = cost_stack(stack, "geometric", border=border)
+        target = cost_stack(stack, "target", border=border)
+        assert geometric.dtype == target.dtype == np.float64
+        for i, occupancy in enumerate(maps):
+            if stack is bad and i == 7:
+                assert not geometric[i].any() and not target[i].any()
+                continue
+            distance = obstacle_distance(occupancy, border=border)
+            np.testing.assert_array_equal(geometric[i], geometric_prob_map(occupancy, distance=distance))
+            np.testing.assert_array_equal(target[i], proximity_target(occupancy, border=border).astype(np.float64))

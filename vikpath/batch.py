@@ -29,7 +29,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
-from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target
+from .costmaps import check_border, cost_stack
 from .errors import InputError
 from .occupancy import validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
@@ -163,22 +163,6 @@ def _integer_points(points: np.ndarray) -> np.ndarray:
 def _error_result(message: str, settings: dict) -> PlanResult:
     inf = float("inf")
     return PlanResult(False, None, inf, inf, 0, 0.0, {}, dict(settings), error=" ".join(message.split()))
-
-
-def _cost_stack(maps: np.ndarray, kind: str, border: str) -> np.ndarray:
-    """The geometric P or R(I) of each map of a stack; zeros for a map that
-    is not 0/1 (the kernel refuses it)."""
-    prob = np.zeros(maps.shape, dtype=np.float64)
-    for i, one in enumerate(maps):
-        try:
-            occupancy = validate_occupancy(one)
-        except InputError:
-            continue
-        if kind == GEOMETRIC:
-            prob[i] = geometric_prob_map(occupancy, distance=obstacle_distance(occupancy, border=border))
-        else:
-            prob[i] = proximity_target(occupancy, border=border)
-    return prob
 
 
 def _learned_stack(occupancy: np.ndarray, model, border: str) -> tuple[np.ndarray, str, float, list]:
@@ -325,7 +309,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         passable, enter_cost, column_sq = ws.map_buffers(height, width)
         if stack:
             chunk_maps = maps[first:stop]
-            chunk_probs = probs[first:stop] if probs is not None else _cost_stack(chunk_maps, prob_map, border)
+            chunk_probs = probs[first:stop] if probs is not None else cost_stack(chunk_maps, prob_map, border=border)
             chunk_map_of = np.arange(stop - first)
         else:
             chunk_maps, chunk_probs, chunk_map_of = maps, probs, map_of[first:stop]

@@ -228,3 +228,48 @@ def geometric_prob_map(occupancy: np.ndarray, *, radius: float = DEFAULT_CLEARAN
         raise ValueError(f"radius must be > 0, got {radius!r}")
     d = obstacle_distance(occupancy, border=border) if distance is None else distance
     return np.clip(1.0 - d / radius, 0.0, 1.0)
+
+
+@njit(cache=True, nogil=True)
+def _cost_stack_kernel(maps, geometric, border_obstacle, radius, ring_table):
+    """:func:`geometric_prob_map` (``geometric``) or :func:`proximity_target`
+    (8-connected rings; ``ring_table`` = 1, the ring weights, 0) of every map
+    of an (N, H, W) stack, float64, in one compiled call that releases the
+    GIL; a map whose values are not all 0 or 1 gets zeros. The same steps as
+    the one-map functions, value for value (a test holds them together)."""
+    n, height, width = maps.shape
+    pad = 1 if border_obstacle else 0  # the ring of obstacles of with_border
+    occupancy = np.ones((height + 2 * pad, width + 2 * pad), dtype=np.uint8)
+    max_steps = ring_table.shape[0] - 2
+    out = np.zeros((n, height, width))
+    for i in range(n):
+        bad = False
+        for y in range(height):
+            for x in range(width):
+                value = maps[i, y, x]
+                bad |= (value != 0) & (value != 1)
+                occupancy[y + pad, x + pad] = value != 0
+        if bad:
+            continue
+        if geometric:
+            distance = _distance_kernel(occupancy)
+            for y in range(height):
+                for x in range(width):
+                    out[i, y, x] = min(max(1.0 - distance[y + pad, x + pad] / radius, 0.0), 1.0)
+        else:
+            steps = _dilation_steps(occupancy, 8, max_steps)
+            for y in range(height):
+                for x in range(width):
+                    out[i, y, x] = ring_table[min(steps[y + pad, x + pad], max_steps + 1)]
+    return out
+
+
+def cost_stack(maps: np.ndarray, kind: str, *, border: str = "free") -> np.ndarray:
+    """The geometric P (``kind="geometric"``) or R(I) (``"target"``) of every
+    map of an (N, H, W) stack, with the default radius and ring weights:
+    equal to :func:`geometric_prob_map` and :func:`proximity_target` (as
+    float64) map by map, in one compiled call (``vikpath.plan_many`` runs
+    chunks of a stack on threads with it). A map that is not 0/1 gets zeros."""
+    ring_table = np.concatenate([[1.0], DEFAULT_RING_WEIGHTS, [0.0]]).astype(np.float32).astype(np.float64)
+    return _cost_stack_kernel(np.ascontiguousarray(maps), kind == "geometric", check_border(border),
+                              DEFAULT_CLEARANCE_RADIUS, ring_table)
