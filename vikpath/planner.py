@@ -72,7 +72,9 @@ class PlanResult:
     ``path``: (N, 2) int array of ``(x, y)`` from start to goal, or ``None``
     when the goal is unreachable (then ``cost`` and ``length`` are ``inf``).
     ``expanded``: states taken off the open list, re-expansions included.
-    ``latency_ms``: the search alone (not P, not the metrics).
+    ``latency_ms``: the search and its path alone (not P, not the
+    metrics), timed inside the compiled call; NaN where the platform has no
+    clock for it (:mod:`vikpath.search.clock`).
     ``metrics``: see :mod:`vikpath.metrics`; path metrics are ``None`` when
     no path was found, and only the timings are there with
     ``with_metrics=False``.
@@ -101,7 +103,7 @@ class PlanResult:
             "length": _finite_or_none(self.length),
             "cost": _finite_or_none(self.cost),
             "expanded": self.expanded,
-            "latency_ms": self.latency_ms,
+            "latency_ms": _finite_or_none(self.latency_ms),  # NaN without a clock (search.clock)
             "metrics": {k: _finite_or_none(v) for k, v in self.metrics.items()},
             "settings": self.settings,
         }
