@@ -65,7 +65,8 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
     the ``occupancy`` and ``prob_map`` stacks, for every i, as
     :func:`vikpath.plan` does it (maps in any numeric dtype, checked here;
     ``map_of`` runs of equal values share one preparation; each query is
-    :func:`~vikpath.query_kernel.plan_query`).
+    :func:`~vikpath.query_kernel.plan_query`, or
+    :func:`~vikpath.query_kernel.search_query` without the metrics).
 
     ``passable``, ``enter_cost`` (padding ring zero) and ``column_sq`` are
     scratch of one map's shape, the rest the search workspace's arrays.

@@ -43,7 +43,8 @@ import numpy as np
 from numba import njit
 
 from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid, open_move
-from .heap import _u, open_pop, open_push
+from .heap import open_pop, open_push
+from .indexing import unsigned
 from .workspace import SearchWorkspace, default_workspace
 
 _SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
@@ -141,8 +142,8 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
 
     first = start * n_slots + start_slot
     _touch(start, n_slots, g, stamp, generation, heap_position)
-    g[_u(first)] = 0.0
-    parent[_u(first)] = -1
+    g[unsigned(first)] = 0.0
+    parent[unsigned(first)] = -1
     start_row = start // row_stride
     d_row, d_col = goal_row - start_row, goal_col - (start - start_row * row_stride)
     h_start = offset_heuristic(d_row, d_col, octile)
@@ -158,7 +159,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
         if cell == goal:
             return state, expanded
         slot = state - cell * n_slots
-        g_here = g[_u(state)]
+        g_here = g[unsigned(state)]
         row = cell // row_stride
         goal_d_row = goal_row - row
         goal_d_col = goal_col - (cell - row * row_stride)
@@ -166,7 +167,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
             if not open_move(passable, cell, move, offsets, corner_a, corner_b):
                 continue
             nbr = cell + offsets[move]
-            tentative = g_here + step_length[move] + enter_cost[_u(nbr)]
+            tentative = g_here + step_length[move] + enter_cost[unsigned(nbr)]
             if directional:
                 # A U-turn leads back to the cell this state came from, where the
                 # state it came from is cheaper even after turning: dominated.
@@ -180,9 +181,9 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
             if directional and prune_dominated and _dominated(nbr * n_slots, move, tentative,
                                                               n_moves, w_s, turn_angle, g):
                 continue
-            if tentative < g[_u(nbr_state)]:
-                g[_u(nbr_state)] = tentative
-                parent[_u(nbr_state)] = state
+            if tentative < g[unsigned(nbr_state)]:
+                g[unsigned(nbr_state)] = tentative
+                parent[unsigned(nbr_state)] = state
                 d_row = goal_d_row - move_rows[move]
                 d_col = goal_d_col - move_cols[move]
                 h = offset_heuristic(d_row, d_col, octile)
@@ -199,12 +200,12 @@ def _touch(cell, n_slots, g, stamp, generation, heap_position):
     """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
     and in no open list, unless it is stamped already. One stamp per cell,
     not per state: a state's ``g`` is then read with no check of its own."""
-    if stamp[_u(cell)] != generation:
-        stamp[_u(cell)] = generation
+    if stamp[unsigned(cell)] != generation:
+        stamp[unsigned(cell)] = generation
         first = cell * n_slots
         for slot in range(n_slots):
-            g[_u(first + slot)] = np.inf
-            heap_position[_u(first + slot)] = -1
+            g[unsigned(first + slot)] = np.inf
+            heap_position[unsigned(first + slot)] = -1
 
 
 @njit(cache=True, inline="always")
@@ -216,7 +217,7 @@ def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g):
     answer is the same. A min over the moves, without branches."""
     best = np.inf
     for other in range(n_moves):
-        best = min(best, g[_u(first_state + other)] + w_s * turn_angle[other, move])
+        best = min(best, g[unsigned(first_state + other)] + w_s * turn_angle[other, move])
     return best <= cost
 
 

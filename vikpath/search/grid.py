@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .indexing import unsigned
+
 MOVES = np.array(
     [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1)],
     dtype=np.int64,
@@ -84,10 +86,10 @@ TURN_BOUND = {4: _turn_bound_table(4), 8: _turn_bound_table(8)}
 def open_move(passable, cell, move, offsets, corner_a, corner_b):
     """Whether ``move`` from ``cell`` lands on a free cell, and, for a
     diagonal, passes between two free ones (the rule in the module doc)."""
-    if passable[np.uint64(cell + offsets[move])] == 0:
+    if passable[unsigned(cell + offsets[move])] == 0:
         return False
-    return move < 4 or (passable[np.uint64(cell + corner_a[move])] != 0
-                        and passable[np.uint64(cell + corner_b[move])] != 0)
+    return move < 4 or (passable[unsigned(cell + corner_a[move])] != 0
+                        and passable[unsigned(cell + corner_b[move])] != 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,16 +194,16 @@ def prepare_into(occupancy, prob_map, w_o, passable, enter_cost):
     # wraparound): the row loop is one stream of loads, compares and stores
     # that the compiler vectorises.
     for y in range(height):
-        base = np.uint64((y + 1) * stride + 1)
+        base = unsigned((y + 1) * stride + 1)
         row = occupancy[y]
         prob_row = prob_map[y]
         for x in range(width):
             value = row[x]
-            passable[base + np.uint64(x)] = value == 0
+            passable[base + unsigned(x)] = value == 0
             bad += (value != 0) & (value != 1)
             p = prob_row[x]
             bad_prob += not ((p >= 0.0) & (p <= 1.0))  # NaN fails both tests
-            enter_cost[base + np.uint64(x)] = w_o * p
+            enter_cost[base + unsigned(x)] = w_o * p
     return bad, bad_prob
 
 
@@ -251,19 +253,19 @@ def column_distances_into(passable, height, width, border_obstacle, column_sq):
     last[:] = -1.0 if border_obstacle else -far
     # Branch-free rows on unsigned indices, as in prepare_into: vectorised.
     for y in range(height):
-        base = np.uint64((y + 1) * stride + 1)
+        base = unsigned((y + 1) * stride + 1)
         row = column_sq[y]
         for x in range(width):
-            free = passable[base + np.uint64(x)] != 0
+            free = passable[base + unsigned(x)] != 0
             seen = last[x] if free else float(y)
             last[x] = seen
             row[x] = y - seen
     last[:] = float(height) if border_obstacle else float(height) + far
     for y in range(height - 1, -1, -1):
-        base = np.uint64((y + 1) * stride + 1)
+        base = unsigned((y + 1) * stride + 1)
         row = column_sq[y]
         for x in range(width):
-            free = passable[base + np.uint64(x)] != 0
+            free = passable[base + unsigned(x)] != 0
             seen = last[x] if free else float(y)
             last[x] = seen
             d = min(row[x], seen - y)

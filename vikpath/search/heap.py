@@ -35,15 +35,9 @@ of the expansions. Callers with an inconsistent heuristic (weighted A*) pass
 ``stack_key = -inf``, which turns the stack off.
 """
 
-import numpy as np
 from numba import njit
 
-
-@njit(cache=True, inline="always")
-def _u(index):
-    """``index`` (never negative) as unsigned: numba then indexes without
-    the wraparound test for negative indices it emits for signed ones."""
-    return np.uint64(index)
+from .indexing import unsigned
 
 
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
@@ -53,15 +47,15 @@ def _u(index):
 def _sift_up(items, keys, position, i, item, key):
     while i > 0:
         parent = (i - 1) >> 1
-        if key >= keys[_u(parent)]:
+        if key >= keys[unsigned(parent)]:
             break
-        items[_u(i)] = items[_u(parent)]
-        keys[_u(i)] = keys[_u(parent)]
-        position[_u(items[_u(i)])] = i
+        items[unsigned(i)] = items[unsigned(parent)]
+        keys[unsigned(i)] = keys[unsigned(parent)]
+        position[unsigned(items[unsigned(i)])] = i
         i = parent
-    items[_u(i)] = item
-    keys[_u(i)] = key
-    position[_u(item)] = i
+    items[unsigned(i)] = item
+    keys[unsigned(i)] = key
+    position[unsigned(item)] = i
 
 
 @njit(cache=True, inline="always")
@@ -72,18 +66,18 @@ def _sift_down(items, keys, position, size, i, item, key):
             # both children there: the smaller (the left on a tie) picked by
             # arithmetic, not a branch; which child wins is a coin toss, the
             # one branch of a pop the predictor could never learn
-            child += keys[_u(child + 1)] < keys[_u(child)]
+            child += keys[unsigned(child + 1)] < keys[unsigned(child)]
         elif child >= size:
             break
-        if keys[_u(child)] >= key:
+        if keys[unsigned(child)] >= key:
             break
-        items[_u(i)] = items[_u(child)]
-        keys[_u(i)] = keys[_u(child)]
-        position[_u(items[_u(i)])] = i
+        items[unsigned(i)] = items[unsigned(child)]
+        keys[unsigned(i)] = keys[unsigned(child)]
+        position[unsigned(items[unsigned(i)])] = i
         i = child
-    items[_u(i)] = item
-    keys[_u(i)] = key
-    position[_u(item)] = i
+    items[unsigned(i)] = item
+    keys[unsigned(i)] = key
+    position[unsigned(item)] = i
 
 
 @njit(cache=True, inline="always")
@@ -95,7 +89,7 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     (the A* relaxation guarantees it: f falls when g falls, h is fixed).
     """
     if in_heap:
-        _sift_up(items, keys, position, position[_u(item)], item, key)
+        _sift_up(items, keys, position, position[unsigned(item)], item, key)
         return size
     _sift_up(items, keys, position, size, item, key)
     return size + 1
@@ -105,10 +99,10 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
 def heap_pop(items, keys, position, size):
     """Remove the first item; returns ``(item, new_size)``. ``size`` must be > 0."""
     top = items[0]
-    position[_u(top)] = -1
+    position[unsigned(top)] = -1
     size -= 1
     if size > 0:
-        _sift_down(items, keys, position, size, 0, items[_u(size)], keys[_u(size)])
+        _sift_down(items, keys, position, size, 0, items[unsigned(size)], keys[unsigned(size)])
     return top, size
 
 
@@ -119,14 +113,14 @@ def open_push(items, keys, position, size, depth, item, key, stack_key):
     part yet and ``key <= stack_key`` (the key of the state being expanded,
     or -inf for no stack). On the stack already, it stays where it is: its
     key no longer matters."""
-    where = position[_u(item)]
+    where = position[unsigned(item)]
     if where == -2:
         return size, depth
     if where == -1 and key <= stack_key:
         slot = items.shape[0] - 1 - depth
-        items[_u(slot)] = item
-        keys[_u(slot)] = key
-        position[_u(item)] = -2
+        items[unsigned(slot)] = item
+        keys[unsigned(slot)] = key
+        position[unsigned(item)] = -2
         return size, depth + 1
     return heap_push_or_decrease(items, keys, position, size, where >= 0, item, key), depth
 
@@ -137,9 +131,9 @@ def open_pop(items, keys, position, size, depth):
     heap; returns ``(item, key, size, depth)``. The open list must not be empty."""
     if depth > 0:
         slot = items.shape[0] - depth
-        item = items[_u(slot)]
-        position[_u(item)] = -1
-        return item, keys[_u(slot)], size, depth - 1
-    key = keys[_u(0)]
+        item = items[unsigned(slot)]
+        position[unsigned(item)] = -1
+        return item, keys[unsigned(slot)], size, depth - 1
+    key = keys[unsigned(0)]
     item, size = heap_pop(items, keys, position, size)
     return item, key, size, depth
