@@ -176,10 +176,11 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
                 if slot != start_slot:
                     tentative += w_s * turn_angle[slot, move]
             # A cell first reached in this query gets g = inf in all its states.
-            _touch(nbr, n_slots, g, stamp, generation, heap_position)
+            reached = _touch(nbr, n_slots, g, stamp, generation, heap_position)
             nbr_state = nbr * n_slots + move if directional else nbr
-            if directional and prune_dominated and _dominated(nbr * n_slots, move, tentative,
-                                                              n_moves, w_s, turn_angle, g):
+            # (a cell reached for the first time has no state to dominate this one)
+            if directional and prune_dominated and reached and _dominated(
+                    nbr * n_slots, move, tentative, n_moves, w_s, turn_angle, g):
                 continue
             if tentative < g[unsigned(nbr_state)]:
                 g[unsigned(nbr_state)] = tentative
@@ -199,13 +200,16 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
 def _touch(cell, n_slots, g, stamp, generation, heap_position):
     """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
     and in no open list, unless it is stamped already. One stamp per cell,
-    not per state: a state's ``g`` is then read with no check of its own."""
+    not per state: a state's ``g`` is then read with no check of its own.
+    Returns whether the cell had been reached before in this query."""
     if stamp[unsigned(cell)] != generation:
         stamp[unsigned(cell)] = generation
         first = cell * n_slots
         for slot in range(n_slots):
             g[unsigned(first + slot)] = np.inf
             heap_position[unsigned(first + slot)] = -1
+        return False
+    return True
 
 
 @njit(cache=True, inline="always")
