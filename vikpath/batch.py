@@ -23,7 +23,6 @@ would raise) and the others go on.
 from __future__ import annotations
 
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -36,8 +35,9 @@ from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _query_result,
                       plan_settings)
 from .query_kernel import plan_query, search_query
+from .search.astar import state_slots
 from .search.grid import STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
-from .search.workspace import SearchWorkspace
+from .search.workspace import default_workspace
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
 #: the end, few enough that handing them out costs nothing.
@@ -294,18 +294,15 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
 
     height, width = occupancy.shape[-2:]
     directional = float(w_s) > 0.0
-    n_slots = connectivity + 1 if directional else 1
+    n_slots = state_slots(connectivity, directional)
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
     n_cells = (height + 2) * (width + 2)
-    local = threading.local()
 
     def run(bounds: tuple[int, int]) -> list[PlanResult]:
         first, stop = bounds
         if maps is None:
             return [rerun(i) for i in range(first, stop)]
-        if not hasattr(local, "workspace"):
-            local.workspace = SearchWorkspace()
-        ws = local.workspace
+        ws = default_workspace()  # one per thread
         generation = ws.begin(n_cells * n_slots)
         passable, enter_cost, column_sq = ws.map_buffers(height, width)
         if stack:

@@ -133,8 +133,14 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
         steps = _dilation_steps(with_border(occupancy), connectivity, len(rho))[1:-1, 1:-1]
     else:
         steps = _dilation_steps(occupancy, connectivity, len(rho))
-    table = np.concatenate([[1.0], rho, [0.0]]).astype(np.float32)
+    table = _ring_table(rho)
     return table[np.minimum(steps, len(rho) + 1)]
+
+
+def _ring_table(ring_weights) -> np.ndarray:
+    """R(I)'s value by dilation step (float32): 1 on obstacles, the ring
+    weights, then 0 beyond the last ring."""
+    return np.concatenate([[1.0], ring_weights, [0.0]]).astype(np.float32)
 
 
 @njit(cache=True, nogil=True)
@@ -270,6 +276,5 @@ def cost_stack(maps: np.ndarray, kind: str, *, border: str = "free") -> np.ndarr
     equal to :func:`geometric_prob_map` and :func:`proximity_target` (as
     float64) map by map, in one compiled call (``vikpath.plan_many`` runs
     chunks of a stack on threads with it). A map that is not 0/1 gets zeros."""
-    ring_table = np.concatenate([[1.0], DEFAULT_RING_WEIGHTS, [0.0]]).astype(np.float32).astype(np.float64)
     return _cost_stack_kernel(np.ascontiguousarray(maps), kind == "geometric", check_border(border),
-                              DEFAULT_CLEARANCE_RADIUS, ring_table)
+                              DEFAULT_CLEARANCE_RADIUS, _ring_table(DEFAULT_RING_WEIGHTS).astype(np.float64))

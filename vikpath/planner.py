@@ -33,7 +33,7 @@ from .metrics import PATH_METRICS, exploration_reduction
 from .occupancy import validate_occupancy
 from .query_kernel import plan_query, search_query
 from .search import astar
-from .search.astar import load_kernels
+from .search.astar import load_kernels, state_slots
 from .search.clock import HAVE_CLOCK
 from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
                           grid_from_padded, prepare_checked, prepare_into, zero_cost)
@@ -60,7 +60,6 @@ TARGET = "target"
 LEARNED_BORDER_WIDTH = 4
 
 _OCCUPANCY_KINDS = "buif"  # bool, int, uint, float: checked by the compiled pass
-_BORDERS = ("free", "obstacle")
 _FLOAT64 = np.dtype(np.float64)
 _BOOL = np.dtype(np.bool_)
 
@@ -337,7 +336,7 @@ class Planner:
         self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
         grid = self._grid
         directional = self.w_s > 0.0
-        n_slots = connectivity + 1 if directional else 1
+        n_slots = state_slots(connectivity, directional)
         self._n_states = grid.passable.shape[0] * n_slots
         # plan_query's arguments, laid out once per map
         self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
@@ -449,7 +448,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     if not astar._kernels_loaded:
         load_kernels()
     directional = w_s > 0.0
-    n_slots = connectivity + 1 if directional else 1
+    n_slots = state_slots(connectivity, directional)
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, stride)
     generation = ws.begin(passable.shape[0] * n_slots)
     search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, STEP_LENGTH,

@@ -245,6 +245,13 @@ def trace_path(parent, goal_state, n_slots, row_stride):
     return path
 
 
+def state_slots(connectivity: int, directional: bool) -> int:
+    """States per cell: one per incoming move plus the start's (no
+    predecessor) in the directional search, one in the cell-only search
+    (the layout of :func:`_search_kernel`)."""
+    return connectivity + 1 if directional else 1
+
+
 _kernels_loaded = False
 
 
@@ -275,7 +282,7 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
     """
     if directional is None:
         directional = w_s > 0.0
-    n_slots = grid.connectivity + 1 if directional else 1
+    n_slots = state_slots(grid.connectivity, directional)
     ws = workspace if workspace is not None else default_workspace()
     generation = ws.begin(grid.passable.shape[0] * n_slots)
     expanded, cost, path = _search_and_trace(
