@@ -52,6 +52,34 @@ def test_layer_norm_and_attention_match_torch():
     np.testing.assert_allclose(numpy_layers.layer_norm(x, gamma, beta), expected, atol=2e-6)
 
 
+@pytest.mark.parametrize("heads, tokens, spread", [(4, 64, 1.0), (2, 7, 1.0), (1, 1, 1.0), (4, 64, 60.0)])
+def test_self_attention_matches_torch(heads, tokens, spread):
+    """The numpy attention against the torch module on random weights; with
+    ``spread`` 60 the logits reach the thousands, where an exp without the
+    row-max shift overflows."""
+    from vikpath.model.kansformer import SelfAttention
+
+    torch.manual_seed(3)
+    module = SelfAttention(32, heads)
+    x = torch.randn(3, tokens, 32) * spread
+    with torch.no_grad():
+        expected = module(x).numpy()
+    state = {key: value.numpy() for key, value in module.state_dict().items()}
+    got = numpy_layers.self_attention(x.numpy(), heads, np.ascontiguousarray(state["qkv.weight"].T),
+                                      state["qkv.bias"], np.ascontiguousarray(state["proj.weight"].T),
+                                      state["proj.bias"])
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, expected, atol=2e-5 * spread, rtol=1e-4)
+
+
+def test_silu_matches_torch_over_its_range():
+    x = np.concatenate([np.linspace(-100, 100, 20001), [0.0, -0.0, 1e-30, 88.0, -88.0, -104.0, 104.0]]).astype(np.float32)
+    expected = torch.nn.functional.silu(torch.from_numpy(x)).numpy()
+    got = numpy_layers.silu(x.reshape(4, -1)).reshape(-1)
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, expected, atol=1e-6, rtol=1e-6)
+
+
 @pytest.mark.parametrize("size_in, size_out", [(8, 4), (8, 13), (4, 4), (8, 1), (2, 7)])
 def test_bicubic_resize_matches_torch_interpolate(size_in, size_out):
     table = np.random.default_rng(2).standard_normal((size_in, size_in + 1, 5)).astype(np.float32)

@@ -63,22 +63,28 @@ def gelu_(x: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _silu_flat(values, out):
+def _silu_from_exp(values, exp_minus):
+    """``exp_minus[i] = values[i] / (1 + exp_minus[i])``, given exp(-x) there."""
     for i in range(values.size):
-        v = values[i]
-        out[i] = v / (np.float32(1.0) + np.exp(-v))
+        exp_minus[i] = values[i] / (np.float32(1.0) + exp_minus[i])
 
 
 def silu(x: np.ndarray) -> np.ndarray:
-    """x * sigmoid(x) (the KAN layer's base function), a new array."""
-    out = np.empty_like(x)
-    _silu_flat(x.reshape(-1), out.reshape(-1))
+    """x * sigmoid(x) = x / (1 + exp(-x)) (the KAN layer's base function), a
+    new array. The exp is numpy's, which is vectorised; numba's is a scalar
+    libm call (3.5x slower for the whole function on a block's tokens).
+    Below x = -88 exp(-x) is inf in float32 and the quotient the right -0."""
+    with np.errstate(over="ignore"):
+        out = np.exp(-x)
+    _silu_from_exp(x.reshape(-1), out.reshape(-1))
     return out
 
 
 # -- LayerNorm, Linear, attention ---------------------------------------------
 
-@njit(cache=True, nogil=True, error_model="numpy")
+# reassoc: the row sums in vector lanes, not one by one (4x faster; the
+# result moves by a few float32 ulps, far inside the 1e-4 kept to torch).
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "nsz", "contract"})
 def _layer_norm_rows(x, weight, bias, eps, out):
     rows, width = x.shape
     for r in range(rows):
@@ -111,20 +117,58 @@ def linear(x: np.ndarray, weight_t: np.ndarray, bias: np.ndarray | None) -> np.n
     return out
 
 
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "nsz", "nnan", "ninf"})
+def _shift_rows(logits, scale):
+    """Each row of ``logits`` (rows, n), in place, to (row - max(row)) * scale
+    (scale > 0): softmax's argument, the largest 0 so that exp cannot overflow."""
+    rows, n = logits.shape
+    for r in range(rows):
+        row = logits[r]
+        top = row[0]
+        for c in range(1, n):
+            top = max(top, row[c])
+        for c in range(n):
+            row[c] = (row[c] - top) * scale
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "nsz", "contract"})
+def _normalise_rows(weights):
+    """Each row of ``weights`` (rows, n), in place, divided by its sum."""
+    rows, n = weights.shape
+    for r in range(rows):
+        row = weights[r]
+        total = np.float32(0.0)
+        for c in range(n):
+            total += row[c]
+        inverse = np.float32(1.0) / total
+        for c in range(n):
+            row[c] *= inverse
+
+
 def self_attention(x: np.ndarray, heads: int, qkv_t: np.ndarray, qkv_bias: np.ndarray,
                    proj_t: np.ndarray, proj_bias: np.ndarray) -> np.ndarray:
     """Multi-head self-attention (B, T, D) -> (B, T, D), as ``SelfAttention``:
-    softmax(q k^T / sqrt(d_head)) v per head, then the output projection."""
+    softmax(q k^T / sqrt(d_head)) v per head, then the output projection.
+
+    q, k and v stay strided views of the qkv product, each head's (T, d_head)
+    block a plain BLAS operand, and the heads' outputs go straight to their
+    places in the (B, T, heads, d_head) result; the softmax's row max and sum
+    are numba loops around numpy's vectorised exp (numpy's reductions along
+    a 64-long axis took 60% of the attention)."""
     batch, tokens, dim = x.shape
-    qkv = linear(x, qkv_t, qkv_bias).reshape(batch, tokens, 3, heads, dim // heads).transpose(2, 0, 3, 1, 4)
-    query, key, value = qkv[0], qkv[1], qkv[2]                  # (B, heads, T, d_head)
-    logits = query @ key.transpose(0, 1, 3, 2)
-    logits *= np.float32(1.0 / math.sqrt(dim // heads))
-    logits -= logits.max(axis=-1, keepdims=True)
-    np.exp(logits, out=logits)
-    logits /= logits.sum(axis=-1, keepdims=True)
-    out = (logits @ value).transpose(0, 2, 1, 3).reshape(batch, tokens, dim)
-    return linear(out, proj_t, proj_bias)
+    d_head = dim // heads
+    qkv = linear(x, qkv_t, qkv_bias)                                   # (B, T, 3 D)
+    query = qkv[:, :, :dim].reshape(batch, tokens, heads, d_head).transpose(0, 2, 1, 3)
+    key_t = qkv[:, :, dim:2 * dim].reshape(batch, tokens, heads, d_head).transpose(0, 2, 3, 1)
+    value = qkv[:, :, 2 * dim:].reshape(batch, tokens, heads, d_head).transpose(0, 2, 1, 3)
+    logits = np.matmul(query, key_t)                                   # (B, heads, T, T)
+    rows = logits.reshape(-1, tokens)
+    _shift_rows(rows, np.float32(1.0 / math.sqrt(d_head)))
+    np.exp(rows, out=rows)
+    _normalise_rows(rows)
+    out = np.empty((batch, tokens, heads, d_head), dtype=np.float32)
+    np.matmul(logits, value, out=out.transpose(0, 2, 1, 3))
+    return linear(out.reshape(batch, tokens, dim), proj_t, proj_bias)
 
 
 # -- the KAN layer's B-spline basis --------------------------------------------
@@ -200,34 +244,42 @@ class KANWeights:
 # -- convolutions ---------------------------------------------------------------
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _taps(kernel, a0, a1, a2, m0, m1, m2, b0, b1, b2):
+    """The 3x3 ``kernel`` times the window of rows above (a), middle (m), below (b)."""
+    return (kernel[0, 0] * a0 + kernel[0, 1] * a1 + kernel[0, 2] * a2
+            + kernel[1, 0] * m0 + kernel[1, 1] * m1 + kernel[1, 2] * m2
+            + kernel[2, 0] * b0 + kernel[2, 1] * b1 + kernel[2, 2] * b2)
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
 def _conv_row(out_row, above, middle, below, kernel, width):
     """One output row += the 3x3 kernel over three padded input rows; the
     nine taps in one pass keep the row's partial sums out of memory."""
-    k00, k01, k02 = kernel[0, 0], kernel[0, 1], kernel[0, 2]
-    k10, k11, k12 = kernel[1, 0], kernel[1, 1], kernel[1, 2]
-    k20, k21, k22 = kernel[2, 0], kernel[2, 1], kernel[2, 2]
     for c in range(width):
-        out_row[c] += (k00 * above[c] + k01 * above[c + 1] + k02 * above[c + 2]
-                       + k10 * middle[c] + k11 * middle[c + 1] + k12 * middle[c + 2]
-                       + k20 * below[c] + k21 * below[c + 1] + k22 * below[c + 2])
+        out_row[c] += _taps(kernel, above[c], above[c + 1], above[c + 2], middle[c], middle[c + 1],
+                            middle[c + 2], below[c], below[c + 1], below[c + 2])
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _conv_row_pair(out_row, out_row_2, above, middle, below, kernel, kernel_2, width):
+    """:func:`_conv_row` for two output channels at once: each input value
+    is loaded once for both (20% faster than two passes; more channels at
+    once ran out of registers and was 2-5x slower)."""
+    for c in range(width):
+        a0, a1, a2 = above[c], above[c + 1], above[c + 2]
+        m0, m1, m2 = middle[c], middle[c + 1], middle[c + 2]
+        b0, b1, b2 = below[c], below[c + 1], below[c + 2]
+        out_row[c] += _taps(kernel, a0, a1, a2, m0, m1, m2, b0, b1, b2)
+        out_row_2[c] += _taps(kernel_2, a0, a1, a2, m0, m1, m2, b0, b1, b2)
 
 
 #: What :func:`conv3x3` applies to its output.
 NO_ACTIVATION, GELU, RELU = 0, 1, 2
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
-def _conv_plane(padded, weight, bias, activation, out, b, co):
-    """Output plane (b, co) of :func:`conv3x3` from the zero-padded input."""
-    c_in = padded.shape[1]
-    height, width = out.shape[2], out.shape[3]
-    plane = out[b, co]
-    plane[:, :] = bias[co]
-    for ci in range(c_in):
-        source = padded[b, ci]
-        kernel = weight[co, ci]
-        for y in range(height):
-            _conv_row(plane[y], source[y], source[y + 1], source[y + 2], kernel, width)
+@njit(cache=True, inline="always", error_model="numpy")
+def _activate(plane, activation):
+    height, width = plane.shape
     if activation == GELU:
         for y in range(height):
             for col in range(width):
@@ -236,6 +288,33 @@ def _conv_plane(padded, weight, bias, activation, out, b, co):
         for y in range(height):
             for col in range(width):
                 plane[y, col] = max(plane[y, col], np.float32(0.0))
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _conv_planes(padded, weight, bias, activation, out, b, co, pair):
+    """Output plane (b, co) of :func:`conv3x3` from the zero-padded input,
+    and with ``pair`` plane (b, co + 1) beside it."""
+    c_in = padded.shape[1]
+    height, width = out.shape[2], out.shape[3]
+    plane = out[b, co]
+    plane[:, :] = bias[co]
+    if pair:
+        plane_2 = out[b, co + 1]
+        plane_2[:, :] = bias[co + 1]
+    for ci in range(c_in):
+        source = padded[b, ci]
+        if pair:
+            kernel, kernel_2 = weight[co, ci], weight[co + 1, ci]
+            for y in range(height):
+                _conv_row_pair(plane[y], plane_2[y], source[y], source[y + 1], source[y + 2], kernel, kernel_2,
+                               width)
+        else:
+            kernel = weight[co, ci]
+            for y in range(height):
+                _conv_row(plane[y], source[y], source[y + 1], source[y + 2], kernel, width)
+    _activate(plane, activation)
+    if pair:
+        _activate(plane_2, activation)
 
 
 @njit(cache=True, inline="always")
@@ -259,8 +338,10 @@ def conv3x3(x, weight, bias, activation):
     padded = _padded(x)
     out = np.empty((batch, c_out, height, width), dtype=np.float32)
     for b in range(batch):
-        for co in range(c_out):
-            _conv_plane(padded, weight, bias, activation, out, b, co)
+        for co in range(0, c_out - 1, 2):
+            _conv_planes(padded, weight, bias, activation, out, b, co, True)
+        if c_out % 2:
+            _conv_planes(padded, weight, bias, activation, out, b, c_out - 1, False)
     return out
 
 
