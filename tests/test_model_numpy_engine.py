@@ -72,6 +72,7 @@ def test_self_attention_matches_torch(heads, tokens, spread):
     np.testing.assert_allclose(got, expected, atol=2e-5 * spread, rtol=1e-4)
 
 
+@pytest.mark.filterwarnings("error")  # exp(-x) overflows below -88: no RuntimeWarning for it
 def test_silu_matches_torch_over_its_range():
     x = np.concatenate([np.linspace(-100, 100, 20001), [0.0, -0.0, 1e-30, 88.0, -88.0, -104.0, 104.0]]).astype(np.float32)
     expected = torch.nn.functional.silu(torch.from_numpy(x)).numpy()
