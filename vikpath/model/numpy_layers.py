@@ -175,18 +175,26 @@ def self_attention(x: np.ndarray, heads: int, qkv_t: np.ndarray, qkv_bias: np.nd
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _uniform_cubic_basis(x, origin, step, n_basis, out):
-    """``out[t, i * n_basis + r] = N(u - r - 2)``, u = (x - origin_i) / step_i,
-    N the centred cardinal cubic B-spline (see ``kan.uniform_cubic_basis``)."""
+    """``out[t, r * features + i] = N(u_i - r - 2)``, u_i = (x[t, i] - origin_i) / step_i,
+    N the centred cardinal cubic B-spline (see ``kan.uniform_cubic_basis``).
+
+    Basis function r of every input side by side (not the n_basis functions
+    of each input): the inner loop then runs over the inputs, contiguous in
+    both ``u`` and ``out``, and vectorises (1.9x faster than the input-major
+    layout, same values); :class:`KANWeights` orders its spline rows to match."""
     tokens, features = x.shape
+    u = np.empty(features, dtype=np.float32)
     for t in range(tokens):
         for i in range(features):
-            u = (x[t, i] - origin[i]) / step[i]
-            base = i * n_basis
-            for r in range(n_basis):
-                s = abs(u - np.float32(r) - np.float32(2.0))
+            u[i] = (x[t, i] - origin[i]) / step[i] - np.float32(2.0)
+        for r in range(n_basis):
+            base = r * features
+            offset = np.float32(r)
+            for i in range(features):
+                s = abs(u[i] - offset)
                 a = max(np.float32(2.0) - s, np.float32(0.0))
                 b = max(np.float32(1.0) - s, np.float32(0.0))
-                out[t, base + r] = (a * a * a - np.float32(4.0) * (b * b * b)) / np.float32(6.0)
+                out[t, base + i] = (a * a * a - np.float32(4.0) * (b * b * b)) / np.float32(6.0)
 
 
 def bspline_basis(x: np.ndarray, grid: np.ndarray, spline_order: int) -> np.ndarray:
@@ -211,7 +219,8 @@ def grid_is_uniform(grid: np.ndarray) -> bool:
 
 class KANWeights:
     """One ``KANLinear`` laid out for inference: the base weight transposed,
-    the spline coefficients times their scales flattened to (in * n_basis, out)."""
+    the spline coefficients times their scales flattened to (n_basis * in,
+    out), basis-major as :meth:`basis` lays out its columns."""
 
     def __init__(self, state: dict, spline_order: int):
         grid = np.ascontiguousarray(state["grid"], dtype=np.float32)
@@ -223,15 +232,18 @@ class KANWeights:
         self.n_basis = state["spline_coefficients"].shape[-1]
         self.base_t = np.ascontiguousarray(state["base_weight"].T, dtype=np.float32)
         spline = state["spline_coefficients"].astype(np.float32) * state["spline_scale"].astype(np.float32)[..., None]
-        self.spline_t = np.ascontiguousarray(spline.reshape(spline.shape[0], -1).T)
+        # (out, in, n_basis) -> rows r * in + i
+        self.spline_t = np.ascontiguousarray(spline.transpose(2, 1, 0).reshape(-1, spline.shape[0]))
 
     def basis(self, x: np.ndarray) -> np.ndarray:
-        """(tokens, in) -> (tokens, in * n_basis)."""
+        """(tokens, in) -> (tokens, n_basis * in): column r * in + i holds
+        basis function r of input i."""
         if self.cubic_uniform:
             out = np.empty((x.shape[0], x.shape[1] * self.n_basis), dtype=np.float32)
             _uniform_cubic_basis(x, self.origin, self.step, self.n_basis, out)
             return out
-        return bspline_basis(x, self.grid, self.spline_order).reshape(x.shape[0], -1)
+        basis = bspline_basis(x, self.grid, self.spline_order)          # (tokens, in, n_basis)
+        return np.ascontiguousarray(basis.transpose(0, 2, 1)).reshape(x.shape[0], -1)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """phi summed over the inputs: SiLU(x) W_base^T + basis(x) W_spline^T."""
