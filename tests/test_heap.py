@@ -1,4 +1,4 @@
-"""The open list (binary heap plus stack) against a plain dict of keys (pop = the smallest)."""
+"""The open list (4-ary heap plus stack) against a plain dict of keys (pop = the smallest)."""
 
 import numpy as np
 from hypothesis import given, settings, strategies as st

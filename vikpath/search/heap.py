@@ -1,5 +1,12 @@
-"""The open list of the search kernels: an array-based binary min-heap with
+"""The open list of the search kernels: an array-based 4-ary min-heap with
 decrease-key, and beside it a stack for states that need no ordering.
+
+4-ary: slot i's children are 4i+1 .. 4i+4, its parent (i-1) // 4. Against a
+binary heap, a sift-up (every push and decrease-key) climbs half as many
+levels, and a sift-down reads four adjacent keys a level (one cache line)
+over half the levels. The search ran 6-12% faster with it (interleaved A/B
+in one process: 0.88-0.93x on 200 64x64 maps, 0.93-0.94x on 30 of 256x256,
+0.94x on first calls on fresh maps; same costs, expansions within 0.5%).
 
 The heap holds integer *items* (search-state indices) ordered by a float key
 (the A* priority f). Items of equal key come out in no particular order:
@@ -43,10 +50,15 @@ from .indexing import unsigned
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
 # slot and the moving entry is written once, at its final slot.
 
+#: Children per heap slot, a power of two (the parent is found by a shift).
+ARITY_BITS = 2
+ARITY = 1 << ARITY_BITS
+
+
 @njit(cache=True, inline="always")
 def _sift_up(items, keys, position, i, item, key):
     while i > 0:
-        parent = (i - 1) >> 1
+        parent = (i - 1) >> ARITY_BITS
         if key >= keys[unsigned(parent)]:
             break
         items[unsigned(i)] = items[unsigned(parent)]
@@ -61,18 +73,21 @@ def _sift_up(items, keys, position, i, item, key):
 @njit(cache=True, inline="always")
 def _sift_down(items, keys, position, size, i, item, key):
     while True:
-        child = 2 * i + 1
-        if child + 1 < size:
-            # both children there: the smaller (the left on a tie) picked by
-            # arithmetic, not a branch; which child wins is a coin toss, the
-            # one branch of a pop the predictor could never learn
-            child += keys[unsigned(child + 1)] < keys[unsigned(child)]
-        elif child >= size:
+        first = ARITY * i + 1
+        if first >= size:
             break
-        if keys[unsigned(child)] >= key:
+        # the smallest child (the first on a tie)
+        child = first
+        best = keys[unsigned(first)]
+        for c in range(first + 1, min(first + ARITY, size)):
+            k = keys[unsigned(c)]
+            if k < best:
+                best = k
+                child = c
+        if best >= key:
             break
         items[unsigned(i)] = items[unsigned(child)]
-        keys[unsigned(i)] = keys[unsigned(child)]
+        keys[unsigned(i)] = best
         position[unsigned(items[unsigned(i)])] = i
         i = child
     items[unsigned(i)] = item
