@@ -3,7 +3,7 @@ decrease-key, and beside it a stack for states that need no ordering.
 
 4-ary: slot i's children are 4i+1 .. 4i+4, its parent (i-1) // 4. Against a
 binary heap, a sift-up (every push and decrease-key) climbs half as many
-levels, and a sift-down reads four adjacent keys a level (one cache line)
+levels, and a sift-down reads four adjacent keys (32 bytes) a level
 over half the levels. The search ran 6-12% faster with it (interleaved A/B
 in one process: 0.88-0.93x on 200 64x64 maps, 0.93-0.94x on 30 of 256x256,
 0.94x on first calls on fresh maps; same costs, expansions within 0.5%).
