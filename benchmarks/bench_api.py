@@ -192,14 +192,15 @@ def main() -> None:
     report["one_call_median_us"] = medians
     report["one_call_ratio"] = {name: value / reference for name, value in medians.items()}
 
-    rates = throughput(make_problems(64, args.batch, seed=1012), args.passes)
+    batch = make_problems(64, args.batch, seed=1012)  # parts 2 and 3 share the queries
+    rates = throughput(batch, args.passes)
     print(f"\nthroughput, {args.batch} fresh 64x64 queries with metrics, best of {args.passes} passes")
     for name, rate in rates.items():
         print(f"{name:>28} {rate:>10.0f} queries/s {rate / rates['loop of plan']:>6.2f}x the loop")
     ratio = rates["plan_many"] / rates["loop of plan"]
     print(f"plan_many / loop: {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
     report["throughput_queries_per_s"] = rates
-    scaling = kernel_scaling(make_problems(64, args.batch, seed=1012), args.passes)
+    scaling = kernel_scaling(batch, args.passes)
     print(f"the bare search kernel on two threads: {scaling:.2f}x one thread's throughput "
           f"(best of {args.passes}; the most a thread pool can gain here now)")
     report["bare_kernel_two_thread_scaling"] = scaling
