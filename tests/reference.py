@@ -6,7 +6,6 @@ Nothing here imports vikpath's kernels: plain Python/numpy and scipy only.
 import math
 from collections import deque
 
-import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra

@@ -1,7 +1,6 @@
 """The torch-free reader of torch.save files, checked against torch.load itself."""
 
 import collections
-import io
 import math
 import subprocess
 import sys

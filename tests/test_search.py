@@ -93,7 +93,7 @@ def test_turn_penalty_prefers_the_straighter_of_equal_length_paths():
     occupancy = np.zeros((4, 4), dtype=np.uint8)
     grid = prepare_grid(occupancy, None, connectivity=4)
     smooth = search(grid, (0, 0), (3, 3), w_s=0.5)
-    xs, ys = smooth.path[:, 0], smooth.path[:, 1]
+    xs = smooth.path[:, 0]
     turns = np.count_nonzero(np.diff(np.diff(xs) != 0))
     assert len(smooth.path) == 7 and turns == 1
     assert smooth.cost == pytest.approx(6 + 0.5 * math.pi / 2)

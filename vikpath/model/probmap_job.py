@@ -5,9 +5,6 @@ settings in its attributes."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
-
-import numpy as np
 
 from .. import __version__
 from ..errors import InputError
