@@ -20,7 +20,7 @@ from test_cli_plan import OCCUPANCY, assert_bad_input, run
 from vikpath.cli import app
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.errors import InputError
-from vikpath.query_stream import parse_query
+from vikpath.query_stream import parse_query, read_batches
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO = Path(__file__).resolve().parents[1]
@@ -121,6 +121,52 @@ def test_a_query_file_equals_stdin(small_map, tmp_path):
 
 
 # --- lines ------------------------------------------------------------------------------
+
+class Arrivals:
+    """A query source whose data arrives in the given pieces, one a read."""
+
+    def __init__(self, *pieces: bytes):
+        self.pieces = list(pieces)
+
+    def read1(self, size: int) -> bytes:
+        assert size > 0
+        return self.pieces.pop(0) if self.pieces else b""
+
+
+def test_each_read_is_a_batch_of_its_complete_lines():
+    e_acute = "\u00e9".encode()
+    arrivals = Arrivals(b"1,2,3,4\n5,6", b",7,8\r\n", b"9,9,9,", b"9", b"\n\n# x", e_acute[:1],
+                        e_acute[1:] + b"\nlast")
+    assert list(read_batches(arrivals)) == [
+        ["1,2,3,4"], ["5,6,7,8"], ["9,9,9,9", ""], ["# x\u00e9"], ["last"]]
+    assert list(read_batches(Arrivals())) == []
+    assert list(read_batches(Arrivals(b"\xff,1\n"))) == [["\ufffd,1"]]
+
+
+def test_many_queries_on_both_threads_equal_one_thread(tmp_path):
+    # more queries than one chunk holds, with bad lines among them
+    map_path, queries = next(random_maps(tmp_path, count=1, side=32, seed=5))
+    rng = np.random.default_rng(5)
+    lines = [f"{s},{g}" for s, g in queries] * 30
+    # 2**63 + 1 beside a negative number: numpy would hold both only as float64, rounded
+    bad = ["0,0,7", "-1,0,3,3", "9223372036854775809,0,3,3", "# note"] * 3
+    for index, line in zip(rng.choice(len(lines), len(bad), replace=False), bad):
+        lines[index] = line
+    text = "\n".join(lines) + "\n"
+    (tmp_path / "q.txt").write_text(text)
+    two = stream(map_path, None, "--workers", "2", queries=tmp_path / "q.txt")
+    one = stream(map_path, text, "--workers", "1")
+    assert two.exit_code == one.exit_code == 2
+    assert [without_clocks(a) if "error" not in a else a for a in json_lines(two)] == \
+           [without_clocks(a) if "error" not in a else a for a in json_lines(one)]
+    numbers = [a["line"] for a in json_lines(two)]
+    assert numbers == [i + 1 for i, line in enumerate(lines) if line != "# note"]
+    errors = {a["error"] for a in json_lines(two) if "error" in a}
+    assert errors == {"expected 4 comma-separated values sx,sy,gx,gy, got 3",
+                      "start (-1, 0) is outside the 32x32 map (x in 0..31, y in 0..31)",
+                      "start (9223372036854775809, 0) is outside the 32x32 map (x in 0..31, y in 0..31)"}
+
+
 
 def test_comments_and_blank_lines_are_skipped_with_true_line_numbers(small_map):
     text = ("# sx,sy,gx,gy\n"
@@ -330,6 +376,7 @@ def test_world_errors_before_any_query(tmp_path, small_map):
     (["--start", "0,0", "--goal", "7,0"], ["--queries", "--start/--goal"]),
     (["--render", "out.png"], ["--render", "--queries"]),
     (["--model", "m.pt", "--cost", "geometric"], ["--model needs --cost model"]),
+    (["--workers", "0"], ["--workers 0", ">= 1"]),
 ])
 def test_option_errors(small_map, args, fragments):
     result = stream(small_map, "0,0,7,0\n", *args)
@@ -343,6 +390,11 @@ def test_file_errors(small_map, tmp_path):
     assert_bad_input(stream(tmp_path / "none.npy", "0,0,7,0\n"), "no such file", "none.npy")
     assert_bad_input(runner.invoke(app, ["plan", "-", "--queries", "-", "--cost", "geometric"], input=""),
                      "MAP and --queries cannot both be -")
+
+
+def test_workers_need_queries(small_map):
+    result = runner.invoke(app, ["plan", str(small_map), "--start", "0,0", "--goal", "7,0", "--workers", "2"])
+    assert_bad_input(result, "--workers", "needs --queries")
 
 
 def test_start_and_goal_are_still_required_without_queries(small_map):

@@ -211,6 +211,42 @@ def test_plan_many_gives_each_bad_query_its_error_and_runs_the_rest():
     assert one[2].error is None
 
 
+@pytest.mark.parametrize("options", [
+    dict(),
+    dict(connectivity=8, w_h=1.5, border="obstacle"),
+    dict(prune_dominated=False, turn_aware_heuristic=False, w_s=0.5),
+    dict(w_s=0.0),
+])
+@pytest.mark.parametrize("with_metrics", [True, False])
+def test_planner_plan_many_equals_its_own_plan(options, with_metrics):
+    # many chunks (> MAX_CHUNK_QUERIES queries), the Planner's options honoured
+    rng = np.random.default_rng(len(options))
+    occupancy, prob_map, _, _ = random_problem(rng, 30, 30, 0.25)
+    planner = vikpath.Planner(occupancy, prob_map=prob_map, **options)
+    free = np.argwhere(occupancy == 0)[:, ::-1]
+    starts, goals = free[rng.choice(len(free), 150)], free[rng.choice(len(free), 150)]
+    starts[7] = (-3, 2)  # off the map
+    expected = []
+    for s, g in zip(starts, goals):
+        try:
+            expected.append(planner.plan(tuple(s.tolist()), tuple(g.tolist()), with_metrics=with_metrics))
+        except vikpath.InputError as error:
+            expected.append(str(error))
+    for workers in (1, 2):
+        got = planner.plan_many(starts, goals, with_metrics=with_metrics, workers=workers)
+        assert got[7].error == expected[7] and not got[7].found
+        assert_results_equal(got[:7] + got[8:], expected[:7] + expected[8:])
+    assert planner.plan_many(np.zeros((0, 2), int), np.zeros((0, 2), int)) == []
+
+
+def test_planner_plan_many_refuses_bad_arrays_and_workers():
+    planner = vikpath.Planner(np.zeros((6, 6), dtype=np.uint8), prob_map="geometric")
+    with pytest.raises(vikpath.InputError, match=r"goals must be an \(2, 2\) array"):
+        planner.plan_many([(0, 0), (1, 1)], [(5, 5)])
+    with pytest.raises(vikpath.InputError, match="workers"):
+        planner.plan_many([(0, 0)], [(5, 5)], workers=0)
+
+
 @pytest.mark.parametrize("kwargs, message", [
     (dict(starts=np.zeros((3, 3))), r"starts must be an \(5, 2\) array"),
     (dict(goals=np.zeros((4, 2))), r"goals must be an \(5, 2\) array"),

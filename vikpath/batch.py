@@ -1,10 +1,12 @@
-"""Many queries at once, on every core: :func:`plan_many`.
+"""Many queries at once, on every core: :func:`plan_many` and
+:meth:`Planner.plan_many <vikpath.planner.Planner.plan_many>`.
 
 The queries are split into contiguous chunks, and each chunk is one call of
 a compiled kernel (:func:`_plan_chunk`) that does, query after query, what
 :func:`vikpath.plan` does: check the map and P and lay out the padded grid
-(once per map), check the start and goal, search, trace the path, and
-measure it. The kernel releases the GIL, so a thread pool runs chunks on
+(once per map; on one map the :class:`~vikpath.planner.Planner`'s own grid,
+laid out once for every chunk and thread), check the start and goal,
+search, trace the path, and measure it. The kernel releases the GIL, so a thread pool runs chunks on
 every core at once, each thread with its own search workspace; Python only
 hands out the chunks and turns each chunk's arrays into
 :class:`~vikpath.planner.PlanResult` objects (with one compiled call per
@@ -23,6 +25,7 @@ would raise) and the others go on.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -42,6 +45,9 @@ from .search.workspace import default_workspace
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
 #: the end, few enough that handing them out costs nothing.
 CHUNKS_PER_WORKER = 8
+#: At most this many queries a chunk, so that a long batch's first results
+#: come early (a query stream writes them while the threads plan on).
+MAX_CHUNK_QUERIES = 64
 
 # What the kernel says of a query: it ran, or what it found wrong (then
 # Planner runs it again and names the fault).
@@ -57,10 +63,10 @@ def _padded_cell(x, y, height, width):
 
 
 @njit(cache=True, nogil=True)
-def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, directional,
-                with_metrics, border_obstacle, offsets, move_rows, move_cols, corner_b, step_length,
-                turn_angle, turn_bound, n_slots, passable, enter_cost, column_sq, zero,
-                g, parent, stamp, generation, heap_items, heap_keys, heap_position):
+def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, w_bound, directional,
+                prune_dominated, with_metrics, border_obstacle, offsets, move_rows, move_cols, corner_b,
+                step_length, turn_angle, turn_bound, n_slots, prepared, passable, enter_cost, column_sq,
+                zero, g, parent, stamp, generation, heap_items, heap_keys, heap_position):
     """Query i from ``start_xy[i]`` to ``goal_xy[i]`` on map ``map_of[i]`` of
     the ``occupancy`` and ``prob_map`` stacks, for every i, as
     :func:`vikpath.plan` does it (maps in any numeric dtype, checked here;
@@ -69,7 +75,10 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
     :func:`~vikpath.query_kernel.search_query` without the metrics).
 
     ``passable``, ``enter_cost`` (padding ring zero) and ``column_sq`` are
-    scratch of one map's shape, the rest the search workspace's arrays.
+    scratch of one map's shape, or with ``prepared`` map 0's own padded grid
+    and column distances (a :class:`~vikpath.planner.Planner`'s, read only:
+    every ``map_of`` is then 0); the rest are the search workspace's arrays.
+    ``w_bound`` and ``prune_dominated`` are :func:`~vikpath.query_kernel.search_query`'s.
     Returns ``(status, expanded, cost, length, latency_ns, path_bounds,
     values, reference_expanded, shortest, paths, generation)``: per query,
     ``paths[path_bounds[i, 0]:path_bounds[i, 1]]`` is its path (empty when
@@ -89,9 +98,9 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
     shortest = np.full(n, np.inf)
     paths = np.empty((max(1024, min(n * (width + height), 1 << 20)), 2), dtype=np.int64)
     n_points = 0
-    current = -1
+    current = 0 if prepared else -1  # map 0 is laid out already
     map_status = _RAN
-    columns_ready = False
+    columns_ready = prepared
     for i in range(n):
         m = map_of[i]
         if m != current:
@@ -115,9 +124,9 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
             (expanded[i], cost[i], path, latency_ns[i], length[i], measured, reference_expanded[i],
              shortest[i], generation) = plan_query(
                 passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
-                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_s, directional, True, column_sq,
-                columns_ready, border_obstacle, prob_map[m], zero, g, parent, stamp, generation, heap_items,
-                heap_keys, heap_position)
+                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_bound, directional, prune_dominated,
+                column_sq, columns_ready, border_obstacle, prob_map[m], zero, g, parent, stamp, generation,
+                heap_items, heap_keys, heap_position)
             if path.shape[0] > 0:
                 columns_ready = True  # plan_query made them for the path it measured
                 for k in range(6):
@@ -125,8 +134,8 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, d
         else:
             expanded[i], cost[i], path, latency_ns[i], length[i], generation = search_query(
                 passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
-                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_s, directional, True, g, parent,
-                stamp, generation, heap_items, heap_keys, heap_position)
+                turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_bound, directional, prune_dominated, g,
+                parent, stamp, generation, heap_items, heap_keys, heap_position)
         points = path.shape[0]
         if points == 0:
             continue
@@ -200,6 +209,14 @@ def _learned_stack(occupancy: np.ndarray, model, border: str) -> tuple[np.ndarra
     return prob, label, elapsed_ms, errors
 
 
+def _validated_workers(workers) -> int:
+    if workers is None:
+        return min(2, os.cpu_count() or 1)
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    return workers
+
+
 def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
               w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
               connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
@@ -207,7 +224,8 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     """Plan query i from ``starts[i]`` to ``goals[i]`` for every i, on every core.
 
     ``occupancy``: one (H, W) map (every query on it: it and P are prepared
-    once) or an (N, H, W) stack (query i on map i). ``starts``, ``goals``:
+    once, as by :meth:`Planner.plan_many <vikpath.planner.Planner.plan_many>`)
+    or an (N, H, W) stack (query i on map i). ``starts``, ``goals``:
     (N, 2) arrays of ``(x, y)``. ``prob_map``: as in :func:`vikpath.plan`
     (``None`` for the learned P, computed for the whole stack in one batch;
     ``"geometric"``; ``"target"``; or an array shaped like ``occupancy``).
@@ -232,58 +250,131 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)):
         _check_weight(name, value)
     check_border(border)
-    if workers is None:
-        workers = min(2, os.cpu_count() or 1)
-    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = _validated_workers(workers)
     if model is not None and prob_map is not None:
         raise InputError("give either prob_map or model, not both")
     if isinstance(prob_map, str) and prob_map not in (GEOMETRIC, TARGET):
         raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, got {prob_map!r}")
     options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border)
-    n = len(starts)
-    if n == 0:
+    if len(starts) == 0:
         return []
-    start_xy, goal_xy = _integer_points(starts), _integer_points(goals)
+    if not stack:
+        planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
+        return list(_planner_results(planner, starts, goals, with_metrics, workers))
+    return list(_stack_results(occupancy, starts, goals, prob_map, model, options, with_metrics, workers))
 
+
+def iter_planner_results(planner: Planner, starts, goals, *, with_metrics: bool = True,
+                         workers: int | None = None) -> Iterator[PlanResult]:
+    """:meth:`Planner.plan_many <vikpath.planner.Planner.plan_many>`, lazily:
+    each result as soon as its chunk is done, in query order, while the
+    threads plan the chunks after it (:mod:`vikpath.query_stream` writes
+    each answer as it comes)."""
+    starts = _points("starts", starts, None)
+    goals = _points("goals", goals, len(starts))
+    return _planner_results(planner, starts, goals, with_metrics, _validated_workers(workers))
+
+
+def _points_of(starts: np.ndarray, goals: np.ndarray):
     def points(i: int) -> tuple[tuple, tuple]:
         # Python scalars, so that a bad point is named as vikpath.plan names it
         return tuple(starts[i].tolist()), tuple(goals[i].tolist())
 
-    if not stack:
-        planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
-        settings = planner.settings
-        maps, probs, map_of = planner.occupancy[None], planner.prob_map[None], np.zeros(n, dtype=np.int64)
-        prob_map_ms = planner.prob_map_ms
+    return points
 
-        def plan_alone(i: int) -> PlanResult:
-            return planner.plan(*points(i), with_metrics=with_metrics)
+
+def _planner_results(planner: Planner, starts: np.ndarray, goals: np.ndarray, with_metrics: bool,
+                     workers: int) -> Iterator[PlanResult]:
+    """The queries on ``planner``'s own padded grid (laid out once, shared by
+    the threads read only), in query order."""
+    n = len(starts)
+    points = _points_of(starts, goals)
+    grid = planner._grid
+    column_sq = np.zeros((1, 1))  # unused without the metrics
+    if with_metrics:
+        column_sq = planner._column_distances()
+
+    def plan_alone(i: int) -> PlanResult:
+        return planner.plan(*points(i), with_metrics=with_metrics)
+
+    run = _chunk_runner(
+        chunk_maps=lambda first, stop: (planner.occupancy[None], planner.prob_map[None],
+                                        np.zeros(stop - first, dtype=np.int64)),
+        start_xy=_integer_points(starts), goal_xy=_integer_points(goals), planner=planner,
+        prepared=(grid.passable, grid.enter_cost, column_sq), with_metrics=with_metrics,
+        plan_alone=plan_alone, settings=planner._settings, prob_map_ms=planner.prob_map_ms)
+    return _run_chunks(run, n, workers)
+
+
+def _stack_results(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, prob_map, model,
+                   options: dict, with_metrics: bool, workers: int) -> Iterator[PlanResult]:
+    """Query i on map i of the stack, in query order."""
+    border = options["border"]
+    points = _points_of(starts, goals)
+    learned, probs, prob_map_ms = None, None, 0.0
+    if prob_map is None:
+        learned = _learned_stack(occupancy, model, border)
+        probs, label, prob_map_ms = learned[0], learned[1], learned[2]
+    elif isinstance(prob_map, str):
+        label = prob_map  # computed chunk by chunk, on the threads
     else:
-        learned, probs, prob_map_ms = None, None, 0.0
-        if prob_map is None:
-            learned = _learned_stack(occupancy, model, border)
-            probs, label, prob_map_ms = learned[0], learned[1], learned[2]
-        elif isinstance(prob_map, str):
-            label = prob_map  # computed chunk by chunk, on the threads
-        else:
-            probs = np.ascontiguousarray(prob_map, dtype=np.float64)
-            if probs.shape != occupancy.shape:
-                raise InputError(f"prob_map has shape {probs.shape}, the maps have shape {occupancy.shape}")
-            label = "prob_map"
-        settings = plan_settings(float(w_h), float(w_o), float(w_s), connectivity, label, border)
-        maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
-        if maps.dtype.kind not in "iuf" or not maps.dtype.isnative:
-            maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
-        else:
-            maps = np.ascontiguousarray(maps)
+        probs = np.ascontiguousarray(prob_map, dtype=np.float64)
+        if probs.shape != occupancy.shape:
+            raise InputError(f"prob_map has shape {probs.shape}, the maps have shape {occupancy.shape}")
+        label = "prob_map"
+    w_h, w_o, w_s = float(options["w_h"]), float(options["w_o"]), float(options["w_s"])
+    settings = plan_settings(w_h, w_o, w_s, options["connectivity"], label, border)
+    maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
+    if maps.dtype.kind not in "iuf" or not maps.dtype.isnative:
+        maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
+    else:
+        maps = np.ascontiguousarray(maps)
 
-        def plan_alone(i: int) -> PlanResult:
-            if learned is not None and learned[3][i] is not None:
-                raise InputError(learned[3][i])
-            planner = Planner(occupancy[i], prob_map=prob_map if probs is None else probs[i], **options)
-            planner.prob_map_ms = prob_map_ms
-            planner._settings["cost"] = label
-            return planner.plan(*points(i), with_metrics=with_metrics)
+    def plan_alone(i: int) -> PlanResult:
+        if learned is not None and learned[3][i] is not None:
+            raise InputError(learned[3][i])
+        planner = Planner(occupancy[i], prob_map=prob_map if probs is None else probs[i], **options)
+        planner.prob_map_ms = prob_map_ms
+        planner._settings["cost"] = label
+        return planner.plan(*points(i), with_metrics=with_metrics)
+
+    def chunk_maps(first: int, stop: int):
+        chunk = maps[first:stop]
+        chunk_probs = probs[first:stop] if probs is not None else cost_stack(chunk, prob_map, border=border)
+        return chunk, chunk_probs, np.arange(stop - first)
+
+    run = _chunk_runner(
+        chunk_maps=None if maps is None else chunk_maps, start_xy=_integer_points(starts),
+        goal_xy=_integer_points(goals), planner=None, prepared=None, with_metrics=with_metrics,
+        plan_alone=plan_alone, settings=settings, prob_map_ms=prob_map_ms,
+        search=(w_h, w_o, w_s, w_s, options["connectivity"], True, border == "obstacle", occupancy.shape[-2:]))
+    return _run_chunks(run, len(starts), workers)
+
+
+def _chunk_runner(*, chunk_maps, start_xy, goal_xy, planner, prepared, with_metrics, plan_alone, settings,
+                  prob_map_ms, search=None):
+    """The function that plans queries ``first`` to ``stop`` (one
+    :func:`_plan_chunk` call, then its :class:`PlanResult` objects), on any
+    thread (each with its own workspace).
+
+    ``chunk_maps(first, stop)``: the chunk's ``(maps, probs, map_of)``, or
+    ``None`` when no map is for the kernel (every query then goes to
+    ``plan_alone``). ``prepared``: a Planner's ``(passable, enter_cost,
+    column_sq)``, or ``None`` for maps each thread lays out in its scratch.
+    ``search``: ``(w_h, w_o, w_s, w_bound, connectivity, prune_dominated,
+    border_obstacle, (height, width))``, taken from ``planner`` when given.
+    ``plan_alone(i)``: query i through :class:`Planner`, for a query the
+    kernel found wrong (it raises the error that names the fault).
+    """
+    if planner is not None:
+        search = (planner.w_h, planner.w_o, planner.w_s, planner._search_settings[2], planner.connectivity,
+                  planner.prune_dominated, planner._walled, planner.occupancy.shape)
+    w_h, w_o, w_s, w_bound, connectivity, prune_dominated, border_obstacle, (height, width) = search
+    directional = w_s > 0.0
+    n_slots = state_slots(connectivity, directional)
+    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
+    n_cells = (height + 2) * (width + 2)
+    zero = zero_cost(n_cells)
 
     def rerun(i: int) -> PlanResult:
         """Query i through Planner: its error result (the kernel found it wrong)."""
@@ -292,32 +383,21 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         except InputError as error:
             return _error_result(str(error), settings)
 
-    height, width = occupancy.shape[-2:]
-    directional = float(w_s) > 0.0
-    n_slots = state_slots(connectivity, directional)
-    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
-    n_cells = (height + 2) * (width + 2)
-
     def run(bounds: tuple[int, int]) -> list[PlanResult]:
         first, stop = bounds
-        if maps is None:
+        if chunk_maps is None:
             return [rerun(i) for i in range(first, stop)]
         ws = default_workspace()  # one per thread
         generation = ws.begin(n_cells * n_slots)
-        passable, enter_cost, column_sq = ws.map_buffers(height, width)
-        if stack:
-            chunk_maps = maps[first:stop]
-            chunk_probs = probs[first:stop] if probs is not None else cost_stack(chunk_maps, prob_map, border=border)
-            chunk_map_of = np.arange(stop - first)
-        else:
-            chunk_maps, chunk_probs, chunk_map_of = maps, probs, map_of[first:stop]
+        passable, enter_cost, column_sq = prepared or ws.map_buffers(height, width)
+        maps, probs, map_of = chunk_maps(first, stop)
         (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded, shortest,
          paths, ws.generation) = _plan_chunk(
-            chunk_maps, chunk_probs, chunk_map_of, start_xy[first:stop], goal_xy[first:stop],
-            float(w_h), float(w_o), float(w_s), directional, with_metrics, border == "obstacle", offsets,
-            move_rows, move_cols, corner_b, STEP_LENGTH, TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
-            passable, enter_cost, column_sq, zero_cost(n_cells), ws.g, ws.parent, ws.stamp, generation,
-            ws.heap_items, ws.heap_keys, ws.heap_position)
+            maps, probs, map_of, start_xy[first:stop], goal_xy[first:stop], w_h, w_o, w_s, w_bound,
+            directional, prune_dominated, with_metrics, border_obstacle, offsets, move_rows, move_cols,
+            corner_b, STEP_LENGTH, TURN_ANGLE, TURN_BOUND[connectivity], n_slots, prepared is not None,
+            passable, enter_cost, column_sq, zero, ws.g, ws.parent, ws.stamp, generation, ws.heap_items,
+            ws.heap_keys, ws.heap_position)
         # Python numbers, as Planner.plan returns them
         expanded, cost, length, latency_ns = expanded.tolist(), cost.tolist(), length.tolist(), latency_ns.tolist()
         values, reference_expanded, shortest = values.tolist(), reference_expanded.tolist(), shortest.tolist()
@@ -331,12 +411,20 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
                                          settings.copy()))
         return answers
 
+    return run
+
+
+def _run_chunks(run, n: int, workers: int) -> Iterator[PlanResult]:
+    """``run`` over contiguous chunks of the ``n`` queries, on ``workers``
+    threads, its results in query order: lazily, the pool planning the
+    chunks ahead while the caller takes the results."""
+    if n == 0:
+        return
     if workers == 1 or n == 1:
-        return run((0, n))
-    chunks = [(int(chunk[0]), int(chunk[-1]) + 1)
-              for chunk in np.array_split(np.arange(n), workers * CHUNKS_PER_WORKER) if chunk.size]
+        yield from run((0, n))
+        return
+    n_chunks = min(n, max(workers * CHUNKS_PER_WORKER, -(-n // MAX_CHUNK_QUERIES)))
+    chunks = [(k * n // n_chunks, (k + 1) * n // n_chunks) for k in range(n_chunks)]
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        results = []
         for answers in pool.map(run, chunks):  # map keeps chunk order
-            results.extend(answers)
-    return results
+            yield from answers

@@ -115,6 +115,8 @@ def plan(
     border: Border = typer.Option(Border.free, help="What lies outside the map: 'free' (the paper's "
                                                     "convention) or 'obstacle' for a map whose edge is a "
                                                     "wall (obstacle distance, P, metrics)."),
+    workers: Optional[int] = typer.Option(None, help="With --queries: threads planning the queries that "
+                                                     "have arrived (default: up to 2 cores)."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries)."""
     if queries is not None:
@@ -122,6 +124,8 @@ def plan(
             raise InputError("--queries takes the start and goal from each line: drop --start/--goal")
         if render is not None:
             raise InputError("--render draws one path: it does not combine with --queries")
+    elif workers is not None:
+        raise InputError("--workers plans --queries on threads: it needs --queries")
     else:
         for name, value in (("--start", start), ("--goal", goal)):
             if value is None:  # as click words it for a required option
@@ -136,7 +140,7 @@ def plan(
                                         model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
-                                        border=border.value))
+                                        border=border.value, workers=workers))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy

@@ -366,6 +366,13 @@ class Planner:
             self._distance = obstacle_distance(self.occupancy, border=self.border)
         return self._distance
 
+    def _column_distances(self) -> np.ndarray:
+        """The map's column distances the metrics start from, made on first use."""
+        if self._column_sq is None:
+            grid = self._grid
+            self._column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
+        return self._column_sq
+
     def plan(self, start, goal, *, with_metrics: bool = True,
              workspace: SearchWorkspace | None = None) -> PlanResult:
         """Plan from ``start`` to ``goal`` (``(x, y)`` each, free cells of the map).
@@ -394,15 +401,26 @@ class Planner:
                 generation, ws.heap_items, ws.heap_keys, ws.heap_position)
             return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
                                  self.prob_map_ms, self._settings.copy())
-        if self._column_sq is None:
-            grid = self._grid
-            self._column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
         expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
-            *self._search_map, start_cell, goal_cell, *self._search_settings, self._column_sq, True,
+            *self._search_map, start_cell, goal_cell, *self._search_settings, self._column_distances(), True,
             *self._metrics_map, ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys,
             ws.heap_position)
         return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
                              True, self.prob_map_ms, self._settings.copy())
+
+    def plan_many(self, starts, goals, *, with_metrics: bool = True,
+                  workers: int | None = None) -> list[PlanResult]:
+        """:meth:`plan` for query i from ``starts[i]`` to ``goals[i]``, for every
+        i, on every core: ``starts``, ``goals`` (N, 2) arrays of ``(x, y)``,
+        ``workers`` threads (default: up to 2 cores). The map is laid out
+        once, here, and shared by the threads. Returns one
+        :class:`PlanResult` per query, in query order; a query :meth:`plan`
+        would refuse gets a result with its message in ``error`` and the
+        rest go on (as :func:`vikpath.plan_many`, which this is for one map).
+        """
+        from .batch import iter_planner_results  # batch builds on this module
+
+        return list(iter_planner_results(self, starts, goals, with_metrics=with_metrics, workers=workers))
 
 
 def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,

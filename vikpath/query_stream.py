@@ -1,10 +1,13 @@
 """``vikpath plan MAP --queries FILE|-``: many queries on one map, answered as they come.
 
 The map and P are prepared once (one :class:`~vikpath.planner.Planner`);
-then each query line ``sx,sy,gx,gy`` (cells, or metres with ``--world``) is
-read, planned and answered before the next line is read, every answer
-flushed at once, so the command works as a co-process: write a line to its
-stdin, read the answer from its stdout.
+then the query lines ``sx,sy,gx,gy`` (cells, or metres with ``--world``)
+are read as they come: every line already there is read at once (one read,
+never waiting for more) and the batch is planned on both cores
+(:meth:`Planner.plan_many <vikpath.planner.Planner.plan_many>`, in chunks),
+each answer written and flushed as soon as it and those before it are done.
+So a file of queries keeps both cores busy, and the command still works as
+a co-process: write a line to its stdin, read the answer from its stdout.
 
 Lines: blank lines and lines whose first non-blank character is ``#`` are
 skipped; a ``# comment`` may end a query line; line numbers count every
@@ -34,6 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Iterable, Iterator, TextIO
 
+from .batch import iter_planner_results
 from .errors import InputError
 from .plan_job import PlanMap, PlanReport, check_options, load_plan_map, make_planner
 from .planner import Planner
@@ -42,6 +46,8 @@ FIELDS = ("sx", "sy", "gx", "gy")
 FORMATS = ("json", "csv", "text")
 NO_PATH = "no path between start and goal"
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_LINE = 0, 1, 2
+#: The most bytes read from the query source at once (~4,000 lines).
+READ_BYTES = 1 << 16
 
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 
@@ -86,12 +92,29 @@ def parse_query(text: str, *, world: bool = False):
     return (values[0], values[1]), (values[2], values[3])
 
 
-def read_lines(binary: BinaryIO) -> Iterator[str]:
-    """The lines of ``binary`` as text, one read at a time (nothing is read
-    ahead of the line asked for, so a co-process gets each answer at once).
-    Bytes that are not UTF-8 become U+FFFD, which no query accepts."""
-    for raw in iter(binary.readline, b""):
-        yield raw.decode("utf-8", "replace").rstrip("\r\n")
+def _line_text(raw: bytes) -> str:
+    # Bytes that are not UTF-8 become U+FFFD, which no query accepts.
+    return raw.decode("utf-8", "replace").rstrip("\r")
+
+
+def read_batches(binary: BinaryIO) -> Iterator[list[str]]:
+    """The lines of ``binary`` as text, in batches: each batch is the complete
+    lines of one read of what has arrived (up to :data:`READ_BYTES`; a read
+    waits only while nothing has), so a co-process that writes one line gets
+    it in a batch of its own at once."""
+    # read1: what is there, without waiting to fill the size asked for (a raw
+    # stream's read does that too)
+    read = binary.read1 if hasattr(binary, "read1") else binary.read
+    pending: list[bytes] = []  # a line not yet ended, in pieces (so a long one costs no copying)
+    while data := read(READ_BYTES):
+        if b"\n" not in data:
+            pending.append(data)
+            continue
+        *lines, tail = b"".join([*pending, data]).split(b"\n")
+        pending = [tail] if tail else []
+        yield [_line_text(raw) for raw in lines]
+    if pending:
+        yield [_line_text(b"".join(pending))]
 
 
 @dataclass(frozen=True)
@@ -103,20 +126,59 @@ class QueryAnswer:
     error: str | None = None
 
 
-def answer_queries(plan_map: PlanMap, planner: Planner, lines: Iterable[str]) -> Iterator[QueryAnswer]:
-    """Plan each query of ``lines`` on ``planner``, lazily, in order; blank and
-    comment lines give nothing, bad lines a :class:`QueryAnswer` with ``error``."""
-    for number, text in enumerate(lines, 1):
-        try:
-            query = parse_query(text, world=plan_map.world)
-            if query is None:
+def _one_line(message) -> str:
+    return " ".join(str(message).split())
+
+
+def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[str]], *,
+                   workers: int | None = None) -> Iterator[QueryAnswer]:
+    """Plan each query of ``batches`` (lists of lines, see :func:`read_batches`)
+    on ``planner``, lazily, in order, each batch's queries on ``workers``
+    threads (default: up to 2 cores); blank and comment lines give nothing,
+    bad lines a :class:`QueryAnswer` with ``error``."""
+    number = 0
+    for lines in batches:
+        entries: list[tuple[int, str | None]] = []  # per query line: its number, and what is wrong (None: to plan)
+        starts, goals = [], []
+        for text in lines:
+            number += 1
+            try:
+                query = parse_query(text, world=plan_map.world)
+                if query is None:
+                    continue
+                start, goal = plan_map.cell("start", query[0]), plan_map.cell("goal", query[1])
+            except InputError as error:
+                entries.append((number, _one_line(error)))
                 continue
-            start, goal = plan_map.cell("start", query[0]), plan_map.cell("goal", query[1])
-            result = planner.plan(start, goal)
-        except InputError as error:
-            yield QueryAnswer(number, error=" ".join(str(error).split()))
-            continue
-        yield QueryAnswer(number, PlanReport(result, plan_map.geometry, plan_map.unknown))
+            if not _fits_int64(*start, *goal):  # the kernels take int64 points
+                entries.append((number, _refusal(planner, start, goal)))
+                continue
+            entries.append((number, None))
+            starts.append(start)
+            goals.append(goal)
+        results = iter_planner_results(planner, starts, goals, workers=workers) if starts else iter(())
+        for line, error in entries:
+            if error is None:
+                result = next(results)
+                error = result.error
+            if error is not None:
+                yield QueryAnswer(line, error=error)
+            else:
+                yield QueryAnswer(line, PlanReport(result, plan_map.geometry, plan_map.unknown))
+
+
+def _fits_int64(*values) -> bool:
+    return all(-2 ** 62 < value < 2 ** 62 for value in values)
+
+
+def _refusal(planner: Planner, start, goal) -> str:
+    """What :meth:`Planner.plan` says of a query with a point past int64:
+    that point is far off the map, so it refuses the query."""
+    try:
+        planner.plan(start, goal, with_metrics=False)
+    except InputError as error:
+        return _one_line(error)
+    raise AssertionError(f"planned {start} -> {goal}: no map is 2**62 cells wide")
 
 
 def write_answers(answers: Iterable[QueryAnswer], output_format: str = "json", *,
@@ -176,10 +238,11 @@ def open_queries(spec: str) -> Iterator[BinaryIO]:
 def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", cost: str = "model",
                    model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
-                   world: bool = False, border: str = "free", out: TextIO | None = None,
-                   err: TextIO | None = None) -> int:
+                   world: bool = False, border: str = "free", workers: int | None = None,
+                   out: TextIO | None = None, err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
-    every query line of ``queries``; the exit status (see the module doc).
+    every query line of ``queries`` on ``workers`` threads (default: up to 2
+    cores); the exit status (see the module doc).
     Errors before the first query (options, files, the map, P) are
     :class:`InputError` as for one query."""
     if output_format not in FORMATS:
@@ -187,9 +250,12 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
     if map_spec == "-" and queries == "-":
         raise InputError("MAP and --queries cannot both be - (stdin): give one of them as a file")
     check_options(cost=cost, model=model, unknown=unknown, border=border)
+    if workers is not None and workers < 1:
+        raise InputError(f"bad --workers {workers}: expected a number of threads >= 1")
     with open_queries(queries) as source:
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border)
-        answers = answer_queries(plan_map, planner, read_lines(source))
-        return write_answers(answers, output_format, out=out, err=err)
+        answers = answer_queries(plan_map, planner, read_batches(source), workers=workers)
+        with contextlib.closing(answers):
+            return write_answers(answers, output_format, out=out, err=err)
