@@ -171,7 +171,9 @@ def _plain_weight(value):
 
 
 def _finite_or_none(value):
-    if isinstance(value, float) and not np.isfinite(value):
+    # math, not numpy: np.isfinite on one Python float costs ~15x as much, and
+    # to_dict calls this fifteen times a result
+    if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
 
