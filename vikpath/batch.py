@@ -260,19 +260,21 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         return []
     if not stack:
         planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
-        return list(_planner_results(planner, starts, goals, with_metrics, workers))
-    return list(_stack_results(occupancy, starts, goals, prob_map, model, options, with_metrics, workers))
+        chunks = _planner_chunks(planner, starts, goals, with_metrics, workers)
+    else:
+        chunks = _stack_chunks(occupancy, starts, goals, prob_map, model, options, with_metrics, workers)
+    return [result for chunk in chunks for result in chunk]
 
 
-def iter_planner_results(planner: Planner, starts, goals, *, with_metrics: bool = True,
-                         workers: int | None = None) -> Iterator[PlanResult]:
+def planner_chunks(planner: Planner, starts, goals, *, with_metrics: bool = True,
+                   workers: int | None = None) -> Iterator[list[PlanResult]]:
     """:meth:`Planner.plan_many <vikpath.planner.Planner.plan_many>`, lazily:
-    each result as soon as its chunk is done, in query order, while the
-    threads plan the chunks after it (:mod:`vikpath.query_stream` writes
-    each answer as it comes)."""
+    the results chunk by chunk, in query order, each chunk as soon as it is
+    done, while the threads plan the chunks after it
+    (:mod:`vikpath.query_stream` writes each chunk's answers as they come)."""
     starts = _points("starts", starts, None)
     goals = _points("goals", goals, len(starts))
-    return _planner_results(planner, starts, goals, with_metrics, _validated_workers(workers))
+    return _planner_chunks(planner, starts, goals, with_metrics, _validated_workers(workers))
 
 
 def _points_of(starts: np.ndarray, goals: np.ndarray):
@@ -283,8 +285,8 @@ def _points_of(starts: np.ndarray, goals: np.ndarray):
     return points
 
 
-def _planner_results(planner: Planner, starts: np.ndarray, goals: np.ndarray, with_metrics: bool,
-                     workers: int) -> Iterator[PlanResult]:
+def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, with_metrics: bool,
+                    workers: int) -> Iterator[list[PlanResult]]:
     """The queries on ``planner``'s own padded grid (laid out once, shared by
     the threads read only), in query order."""
     n = len(starts)
@@ -306,8 +308,8 @@ def _planner_results(planner: Planner, starts: np.ndarray, goals: np.ndarray, wi
     return _run_chunks(run, n, workers)
 
 
-def _stack_results(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, prob_map, model,
-                   options: dict, with_metrics: bool, workers: int) -> Iterator[PlanResult]:
+def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, prob_map, model,
+                  options: dict, with_metrics: bool, workers: int) -> Iterator[list[PlanResult]]:
     """Query i on map i of the stack, in query order."""
     border = options["border"]
     points = _points_of(starts, goals)
@@ -414,17 +416,17 @@ def _chunk_runner(*, chunk_maps, start_xy, goal_xy, planner, prepared, with_metr
     return run
 
 
-def _run_chunks(run, n: int, workers: int) -> Iterator[PlanResult]:
+def _run_chunks(run, n: int, workers: int) -> Iterator[list[PlanResult]]:
     """``run`` over contiguous chunks of the ``n`` queries, on ``workers``
-    threads, its results in query order: lazily, the pool planning the
-    chunks ahead while the caller takes the results."""
+    threads (1: this one): the chunks' results in query order, lazily, the
+    pool planning the chunks ahead while the caller takes them."""
     if n == 0:
         return
-    if workers == 1 or n == 1:
-        yield from run((0, n))
-        return
-    n_chunks = min(n, max(workers * CHUNKS_PER_WORKER, -(-n // MAX_CHUNK_QUERIES)))
+    least = 1 if workers == 1 else workers * CHUNKS_PER_WORKER
+    n_chunks = min(n, max(least, -(-n // MAX_CHUNK_QUERIES)))
     chunks = [(k * n // n_chunks, (k + 1) * n // n_chunks) for k in range(n_chunks)]
+    if workers == 1 or n_chunks == 1:
+        yield from map(run, chunks)
+        return
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        for answers in pool.map(run, chunks):  # map keeps chunk order
-            yield from answers
+        yield from pool.map(run, chunks)  # map keeps chunk order

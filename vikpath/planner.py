@@ -420,9 +420,10 @@ class Planner:
         would refuse gets a result with its message in ``error`` and the
         rest go on (as :func:`vikpath.plan_many`, which this is for one map).
         """
-        from .batch import iter_planner_results  # batch builds on this module
+        from .batch import planner_chunks  # batch builds on this module
 
-        return list(iter_planner_results(self, starts, goals, with_metrics=with_metrics, workers=workers))
+        chunks = planner_chunks(self, starts, goals, with_metrics=with_metrics, workers=workers)
+        return [result for chunk in chunks for result in chunk]
 
 
 def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Iterable, Iterator, TextIO
 
-from .batch import iter_planner_results
+from .batch import planner_chunks
 from .errors import InputError
 from .plan_job import PlanMap, PlanReport, check_options, load_plan_map, make_planner
 from .planner import Planner
@@ -131,11 +131,12 @@ def _one_line(message) -> str:
 
 
 def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[str]], *,
-                   workers: int | None = None) -> Iterator[QueryAnswer]:
+                   workers: int | None = None) -> Iterator[list[QueryAnswer]]:
     """Plan each query of ``batches`` (lists of lines, see :func:`read_batches`)
     on ``planner``, lazily, in order, each batch's queries on ``workers``
     threads (default: up to 2 cores); blank and comment lines give nothing,
-    bad lines a :class:`QueryAnswer` with ``error``."""
+    bad lines a :class:`QueryAnswer` with ``error``. The answers come in
+    groups: all that are ready before the next must be waited for."""
     number = 0
     for lines in batches:
         entries: list[tuple[int, str | None]] = []  # per query line: its number, and what is wrong (None: to plan)
@@ -156,15 +157,25 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
             entries.append((number, None))
             starts.append(start)
             goals.append(goal)
-        results = iter_planner_results(planner, starts, goals, workers=workers) if starts else iter(())
+        chunks = planner_chunks(planner, starts, goals, workers=workers) if starts else iter(())
+        results: Iterator = iter(())  # of the chunk in hand
+        group: list[QueryAnswer] = []
         for line, error in entries:
             if error is None:
-                result = next(results)
+                result = next(results, None)
+                if result is None:  # hand over what is ready, then wait for the next chunk
+                    if group:
+                        yield group
+                        group = []
+                    results = iter(next(chunks))
+                    result = next(results)
                 error = result.error
             if error is not None:
-                yield QueryAnswer(line, error=error)
+                group.append(QueryAnswer(line, error=error))
             else:
-                yield QueryAnswer(line, PlanReport(result, plan_map.geometry, plan_map.unknown))
+                group.append(QueryAnswer(line, PlanReport(result, plan_map.geometry, plan_map.unknown)))
+        if group:
+            yield group
 
 
 def _fits_int64(*values) -> bool:
@@ -181,39 +192,50 @@ def _refusal(planner: Planner, start, goal) -> str:
     raise AssertionError(f"planned {start} -> {goal}: no map is 2**62 cells wide")
 
 
-def write_answers(answers: Iterable[QueryAnswer], output_format: str = "json", *,
+def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "json", *,
                   out: TextIO | None = None, err: TextIO | None = None) -> int:
-    """Write ``answers`` as they come (see the module doc), flushing each; the exit status."""
+    """Write the groups of answers as they come (see the module doc), each
+    group in one write and flushed (what is on stdout before a message on
+    stderr is flushed before it); the exit status."""
     out = out or sys.stdout
     err = err or sys.stderr
     bad = no_path = False
+    pending: list[str] = []
+
+    def say(message: str) -> None:  # on stderr, after the answers before it
+        out.write("".join(pending))
+        out.flush()
+        pending.clear()
+        err.write(f"vikpath: {message}\n")
+        err.flush()
+
     try:
-        for answer in answers:
-            if answer.error is not None:
-                bad = True
+        for group in groups:
+            for answer in group:
+                if answer.error is not None:
+                    bad = True
+                    if output_format == "json":
+                        pending.append(json.dumps({"line": answer.line, "error": answer.error}) + "\n")
+                    else:
+                        say(f"line {answer.line}: {answer.error}")
+                        pending.append(f"# line {answer.line}\n")
+                    continue
+                report = answer.report
+                found = report.result.found
+                no_path = no_path or not found
                 if output_format == "json":
-                    out.write(json.dumps({"line": answer.line, "error": answer.error}) + "\n")
-                else:
-                    err.write(f"vikpath: line {answer.line}: {answer.error}\n")
-                    err.flush()
-                    out.write(f"# line {answer.line}\n")
-                out.flush()
-                continue
-            report = answer.report
-            found = report.result.found
-            no_path = no_path or not found
-            if output_format == "json":
-                out.write(json.dumps({"line": answer.line, **report.to_dict()}) + "\n")
-            else:
+                    pending.append(json.dumps({"line": answer.line, **report.to_dict()}) + "\n")
+                    continue
                 if not found:
-                    err.write(f"vikpath: line {answer.line}: {NO_PATH}\n")
-                    err.flush()
+                    say(f"line {answer.line}: {NO_PATH}")
                 block = [f"# line {answer.line}"]
                 if found and output_format == "csv":
                     block.append("x,y")
                 block.extend(report.path_lines())
-                out.write("\n".join(block) + "\n")
+                pending.append("\n".join(block) + "\n")
+            out.write("".join(pending))
             out.flush()
+            pending.clear()
     except BrokenPipeError:
         # the reader went away (``| head``): stop quietly, and keep Python's
         # final flush of stdout from failing again
