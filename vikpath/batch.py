@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -148,6 +149,19 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, w
         path_bounds[i, 1] = n_points
     return (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded,
             shortest, paths[:n_points], generation)
+
+
+class _Search(NamedTuple):
+    """How every query of one batch is searched and measured."""
+
+    w_h: float
+    w_o: float
+    w_s: float
+    w_bound: float  # the turn bound's weight in h: w_s, or 0 for the paper's h0
+    connectivity: int
+    prune_dominated: bool
+    border_obstacle: bool
+    shape: tuple[int, int]  # (height, width) of every map
 
 
 def _points(name: str, values, n: int | None) -> np.ndarray:
@@ -299,10 +313,12 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
     def plan_alone(i: int) -> PlanResult:
         return planner.plan(*points(i), with_metrics=with_metrics)
 
+    search = _Search(planner.w_h, planner.w_o, planner.w_s, planner._search_settings[2], planner.connectivity,
+                     planner.prune_dominated, planner._walled, planner.occupancy.shape)
     run = _chunk_runner(
-        chunk_maps=lambda first, stop: (planner.occupancy[None], planner.prob_map[None],
-                                        np.zeros(stop - first, dtype=np.int64)),
-        start_xy=_integer_points(starts), goal_xy=_integer_points(goals), planner=planner,
+        search, chunk_maps=lambda first, stop: (planner.occupancy[None], planner.prob_map[None],
+                                                np.zeros(stop - first, dtype=np.int64)),
+        start_xy=_integer_points(starts), goal_xy=_integer_points(goals),
         prepared=(grid.passable, grid.enter_cost, column_sq), with_metrics=with_metrics,
         plan_alone=plan_alone, settings=planner._settings, prob_map_ms=planner.prob_map_ms)
     return _run_chunks(run, n, workers)
@@ -345,16 +361,16 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
         chunk_probs = probs[first:stop] if probs is not None else cost_stack(chunk, prob_map, border=border)
         return chunk, chunk_probs, np.arange(stop - first)
 
+    search = _Search(w_h, w_o, w_s, w_s, options["connectivity"], True, border == "obstacle", occupancy.shape[-2:])
     run = _chunk_runner(
-        chunk_maps=None if maps is None else chunk_maps, start_xy=_integer_points(starts),
-        goal_xy=_integer_points(goals), planner=None, prepared=None, with_metrics=with_metrics,
-        plan_alone=plan_alone, settings=settings, prob_map_ms=prob_map_ms,
-        search=(w_h, w_o, w_s, w_s, options["connectivity"], True, border == "obstacle", occupancy.shape[-2:]))
+        search, chunk_maps=None if maps is None else chunk_maps, start_xy=_integer_points(starts),
+        goal_xy=_integer_points(goals), prepared=None, with_metrics=with_metrics, plan_alone=plan_alone,
+        settings=settings, prob_map_ms=prob_map_ms)
     return _run_chunks(run, len(starts), workers)
 
 
-def _chunk_runner(*, chunk_maps, start_xy, goal_xy, planner, prepared, with_metrics, plan_alone, settings,
-                  prob_map_ms, search=None):
+def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, with_metrics, plan_alone,
+                  settings, prob_map_ms):
     """The function that plans queries ``first`` to ``stop`` (one
     :func:`_plan_chunk` call, then its :class:`PlanResult` objects), on any
     thread (each with its own workspace).
@@ -363,14 +379,9 @@ def _chunk_runner(*, chunk_maps, start_xy, goal_xy, planner, prepared, with_metr
     ``None`` when no map is for the kernel (every query then goes to
     ``plan_alone``). ``prepared``: a Planner's ``(passable, enter_cost,
     column_sq)``, or ``None`` for maps each thread lays out in its scratch.
-    ``search``: ``(w_h, w_o, w_s, w_bound, connectivity, prune_dominated,
-    border_obstacle, (height, width))``, taken from ``planner`` when given.
     ``plan_alone(i)``: query i through :class:`Planner`, for a query the
     kernel found wrong (it raises the error that names the fault).
     """
-    if planner is not None:
-        search = (planner.w_h, planner.w_o, planner.w_s, planner._search_settings[2], planner.connectivity,
-                  planner.prune_dominated, planner._walled, planner.occupancy.shape)
     w_h, w_o, w_s, w_bound, connectivity, prune_dominated, border_obstacle, (height, width) = search
     directional = w_s > 0.0
     n_slots = state_slots(connectivity, directional)
