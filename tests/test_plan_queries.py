@@ -4,6 +4,7 @@ Streamed answers against one `vikpath plan` call per query, line numbers,
 bad lines, exit codes, the co-process use (an answer before stdin closes),
 csv/text blocks, --world, and the option errors."""
 
+import io
 import json
 import os
 import select
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 from typer.testing import CliRunner
 
 from test_cli_plan import OCCUPANCY, assert_bad_input, run
@@ -141,6 +143,19 @@ def test_each_read_is_a_batch_of_its_complete_lines():
         ["1,2,3,4"], ["5,6,7,8"], ["9,9,9,9", ""], ["# x\u00e9"], ["last"]]
     assert list(read_batches(Arrivals())) == []
     assert list(read_batches(Arrivals(b"\xff,1\n"))) == [["\ufffd,1"]]
+
+
+@given(st.binary(max_size=200).map(lambda b: b.replace(b"\x00", b"\n")), st.lists(st.integers(0, 200)))
+def test_batches_hold_the_lines_whatever_the_reads(payload, cuts):
+    # reference: the lines as a binary readline loop gives them (the stream's
+    # reader before batches); the reads, cut anywhere, change only the batches
+    edges = sorted({0, len(payload), *(c for c in cuts if c < len(payload))})
+    pieces = [payload[a:b] for a, b in zip(edges, edges[1:])]
+    expected = [line.decode("utf-8", "replace").rstrip("\r\n") for line in io.BytesIO(payload).readlines()]
+    batches = list(read_batches(Arrivals(*pieces)))
+    assert [line for batch in batches for line in batch] == expected
+    assert all(batches)  # no empty batch
+    assert len(batches) <= len(pieces) + 1  # a last line with no newline comes at the end
 
 
 def test_many_queries_on_both_threads_equal_one_thread(tmp_path):
