@@ -106,7 +106,9 @@ def throughput(problems, passes: int) -> dict[str, float]:
     probs = np.stack([p[1] for p in problems])
     starts = np.array([p[2] for p in problems])
     goals = np.array([p[3] for p in problems])
-    vikpath.plan_many(maps[:4], starts[:4], goals[:4], prob_map=probs[:4])  # threads' first calls
+    # warm-up: the pool's threads, their workspaces and first calls (64 queries: a batch of
+    # a few would run in the calling thread)
+    vikpath.plan_many(maps[:64], starts[:64], goals[:64], prob_map=probs[:64])
     best = {"loop of plan": np.inf, "plan_many": np.inf, "plan_many workers=1": np.inf}
     for _ in range(passes):
         began = time.perf_counter()

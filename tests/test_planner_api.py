@@ -2,6 +2,11 @@
 they replace: the full obstacle distance, prepare_grid, search and
 path_metrics as separate steps (what Planner.plan did before issue 12)."""
 
+import os
+import signal
+import threading
+import time
+
 import numpy as np
 import pytest
 from scipy.ndimage import distance_transform_edt
@@ -237,6 +242,35 @@ def test_planner_plan_many_equals_its_own_plan(options, with_metrics):
         assert got[7].error == expected[7] and not got[7].found
         assert_results_equal(got[:7] + got[8:], expected[:7] + expected[8:])
     assert planner.plan_many(np.zeros((0, 2), int), np.zeros((0, 2), int)) == []
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no os.fork on this platform")
+def test_plan_many_keeps_its_threads_and_works_in_a_forked_child():
+    occupancy = np.zeros((40, 40), dtype=np.uint8)
+    planner = vikpath.Planner(occupancy, prob_map="geometric")
+    starts, goals = np.zeros((100, 2), int), np.full((100, 2), 39)
+    expected = planner.plan_many(starts, goals, workers=2)
+    names = {thread.name for thread in threading.enumerate()}
+    planner.plan_many(starts, goals, workers=2)
+    assert {thread.name for thread in threading.enumerate()} == names  # the same pool, no new threads
+    pid = os.fork()  # the child inherits the pool but not its threads
+    if pid == 0:
+        try:
+            got = planner.plan_many(starts, goals, workers=2)
+            os._exit(0 if [r.cost for r in got] == [r.cost for r in expected] else 1)
+        finally:
+            os._exit(2)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("plan_many in a forked child hung")
+    assert os.waitstatus_to_exitcode(status) == 0
 
 
 def test_planner_plan_many_refuses_bad_arrays_and_workers():

@@ -49,6 +49,10 @@ CHUNKS_PER_WORKER = 8
 #: At most this many queries a chunk, so that a long batch's first results
 #: come early (a query stream writes them while the threads plan on).
 MAX_CHUNK_QUERIES = 64
+#: At least this many map cells a chunk (queries x cells a map; 8 queries of
+#: 64x64), so that handing a chunk to a thread (~0.1 ms) costs little beside
+#: planning it: a batch too small for two such chunks runs in the calling thread.
+MIN_CHUNK_CELLS = 1 << 15
 
 # What the kernel says of a query: it ran, or what it found wrong (then
 # Planner runs it again and names the fault).
@@ -321,7 +325,7 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
         start_xy=_integer_points(starts), goal_xy=_integer_points(goals),
         prepared=(grid.passable, grid.enter_cost, column_sq), with_metrics=with_metrics,
         plan_alone=plan_alone, settings=planner._settings, prob_map_ms=planner.prob_map_ms)
-    return _run_chunks(run, n, workers)
+    return _run_chunks(run, n, workers, planner.occupancy.size)
 
 
 def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, prob_map, model,
@@ -366,7 +370,7 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
         search, chunk_maps=None if maps is None else chunk_maps, start_xy=_integer_points(starts),
         goal_xy=_integer_points(goals), prepared=None, with_metrics=with_metrics, plan_alone=plan_alone,
         settings=settings, prob_map_ms=prob_map_ms)
-    return _run_chunks(run, len(starts), workers)
+    return _run_chunks(run, len(starts), workers, occupancy[0].size)
 
 
 def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, with_metrics, plan_alone,
@@ -427,17 +431,32 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
     return run
 
 
-def _run_chunks(run, n: int, workers: int) -> Iterator[list[PlanResult]]:
-    """``run`` over contiguous chunks of the ``n`` queries, on ``workers``
-    threads (1: this one): the chunks' results in query order, lazily, the
-    pool planning the chunks ahead while the caller takes them."""
+def _run_chunks(run, n: int, workers: int, cells: int) -> Iterator[list[PlanResult]]:
+    """``run`` over contiguous chunks of the ``n`` queries on maps of
+    ``cells`` cells, on ``workers`` threads (1: this one): the chunks'
+    results in query order, lazily, the pool planning the chunks ahead while
+    the caller takes them."""
     if n == 0:
         return
-    least = 1 if workers == 1 else workers * CHUNKS_PER_WORKER
-    n_chunks = min(n, max(least, -(-n // MAX_CHUNK_QUERIES)))
+    wanted = 1 if workers == 1 else min(workers * CHUNKS_PER_WORKER, n // max(1, MIN_CHUNK_CELLS // cells))
+    n_chunks = min(n, max(wanted, 1, -(-n // MAX_CHUNK_QUERIES)))
     chunks = [(k * n // n_chunks, (k + 1) * n // n_chunks) for k in range(n_chunks)]
     if workers == 1 or n_chunks == 1:
         yield from map(run, chunks)
         return
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        yield from pool.map(run, chunks)  # map keeps chunk order
+    yield from _thread_pool(workers).map(run, chunks)  # map keeps chunk order
+
+
+_pools: dict[int, ThreadPoolExecutor] = {}
+if hasattr(os, "register_at_fork"):  # (not on Windows, which has no fork)
+    os.register_at_fork(after_in_child=_pools.clear)  # a forked child inherits the pools, not their threads
+
+
+def _thread_pool(workers: int) -> ThreadPoolExecutor:
+    """The process's pool of ``workers`` threads, made on first use and kept:
+    its threads keep their search workspaces (:func:`default_workspace`)
+    between calls, where new threads would pay each time for new ones."""
+    pool = _pools.get(workers)
+    if pool is None:
+        pool = _pools.setdefault(workers, ThreadPoolExecutor(max_workers=workers, thread_name_prefix="vikpath"))
+    return pool
