@@ -31,6 +31,12 @@ compiled loop over the same queries (no Python between them), on one
 thread and on two threads at once (each doing the one thread's work),
 best of ``--passes``: how much faster the second core makes the bare
 search right now, the most a thread pool can gain.
+
+Part 4, small batches: ``Planner.plan_many`` on one prepared 64×64 map
+(the first of part 2's) with 10, 50 and 200 queries between random free
+cells (seed 39), default workers against ``workers=1``, best of ``--passes`` rounds of repeated calls: where
+handing chunks to threads costs more than it saves, two workers must not
+be slower than one.
 """
 
 from __future__ import annotations
@@ -170,6 +176,27 @@ def kernel_scaling(problems, passes: int) -> float:
     return 2 * best_one / best_two
 
 
+def small_batches(occupancy, prob_map, passes: int) -> dict[int, float]:
+    """Part 4: ``Planner.plan_many`` with default workers over ``workers=1``,
+    time per call, for a few batch sizes."""
+    planner = Planner(occupancy, prob_map=prob_map)
+    free = np.argwhere(occupancy == 0)[:, ::-1]
+    rng = np.random.default_rng(39)
+    speedups = {}
+    for n in (10, 50, 200):
+        starts, goals = free[rng.choice(len(free), n)], free[rng.choice(len(free), n)]
+        calls = max(5, 2000 // n)
+        best = {}
+        for _ in range(passes):
+            for workers in (None, 1):
+                began = time.perf_counter()
+                for _ in range(calls):
+                    planner.plan_many(starts, goals, workers=workers)
+                best[workers] = min(best.get(workers, np.inf), (time.perf_counter() - began) / calls)
+        speedups[n] = best[1] / best[None]
+    return speedups
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--maps", type=int, default=200, help="maps for the one-call timings")
@@ -206,6 +233,10 @@ def main() -> None:
     print(f"the bare search kernel on two threads: {scaling:.2f}x one thread's throughput "
           f"(best of {args.passes}; the most a thread pool can gain here now)")
     report["bare_kernel_two_thread_scaling"] = scaling
+    speedups = small_batches(batch[0][0], batch[0][1], args.passes)
+    print("Planner.plan_many, small batches on one map, default workers over workers=1: "
+          + ", ".join(f"{n} queries {x:.2f}x" for n, x in speedups.items()))
+    report["small_batch_speedup"] = speedups
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
 

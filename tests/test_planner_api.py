@@ -244,6 +244,51 @@ def test_planner_plan_many_equals_its_own_plan(options, with_metrics):
     assert planner.plan_many(np.zeros((0, 2), int), np.zeros((0, 2), int)) == []
 
 
+def test_shared_chunks_come_in_order_from_both_threads():
+    from vikpath.batch import _SharedChunks
+
+    threads = set()
+
+    def run(bounds):
+        threads.add(threading.get_ident())
+        time.sleep(0.002 * (bounds[0] % 3))  # uneven chunks, so the threads interleave
+        return list(range(*bounds))
+
+    chunks = [(k, k + 1) for k in range(40)]
+    assert [x for chunk in _SharedChunks(run, chunks, helpers=1) for x in chunk] == list(range(40))
+    assert len(threads) == 2  # the iterating thread and one helper both planned
+
+
+def test_shared_chunks_raise_a_helpers_error_in_its_place_and_stop_when_left():
+    from vikpath.batch import _SharedChunks
+
+    def run(bounds):
+        if bounds[0] == 5:
+            raise RuntimeError("chunk 5")
+        time.sleep(0.001)
+        return [bounds[0]]
+
+    got = []
+    with pytest.raises(RuntimeError, match="chunk 5"):
+        for chunk in _SharedChunks(run, [(k, k + 1) for k in range(20)], helpers=1):
+            got.extend(chunk)
+    assert got == [0, 1, 2, 3, 4]
+    ran = []
+
+    def slow(bounds):
+        ran.append(bounds[0])
+        time.sleep(0.005)
+        return [bounds[0]]
+
+    shared = iter(_SharedChunks(slow, [(k, k + 1) for k in range(200)], helpers=1))
+    assert next(shared) == [0]
+    shared.close()  # the caller leaves: the helper takes at most the chunk it has
+    time.sleep(0.05)
+    count = len(ran)
+    time.sleep(0.05)
+    assert len(ran) == count < 200
+
+
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="no os.fork on this platform")
 def test_plan_many_keeps_its_threads_and_works_in_a_forked_child():
     occupancy = np.zeros((40, 40), dtype=np.uint8)

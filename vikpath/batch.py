@@ -24,7 +24,9 @@ would raise) and the others go on.
 
 from __future__ import annotations
 
+import itertools
 import os
+import threading
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
@@ -433,9 +435,8 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
 
 def _run_chunks(run, n: int, workers: int, cells: int) -> Iterator[list[PlanResult]]:
     """``run`` over contiguous chunks of the ``n`` queries on maps of
-    ``cells`` cells, on ``workers`` threads (1: this one): the chunks'
-    results in query order, lazily, the pool planning the chunks ahead while
-    the caller takes them."""
+    ``cells`` cells, on ``workers`` threads, this one among them: the
+    chunks' results in query order, lazily (see :class:`_SharedChunks`)."""
     if n == 0:
         return
     wanted = 1 if workers == 1 else min(workers * CHUNKS_PER_WORKER, n // max(1, MIN_CHUNK_CELLS // cells))
@@ -443,8 +444,64 @@ def _run_chunks(run, n: int, workers: int, cells: int) -> Iterator[list[PlanResu
     chunks = [(k * n // n_chunks, (k + 1) * n // n_chunks) for k in range(n_chunks)]
     if workers == 1 or n_chunks == 1:
         yield from map(run, chunks)
-        return
-    yield from _thread_pool(workers).map(run, chunks)  # map keeps chunk order
+    else:
+        yield from _SharedChunks(run, chunks, helpers=workers - 1)
+
+
+class _SharedChunks:
+    """Chunks planned by the thread that iterates over them and by
+    ``helpers`` threads of the kept pool, each thread taking the next chunk
+    nobody has taken; iterating gives their results in chunk order.
+
+    Taking a chunk is one ``next`` on a shared counter (atomic under the
+    GIL), so only the helpers' start costs a thread hand-off (~0.1 ms here),
+    not every chunk. While the next result in order is not ready, the
+    iterating thread plans chunks further on; once none is left, it waits.
+    A helper's exception is raised where its chunk's results would come.
+    """
+
+    def __init__(self, run, chunks: list[tuple[int, int]], *, helpers: int) -> None:
+        self._run = run
+        self._chunks = chunks
+        self._taken = itertools.count()
+        self._results: list = [None] * len(chunks)  # (True, results) or (False, exception)
+        self._ready = [threading.Event() for _ in chunks]
+        self._stopped = False
+        pool = _thread_pool(helpers)
+        for _ in range(helpers):
+            pool.submit(self._help)
+
+    def _take_one(self, *, catch: bool) -> bool:
+        """Plan the next chunk nobody has taken; False when none is left."""
+        k = next(self._taken)
+        if k >= len(self._chunks) or self._stopped:
+            return False
+        try:
+            self._results[k] = (True, self._run(self._chunks[k]))
+        except Exception as error:
+            if not catch:
+                raise
+            self._results[k] = (False, error)
+        self._ready[k].set()
+        return True
+
+    def _help(self) -> None:
+        while self._take_one(catch=True):
+            pass
+
+    def __iter__(self) -> Iterator[list[PlanResult]]:
+        try:
+            for k, ready in enumerate(self._ready):
+                while not ready.is_set():
+                    if not self._take_one(catch=False):
+                        ready.wait()  # a helper has it
+                ok, value = self._results[k]
+                self._results[k] = None
+                if not ok:
+                    raise value
+                yield value
+        finally:
+            self._stopped = True  # the caller stopped early: the helpers take no more
 
 
 _pools: dict[int, ThreadPoolExecutor] = {}
