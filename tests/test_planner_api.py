@@ -259,7 +259,7 @@ def test_shared_chunks_come_in_order_from_both_threads():
     assert len(threads) == 2  # the iterating thread and one helper both planned
 
 
-def test_shared_chunks_raise_a_helpers_error_in_its_place_and_stop_when_left():
+def test_shared_chunks_raise_an_error_in_its_place_and_stop_when_left():
     from vikpath.batch import _SharedChunks
 
     def run(bounds):

@@ -457,7 +457,7 @@ class _SharedChunks:
     GIL), so only the helpers' start costs a thread hand-off (~0.1 ms here),
     not every chunk. While the next result in order is not ready, the
     iterating thread plans chunks further on; once none is left, it waits.
-    A helper's exception is raised where its chunk's results would come.
+    A chunk's exception is raised where its results would come.
     """
 
     def __init__(self, run, chunks: list[tuple[int, int]], *, helpers: int) -> None:
@@ -471,29 +471,27 @@ class _SharedChunks:
         for _ in range(helpers):
             pool.submit(self._help)
 
-    def _take_one(self, *, catch: bool) -> bool:
+    def _take_one(self) -> bool:
         """Plan the next chunk nobody has taken; False when none is left."""
         k = next(self._taken)
         if k >= len(self._chunks) or self._stopped:
             return False
         try:
             self._results[k] = (True, self._run(self._chunks[k]))
-        except Exception as error:
-            if not catch:
-                raise
+        except Exception as error:  # raised in its place (KeyboardInterrupt is not an Exception)
             self._results[k] = (False, error)
         self._ready[k].set()
         return True
 
     def _help(self) -> None:
-        while self._take_one(catch=True):
+        while self._take_one():
             pass
 
     def __iter__(self) -> Iterator[list[PlanResult]]:
         try:
             for k, ready in enumerate(self._ready):
                 while not ready.is_set():
-                    if not self._take_one(catch=False):
+                    if not self._take_one():
                         ready.wait()  # a helper has it
                 ok, value = self._results[k]
                 self._results[k] = None
