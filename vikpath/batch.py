@@ -317,7 +317,8 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
         column_sq = planner._column_distances()
 
     def plan_alone(i: int) -> PlanResult:
-        return planner.plan(*points(i), with_metrics=with_metrics)
+        # this thread's workspace, not one the Planner may have been given: threads run this at once
+        return planner.plan(*points(i), with_metrics=with_metrics, workspace=default_workspace())
 
     search = _Search(planner.w_h, planner.w_o, planner.w_s, planner._search_settings[2], planner.connectivity,
                      planner.prune_dominated, planner._walled, planner.occupancy.shape)
