@@ -326,8 +326,9 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
         search, chunk_maps=lambda first, stop: (planner.occupancy[None], planner.prob_map[None],
                                                 np.zeros(stop - first, dtype=np.int64)),
         start_xy=_integer_points(starts), goal_xy=_integer_points(goals),
-        prepared=(grid.passable, grid.enter_cost, column_sq), with_metrics=with_metrics,
-        plan_alone=plan_alone, settings=planner._settings, prob_map_ms=planner.prob_map_ms)
+        prepared=(grid.passable, grid.enter_cost, column_sq), zero=planner._metrics_map[2],
+        with_metrics=with_metrics, plan_alone=plan_alone, settings=planner._settings,
+        prob_map_ms=planner.prob_map_ms)
     return _run_chunks(run, n, workers, planner.occupancy.size)
 
 
@@ -377,7 +378,7 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
 
 
 def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, with_metrics, plan_alone,
-                  settings, prob_map_ms):
+                  settings, prob_map_ms, zero=None):
     """The function that plans queries ``first`` to ``stop`` (one
     :func:`_plan_chunk` call, then its :class:`PlanResult` objects), on any
     thread (each with its own workspace).
@@ -385,8 +386,9 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
     ``chunk_maps(first, stop)``: the chunk's ``(maps, probs, map_of)``, or
     ``None`` when no map is for the kernel (every query then goes to
     ``plan_alone``). ``prepared``: a Planner's ``(passable, enter_cost,
-    column_sq)``, or ``None`` for maps each thread lays out in its scratch.
-    ``plan_alone(i)``: query i through :class:`Planner`, for a query the
+    column_sq)``, or ``None`` for maps each thread lays out in its scratch;
+    ``zero``: its padded array of zeros (:func:`~vikpath.search.grid.zero_cost`),
+    made here when not given. ``plan_alone(i)``: query i through :class:`Planner`, for a query the
     kernel found wrong (it raises the error that names the fault).
     """
     w_h, w_o, w_s, w_bound, connectivity, prune_dominated, border_obstacle, (height, width) = search
@@ -394,7 +396,8 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
     n_slots = state_slots(connectivity, directional)
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
     n_cells = (height + 2) * (width + 2)
-    zero = zero_cost(n_cells)
+    if zero is None:
+        zero = zero_cost(n_cells)
 
     def rerun(i: int) -> PlanResult:
         """Query i through Planner: its error result (the kernel found it wrong)."""
