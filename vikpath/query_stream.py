@@ -202,10 +202,13 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
     bad = no_path = False
     pending: list[str] = []
 
-    def say(message: str) -> None:  # on stderr, after the answers before it
+    def emit() -> None:  # the answers gathered so far, in one write
         out.write("".join(pending))
         out.flush()
         pending.clear()
+
+    def say(message: str) -> None:  # on stderr, after the answers before it
+        emit()
         err.write(f"vikpath: {message}\n")
         err.flush()
 
@@ -233,9 +236,7 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
                     block.append("x,y")
                 block.extend(report.path_lines())
                 pending.append("\n".join(block) + "\n")
-            out.write("".join(pending))
-            out.flush()
-            pending.clear()
+            emit()
     except BrokenPipeError:
         # the reader went away (``| head``): stop quietly, and keep Python's
         # final flush of stdout from failing again
