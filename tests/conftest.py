@@ -22,7 +22,12 @@ def shared_data() -> Path:
     return SHARED_DATA
 
 
-def _micro_config():
+#: A tiny untrained model file made by tests/fixtures/make_torch_references.py,
+#: the same network :func:`model_file` builds when torch is installed.
+MICRO_MODEL = REPO / "tests" / "fixtures" / "micro.pt"
+
+
+def micro_config():
     from vikpath.model.presets import ModelConfig
 
     return ModelConfig(image_size=16, patch_size=4, dim=16, depth=2, heads=2, head_hidden=32,
@@ -31,16 +36,24 @@ def _micro_config():
 
 @pytest.fixture
 def model_file(tmp_path):
-    """A tiny, untrained Vision Kansformer saved as a vikpath model file."""
+    """A tiny, untrained Vision Kansformer saved as a vikpath model file: made
+    here with torch, or without it the stored copy of the same network."""
+    import shutil
+
+    from vikpath.model.inference import torch_installed
+
+    path = tmp_path / "micro.pt"
+    if not torch_installed():
+        shutil.copyfile(MICRO_MODEL, path)
+        return path
     import torch
 
     from vikpath.model.checkpoint import save_checkpoint
     from vikpath.model.network import ProbabilityMapNetwork
 
-    config = _micro_config()
+    config = micro_config()
     torch.manual_seed(0)
     network = ProbabilityMapNetwork(config)
-    path = tmp_path / "micro.pt"
     save_checkpoint(path, {"model_config": config.to_dict(), "model_state": network.state_dict(),
                            "preset": "micro", "epoch": 3, "seed": 39,
                            "losses_active": {"reconstruction": True}})

@@ -7,7 +7,7 @@ from collections import deque
 
 import numpy as np
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from hypothesis import assume, given, settings, strategies as st
 from typer.testing import CliRunner
 

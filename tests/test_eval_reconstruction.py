@@ -16,11 +16,11 @@ from vikpath.store import write_map_store
 def _micro_model(path, backbone: str, seed: int):
     import torch
 
-    from conftest import _micro_config
+    from conftest import micro_config
     from vikpath.model.checkpoint import save_checkpoint
     from vikpath.model.network import ProbabilityMapNetwork
 
-    config = replace(_micro_config(), backbone=backbone)
+    config = replace(micro_config(), backbone=backbone)
     torch.manual_seed(seed)
     network = ProbabilityMapNetwork(config)
     save_checkpoint(path, {"model_config": config.to_dict(), "model_state": network.state_dict(),

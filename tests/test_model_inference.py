@@ -8,7 +8,7 @@ import sys
 import h5py
 import numpy as np
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from typer.testing import CliRunner
 
 from vikpath.cli import app

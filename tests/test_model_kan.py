@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from scipy.interpolate import BSpline
 
 from vikpath.model.kan import KANLinear, bspline_basis, extended_grid, uniform_cubic_basis

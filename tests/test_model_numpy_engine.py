@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from hypothesis import given, settings, strategies as st
 
 from vikpath.errors import InputError
@@ -63,13 +63,23 @@ def test_self_attention_matches_torch(heads, tokens, spread):
     module = SelfAttention(32, heads)
     x = torch.randn(3, tokens, 32) * spread
     with torch.no_grad():
-        expected = module(x).numpy()
+        torch_float32 = module(x).numpy()
+        exact = module.double()(x.double()).numpy()
+        module.float()
     state = {key: value.numpy() for key, value in module.state_dict().items()}
     got = numpy_layers.self_attention(x.numpy(), heads, np.ascontiguousarray(state["qkv.weight"].T),
                                       state["qkv.bias"], np.ascontiguousarray(state["proj.weight"].T),
                                       state["proj.bias"])
     assert np.all(np.isfinite(got))
-    np.testing.assert_allclose(got, expected, atol=2e-5 * spread, rtol=1e-4)
+    # The tolerance is float32's own error on this input: torch's float32
+    # output against the same module in float64. With logits in the
+    # thousands (spread 60) a logit's rounding alone is ~1e-4, and the
+    # softmax passes it on to the output times |v|: torch 2.13 and 2.14 sum
+    # in different orders and land 1e-3 apart, so no fixed atol fits both.
+    # The numpy engine must be no further from the exact answer than twice
+    # torch's float32 error (plus a few ulps of the output's scale).
+    torch_error = np.abs(torch_float32 - exact).max()
+    assert np.abs(got - exact).max() <= 2 * torch_error + 8 * np.finfo(np.float32).eps * np.abs(exact).max()
 
 
 @pytest.mark.filterwarnings("error")  # exp(-x) overflows below -88: no RuntimeWarning for it

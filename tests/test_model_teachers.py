@@ -1,7 +1,7 @@
 """ViT-B/16 teacher and VGG16: torchvision key names, loading, clear errors."""
 
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 
 from vikpath.errors import InputError
 from vikpath.model import teachers

@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from scipy import ndimage
 from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 

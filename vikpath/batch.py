@@ -40,8 +40,8 @@ from .occupancy import validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _query_result,
                       plan_settings)
-from .query_kernel import plan_query, search_query
-from .search.astar import state_slots
+from .query_kernel import plan_query
+from .search.astar import search_query, state_slots
 from .search.grid import STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import default_workspace
 
@@ -79,13 +79,13 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, w
     :func:`vikpath.plan` does it (maps in any numeric dtype, checked here;
     ``map_of`` runs of equal values share one preparation; each query is
     :func:`~vikpath.query_kernel.plan_query`, or
-    :func:`~vikpath.query_kernel.search_query` without the metrics).
+    :func:`~vikpath.search.astar.search_query` without the metrics).
 
     ``passable``, ``enter_cost`` (padding ring zero) and ``column_sq`` are
     scratch of one map's shape, or with ``prepared`` map 0's own padded grid
     and column distances (a :class:`~vikpath.planner.Planner`'s, read only:
     every ``map_of`` is then 0); the rest are the search workspace's arrays.
-    ``w_bound`` and ``prune_dominated`` are :func:`~vikpath.query_kernel.search_query`'s.
+    ``w_bound`` and ``prune_dominated`` are :func:`~vikpath.search.astar.search_query`'s.
     Returns ``(status, expanded, cost, length, latency_ns, path_bounds,
     values, reference_expanded, shortest, paths, generation)``: per query,
     ``paths[path_bounds[i, 0]:path_bounds[i, 1]]`` is its path (empty when

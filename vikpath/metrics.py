@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .search.astar import _search_kernel, trace_path
+from .search.astar import path_length
 
 #: Names of the per-path metrics, in the order :func:`path_metrics` returns them.
 PATH_METRICS = (
@@ -43,17 +43,6 @@ PATH_METRICS = (
     "path_length",
     "turns",
 )
-
-
-@njit(cache=True, nogil=True)
-def path_length(path):
-    """Sum of the segment lengths of an (N, 2) path, start to goal."""
-    length = 0.0
-    for i in range(path.shape[0] - 1):
-        dx = float(path[i + 1, 0] - path[i, 0])
-        dy = float(path[i + 1, 1] - path[i, 1])
-        length += math.sqrt(dx * dx + dy * dy)
-    return length
 
 
 @njit(cache=True, nogil=True)
@@ -139,27 +128,11 @@ def path_clearance(path, column_sq, border_obstacle):
 
 
 @njit(cache=True, nogil=True)
-def query_metrics_kernel(path, column_sq, border_obstacle, prob_map, passable, zero_cost, row_stride,
-                         offsets, move_rows, move_cols, corner_a, corner_b, step_length, turn_angle,
-                         turn_bound, start, goal, g, parent, stamp, generation, heap_items, heap_keys,
-                         heap_position):
-    """Everything :class:`vikpath.Planner` measures about one found path, in
-    one call: the :data:`PATH_METRICS` (obstacle distance from
-    :func:`path_clearance`), then the standard A* the exploration reduction
-    and the length ratio compare with (cell states, ``w_h = 1``, no entry
-    cost, on the workspace arrays given: the path must already be traced).
-    Returns the six path metrics, the reference's expansions and its path
-    length (-1 and inf when it finds none, which cannot happen for a goal the
-    path reached)."""
-    values = _path_values(path, path_clearance(path, column_sq, border_obstacle), prob_map)
-    goal_state, expanded = _search_kernel(
-        passable, zero_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
-        step_length, turn_angle, turn_bound, start, goal, 1.0, 0.0, 0.0, False, True,
-        g, parent, stamp, generation, heap_items, heap_keys, heap_position)
-    shortest = np.inf
-    if goal_state >= 0:
-        shortest = path_length(trace_path(parent, goal_state, 1, row_stride))
-    return values, expanded, shortest
+def path_values_kernel(path, column_sq, border_obstacle, prob_map):
+    """The six :data:`PATH_METRICS` of one found path, in order, with the
+    obstacle distance from :func:`path_clearance` (what
+    :func:`vikpath.query_kernel.plan_query` measures)."""
+    return _path_values(path, path_clearance(path, column_sq, border_obstacle), prob_map)
 
 
 def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:

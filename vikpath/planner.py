@@ -31,9 +31,9 @@ from .costmaps import check_border, geometric_prob_map, obstacle_distance, proxi
 from .errors import InputError
 from .metrics import PATH_METRICS, exploration_reduction
 from .occupancy import validate_occupancy
-from .query_kernel import plan_query, search_query
+from .query_kernel import plan_query
 from .search import astar
-from .search.astar import load_kernels, state_slots
+from .search.astar import load_kernels, search_query, state_slots
 from .search.clock import HAVE_CLOCK
 from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
                           grid_from_padded, prepare_checked, prepare_into, zero_cost)

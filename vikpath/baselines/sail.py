@@ -31,7 +31,7 @@ from ..model.torch_file import read_torch_file
 from .bundled import SAIL_WEIGHTS, weights_path
 from ..search.astar import trace_path
 from ..search.grid import SearchGrid
-from ..search.heap import heap_pop, heap_push_or_decrease
+from ..search.heap import heap_pop, heap_push_or_decrease, heap_start
 from ..search.workspace import SearchWorkspace, default_workspace
 
 N_FEATURES = 17
@@ -155,7 +155,7 @@ def _greedy_kernel(passable, row_stride, offsets, start, goal, obstacle, inv_sid
     parent[start] = -1
     key = oracle[start] if use_oracle else _priority(start, 0.0, row_stride, goal_x, goal_y, inv_side,
                                                      obstacle, w1, b1, w2, b2, w3, b3, x_in, h1, h2)
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False, start, key)
+    size = heap_start(heap_items, heap_keys, heap_position, start, key)
     expanded = 0
     while size > 0:
         cell, size = heap_pop(heap_items, heap_keys, heap_position, size)

@@ -331,9 +331,16 @@ def _conv_planes(padded, weight, bias, activation, out, b, co, pair):
 
 @njit(cache=True, inline="always")
 def _padded(x):
+    # Loops, not a slice assignment: numba compiles an array assignment with
+    # the code of its shape-mismatch error message, which took 4 s of the
+    # first run's 9 s compile of conv3x3.
     batch, c_in, height, width = x.shape
     padded = np.zeros((batch, c_in, height + 2, width + 2), dtype=np.float32)
-    padded[:, :, 1:height + 1, 1:width + 1] = x
+    for b in range(batch):
+        for c in range(c_in):
+            for y in range(height):
+                for col in range(width):
+                    padded[b, c, y + 1, col + 1] = x[b, c, y, col]
     return padded
 
 

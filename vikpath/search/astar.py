@@ -37,15 +37,17 @@ optimal cost (the tests check each against Dijkstra on the full state graph):
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from .clock import monotonic_ns
 from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid, open_move
-from .heap import open_pop, open_push
+from .heap import open_pop, open_push, open_start
 from .indexing import unsigned
-from .workspace import SearchWorkspace, default_workspace
+from .workspace import SearchWorkspace, default_workspace, next_generation
 
 _SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
 
@@ -61,7 +63,7 @@ class SearchOutcome(NamedTuple):
     expanded: int
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def offset_heuristic(d_row, d_col, octile):
     """h0 for a goal ``d_row`` rows and ``d_col`` columns away: Manhattan, or octile."""
     dr = abs(d_row)
@@ -71,14 +73,14 @@ def offset_heuristic(d_row, d_col, octile):
     return float(dr + dc)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def grid_heuristic(cell, goal_row, goal_col, row_stride, octile):
     """h0 from padded flat ``cell`` to the goal: Manhattan, or octile."""
     row = cell // row_stride
     return offset_heuristic(goal_row - row, goal_col - (cell - row * row_stride), octile)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def goal_sector(d_row, d_col):
     """Where a goal ``d_row`` rows and ``d_col`` columns away lies, as a column
     of the ``TURN_BOUND`` tables: the signs of the two offsets, and whether
@@ -88,8 +90,17 @@ def goal_sector(d_row, d_col):
 
 
 # No NRT (numba's reference counting) in the kernel: it allocates nothing, and
-# with NRT on, every inlined heap call increfs and decrefs each array it is
-# given, several atomic calls per expansion (measured: 1.8x slower).
+# with NRT on, every heap call increfs and decrefs each array it is given,
+# several atomic calls per expansion (measured: 1.8x slower).
+#
+# Compile time. The helpers (heap, heuristics, stamps, unsigned indices) are
+# plain numba functions: numba compiles each once and LLVM inlines them into
+# the search. Marked inline="always" they were inlined at numba-IR level
+# instead, where numba copies and re-types each helper's IR at every call
+# site in each of the four copies below: 12 s of a 19 s compile on a cold
+# start, for the same speed (in-process A/B on the bench maps, plain and full
+# search, 64x64 and 256x256: 0.99-1.01x). Only _search itself stays IR-inlined,
+# as that is what makes the four copies specialised.
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
@@ -149,7 +160,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     h_start = offset_heuristic(d_row, d_col, octile)
     if directional:
         h_start += w_bound * turn_bound[start_slot, goal_sector(d_row, d_col)]
-    size, depth = open_push(heap_items, heap_keys, heap_position, 0, 0, first, w_h * h_start, -np.inf)
+    size, depth = open_start(heap_items, heap_keys, heap_position, first, w_h * h_start)
     consistent = w_h <= 1.0  # then f never falls along a path, and the open list's stack is safe
     expanded = 0
     while size > 0 or depth > 0:
@@ -196,7 +207,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     return -1, expanded
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _touch(cell, n_slots, g, stamp, generation, heap_position):
     """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
     and in no open list, unless it is stamped already. One stamp per cell,
@@ -212,7 +223,7 @@ def _touch(cell, n_slots, g, stamp, generation, heap_position):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dominated(first_state, move, cost, n_moves, w_s, turn_angle, g):
     """Whether another incoming move at the same cell reaches it at ``cost`` or
     less, counting the turn onto ``move`` (see the module doc). The state
@@ -243,6 +254,17 @@ def trace_path(parent, goal_state, n_slots, row_stride):
         path[i, 1] = row - 1
         state = parent[state]
     return path
+
+
+@njit(cache=True, nogil=True)
+def path_length(path):
+    """Sum of the segment lengths of an (N, 2) path, start to goal."""
+    length = 0.0
+    for i in range(path.shape[0] - 1):
+        dx = float(path[i + 1, 0] - path[i, 0])
+        dy = float(path[i + 1, 1] - path[i, 1])
+        length += math.sqrt(dx * dx + dy * dy)
+    return length
 
 
 def state_slots(connectivity: int, directional: bool) -> int:
@@ -285,28 +307,50 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
     n_slots = state_slots(grid.connectivity, directional)
     ws = workspace if workspace is not None else default_workspace()
     generation = ws.begin(grid.passable.shape[0] * n_slots)
-    expanded, cost, path = _search_and_trace(
-        grid.passable, grid.enter_cost, grid.row_stride, grid.offsets, grid.move_rows, grid.move_cols,
-        grid.corner_a, grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound,
-        grid.cell(start), grid.cell(goal),
+    expanded, cost, path, _, _, ws.generation = search_query(
+        grid.passable, grid.enter_cost, grid.height, grid.width, grid.offsets, grid.move_rows, grid.move_cols,
+        grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound, n_slots, grid.cell(start), grid.cell(goal),
         float(w_h), float(w_s), float(w_s) if turn_aware_heuristic else 0.0, directional, prune_dominated,
-        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position, n_slots)
+        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if path.shape[0] == 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
     return SearchOutcome(True, path, cost, int(expanded))
 
 
+# Every compiled caller of the search goes through this one function: numba
+# links a callee's code into each caller's own module and optimises it there
+# again, and the search's four copies are the bulk of what there is to
+# compile, so each further caller of _search_kernel cost ~1 s on a cold start.
 @njit(cache=True, nogil=True)
-def _search_and_trace(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
-                      corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
-                      directional, prune_dominated, g, parent, stamp, generation, heap_items,
-                      heap_keys, heap_position, n_slots):
-    """:func:`_search_kernel` and :func:`trace_path` in one call: ``(expanded,
-    cost, path)``, the path empty (0, 2) when the goal is not reached."""
+def search_query(passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
+                 turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_bound, directional,
+                 prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position):
+    """Search from padded cell ``start`` to ``goal`` (both free, trusted),
+    trace the path and time both. The arguments are :func:`_search_kernel`'s
+    (the row stride is ``width + 2``; a diagonal's horizontal corner offset
+    is its column step, ``move_cols``); ``generation``: the workspace's
+    current one (the caller has made room for the search's states), the
+    search takes the next. Returns ``(expanded, cost, path, latency_ns,
+    length, generation)``: ``path`` (N, 2) ``(x, y)``, empty (0, 2) and
+    ``cost`` inf when the goal is not reached; ``latency_ns`` the search and
+    its path alone (-1 where the platform has no clock, see
+    :mod:`vikpath.search.clock`); ``length`` the path's (inf when none was
+    found); the workspace's last generation.
+    """
+    generation = next_generation(generation, stamp)
+    began = monotonic_ns()
+    row_stride = width + 2
     goal_state, expanded = _search_kernel(
-        passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
+        passable, enter_cost, row_stride, offsets, move_rows, move_cols, move_cols, corner_b,
         step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
         prune_dominated, g, parent, stamp, generation, heap_items, heap_keys, heap_position)
     if goal_state < 0:
-        return expanded, np.inf, np.empty((0, 2), dtype=np.int64)
-    return expanded, g[goal_state], trace_path(parent, goal_state, n_slots, row_stride)
+        path = np.empty((0, 2), dtype=np.int64)
+        cost = np.inf
+    else:
+        path = trace_path(parent, goal_state, n_slots, row_stride)
+        cost = g[goal_state]
+    ended = monotonic_ns()
+    latency_ns = ended - began if began >= 0 else -1
+    length = path_length(path) if path.shape[0] > 0 else np.inf
+    return expanded, cost, path, latency_ns, length, generation

@@ -28,7 +28,7 @@ from numba import njit
 
 from .astar import grid_heuristic, trace_path
 from .grid import STEP_LENGTH, SearchGrid, open_move
-from .heap import open_pop, open_push
+from .heap import open_pop, open_push, open_start
 from .workspace import SearchWorkspace, default_workspace
 
 
@@ -61,8 +61,8 @@ def _fdw_kernel(passable, enter_cost, row_stride, offsets, corner_a, corner_b, m
     g[start] = 0.0
     parent[start] = -1
     heap_position[start] = -1
-    size, depth = open_push(heap_items, heap_keys, heap_position, 0, 0,
-                            start, (1.0 + scale * h_start) * h_start, -np.inf)
+    size, depth = open_start(heap_items, heap_keys, heap_position, start,
+                             (1.0 + scale * h_start) * h_start)
     consistent = epsilon == 0.0  # a dynamic weight makes f fall towards the goal
     expanded = 0
     while size > 0 or depth > 0:

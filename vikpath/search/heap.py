@@ -42,6 +42,7 @@ of the expansions. Callers with an inconsistent heuristic (weighted A*) pass
 ``stack_key = -inf``, which turns the stack off.
 """
 
+import numpy as np
 from numba import njit
 
 from .indexing import unsigned
@@ -55,7 +56,7 @@ ARITY_BITS = 2
 ARITY = 1 << ARITY_BITS
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sift_up(items, keys, position, i, item, key):
     while i > 0:
         parent = (i - 1) >> ARITY_BITS
@@ -70,7 +71,7 @@ def _sift_up(items, keys, position, i, item, key):
     position[unsigned(item)] = i
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sift_down(items, keys, position, size, i, item, key):
     while True:
         first = ARITY * i + 1
@@ -95,7 +96,7 @@ def _sift_down(items, keys, position, size, i, item, key):
     position[unsigned(item)] = i
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     """Insert ``item`` or lower its key; returns the new heap size.
 
@@ -110,7 +111,7 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     return size + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def heap_pop(items, keys, position, size):
     """Remove the first item; returns ``(item, new_size)``. ``size`` must be > 0."""
     top = items[0]
@@ -121,7 +122,28 @@ def heap_pop(items, keys, position, size):
     return top, size
 
 
-@njit(cache=True, inline="always")
+# The first push of a search. Through heap_push_or_decrease or open_push it
+# would pass a literal 0 as the size, and a size or depth that starts as a
+# literal constant and changes in the search loop makes numba compile the heap
+# functions it is passed to twice: once for Literal[int] while the loop's types
+# are still being inferred, once for int64. Hence np.int64 below.
+
+@njit(cache=True)
+def heap_start(items, keys, position, item, key):
+    """A heap holding ``item`` alone; returns its size, 1."""
+    items[0] = item
+    keys[0] = key
+    position[unsigned(item)] = 0
+    return np.int64(1)
+
+
+@njit(cache=True)
+def open_start(items, keys, position, item, key):
+    """An open list holding ``item`` alone, in the heap; returns ``(size, depth)``."""
+    return heap_start(items, keys, position, item, key), np.int64(0)
+
+
+@njit(cache=True)
 def open_push(items, keys, position, size, depth, item, key, stack_key):
     """Add ``item`` with ``key`` to the open list, or lower its key there;
     returns ``(size, depth)``. It goes on the stack when it is in neither
@@ -140,7 +162,7 @@ def open_push(items, keys, position, size, depth, item, key, stack_key):
     return heap_push_or_decrease(items, keys, position, size, where >= 0, item, key), depth
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def open_pop(items, keys, position, size, depth):
     """Remove the next item, from the stack if it holds any, else from the
     heap; returns ``(item, key, size, depth)``. The open list must not be empty."""

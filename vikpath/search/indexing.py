@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def unsigned(index):
     """``index``, which must not be negative, as an unsigned array index."""
     return np.uint64(index)

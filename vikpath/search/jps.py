@@ -33,7 +33,7 @@ from numba import njit
 
 from .astar import trace_path
 from .grid import SearchGrid
-from .heap import heap_pop, heap_push_or_decrease
+from .heap import heap_pop, heap_push_or_decrease, heap_start
 from .workspace import SearchWorkspace, default_workspace
 
 
@@ -107,8 +107,7 @@ def _jps_kernel(passable, distance, row_stride, steps, start, goal, safety_radiu
     stamp[start] = generation
     g[start] = 0.0
     parent[start] = -1
-    size = heap_push_or_decrease(heap_items, heap_keys, heap_position, 0, False,
-                                 start, _manhattan(start, goal, row_stride))
+    size = heap_start(heap_items, heap_keys, heap_position, start, _manhattan(start, goal, row_stride))
     expanded = 0
     scanned = 0
     while size > 0:

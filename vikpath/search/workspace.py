@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+from numba import njit
 
 #: Generations count up to this, then the stamps are cleared and they start again.
 GENERATION_LIMIT = np.iinfo(np.int32).max
@@ -71,6 +72,18 @@ class SearchWorkspace:
             self.stamp.fill(0)
             self.generation = 1
         return self.generation
+
+
+@njit(cache=True, nogil=True)
+def next_generation(generation, stamp):
+    """The next generation after ``generation``, from compiled code (as
+    :meth:`SearchWorkspace.begin` does it in Python): the stamps are cleared
+    when the counter would overflow."""
+    generation += 1
+    if generation == GENERATION_LIMIT:
+        stamp[:] = 0
+        generation = 1
+    return generation
 
 
 _local = threading.local()
