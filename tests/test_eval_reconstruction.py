@@ -14,7 +14,7 @@ from vikpath.store import write_map_store
 
 
 def _micro_model(path, backbone: str, seed: int):
-    import torch
+    torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 
     from conftest import micro_config
     from vikpath.model.checkpoint import save_checkpoint
@@ -93,6 +93,7 @@ def test_markdown_marks_best_and_second_and_shows_the_paper(store, tmp_path):
 
 
 def test_bad_input(store, tmp_path):
+    pytest.importorskip("torch", reason="scoring needs torch (the train extra; .ci/run installs the CPU build)")
     path, _ = store
     with pytest.raises(InputError, match="at least one MODEL"):
         score_models(path, [])

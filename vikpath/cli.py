@@ -15,17 +15,45 @@ from typing import Optional
 
 import typer
 
+from . import __version__
 from .errors import InputError
 
 app = typer.Typer(
     add_completion=False,
-    no_args_is_help=True,
     pretty_exceptions_enable=False,
-    help="Grid path planning that keeps paths away from obstacles and free of sharp turns.",
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+
+# Named here rather than imported, so that --help needs no numba: the tests
+# check them against vikpath.baselines.planners.PLANNERS and
+# vikpath.evaluate.paper.ALL_TABLES.
+PLANNER_NAMES = ("astar", "wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath",
+                 "vikpath-target", "vikpath-no-proximity", "vikpath-no-smoothing", "improved-astar")
+PAPER_TABLES = ("MP", "BF", "TMP", "TMP->City", "TMP->Game", "MP-ablation", "BF-ablation", "TMP-ablation")
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"vikpath {__version__}")
+        raise typer.Exit()
+
+
+@app.callback(invoke_without_command=True)
+def _top(
+    ctx: typer.Context,
+    version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                 help="Print vikpath's version and exit."),
+) -> None:
+    """Grid path planning that keeps paths away from obstacles and free of sharp turns.
+
+    Start with: vikpath plan MAP --start X,Y --goal X,Y (vikpath plan -h for the options).
+    """
+    if ctx.invoked_subcommand is None:  # bare `vikpath`: the help, and success
+        typer.echo(ctx.get_help())
+        raise typer.Exit()
 
 
 def _fail(message: str) -> None:
@@ -118,7 +146,19 @@ def plan(
     workers: Optional[int] = typer.Option(None, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
 ) -> None:
-    """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries)."""
+    """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries).
+
+    Maps: in images dark pixels are obstacles (--invert for the opposite,
+    --threshold moves the split); in .npy/.npz arrays 1 = obstacle, 0 = free
+    (maps.npy:INDEX picks one map of a stack); FILE.h5:INDEX is test map
+    INDEX of a vikpath store (FILE.h5:train/INDEX another split); ROS
+    MAP.yaml is read as Nav2 reads it. Coordinates are x,y: x = column,
+    y = row, origin top-left (with --world on ROS maps: metres in the map
+    frame).
+
+    Exit codes: 0 a path was found; 1 no path (the JSON is still printed,
+    "found": false); 2 bad input, with one line on stderr naming it.
+    """
     if queries is not None:
         if start is not None or goal is not None:
             raise InputError("--queries takes the start and goal from each line: drop --start/--goal")
@@ -376,7 +416,8 @@ def evaluate(
     probmap: Optional[str] = typer.Option(None, help="P store (from vikpath probmap) for the learned P, or "
                                                      "'geometric' for the geometric P as a labelled stand-in."),
     model: Optional[str] = typer.Option(None, help="Vision Kansformer MODEL.pt (or 'bundled') to compute P."),
-    planners: str = typer.Option("all", help="Comma list of planners, or all, table1, ablation, non-learned."),
+    planners: str = typer.Option("all", help="Comma list of planners (" + ", ".join(PLANNER_NAMES) + "), "
+                                             "or a group: all, table1, ablation, non-learned."),
     assignments: list[str] = typer.Option([], "--set", metavar="PLANNER.PARAM=VALUE",
                                           help="Override a planner parameter, e.g. wastar.w=2 (repeatable)."),
     out: Optional[Path] = typer.Option(None, help="Per-query rows as CSV (with the settings on line 1)."),
@@ -387,8 +428,8 @@ def evaluate(
     merge: bool = typer.Option(False, "--merge", help="Combine shard CSVs instead of running."),
     workers: Optional[int] = typer.Option(None, help="Worker processes (default: up to 2 cores)."),
     limit: Optional[int] = typer.Option(None, help="Evaluate only the first N tasks (of the shard)."),
-    paper: Optional[str] = typer.Option(None, help="Show the paper's numbers beside ours: MP, BF, TMP, "
-                                                   "TMP->City, TMP->Game, MP-ablation, ..."),
+    paper: Optional[str] = typer.Option(None, help="Show the paper's numbers beside ours: "
+                                                   + ", ".join(PAPER_TABLES) + "."),
     title: str = typer.Option("", help="Table title."),
     quiet: bool = typer.Option(False, help="No progress bar."),
     figures: Optional[Path] = typer.Option(None, "--figures", metavar="DIR",
