@@ -42,7 +42,7 @@ from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_
                       plan_settings)
 from .query_kernel import plan_query
 from .search.astar import search_query, state_slots
-from .search.grid import STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
+from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import default_workspace
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
@@ -418,7 +418,8 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
          paths, ws.generation) = _plan_chunk(
             maps, probs, map_of, start_xy[first:stop], goal_xy[first:stop], w_h, w_o, w_s, w_bound,
             directional, prune_dominated, with_metrics, border_obstacle, offsets, move_rows, move_cols,
-            corner_b, STEP_LENGTH, TURN_ANGLE, TURN_BOUND[connectivity], n_slots, prepared is not None,
+            corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
+            prepared is not None,
             passable, enter_cost, column_sq, zero, ws.g, ws.parent, ws.stamp, generation, ws.heap_items,
             ws.heap_keys, ws.heap_position)
         # Python numbers, as Planner.plan returns them

@@ -171,6 +171,9 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
                  w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free") -> Planner:
     """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
+    from .startup import announce_first_compile
+
+    announce_first_compile(model=cost == "model")
     if cost == "model":
         prob_map = None
     elif cost in (GEOMETRIC, TARGET):

@@ -35,7 +35,7 @@ from .query_kernel import plan_query
 from .search import astar
 from .search.astar import load_kernels, search_query, state_slots
 from .search.clock import HAVE_CLOCK
-from .search.grid import (STEP_LENGTH, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
+from .search.grid import (STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
                           grid_from_padded, prepare_checked, prepare_into, zero_cost)
 from .search.workspace import SearchWorkspace, default_workspace
 
@@ -342,7 +342,8 @@ class Planner:
         self._n_states = grid.passable.shape[0] * n_slots
         # plan_query's arguments, laid out once per map
         self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
-                            grid.move_cols, grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound, n_slots)
+                            grid.move_cols, grid.corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE,
+                            grid.turn_bound, n_slots)
         self._search_settings = (self.w_h, self.w_s, self.w_s if self.turn_aware_heuristic else 0.0,
                                  directional, self.prune_dominated)
         # What the metrics need of the map; the column distances are made on
@@ -472,9 +473,9 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     n_slots = state_slots(connectivity, directional)
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, stride)
     generation = ws.begin(passable.shape[0] * n_slots)
-    search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, STEP_LENGTH,
-                  TURN_ANGLE, TURN_BOUND[connectivity], n_slots, start_cell, goal_cell, w_h, w_s, w_s,
-                  directional, True)
+    search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b,
+                  STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots, start_cell,
+                  goal_cell, w_h, w_s, w_s, directional, True)
     settings = plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border)
     if not with_metrics:
         expanded, cost, path, latency_ns, length, ws.generation = search_query(

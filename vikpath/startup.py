@@ -1,4 +1,5 @@
-"""Start-up cost of a one-shot command (``vikpath plan``, ``probmap``, ``eval``): numba's BLAS probe.
+"""Start-up of a one-shot command (``vikpath plan``, ``probmap``, ``eval``): numba's BLAS probe,
+and a word on stderr while a first run compiles (:func:`announce_first_compile`).
 
 The first time a process calls any numba function, even one loaded from the
 cache, numba loads its typing registries; one of them
@@ -15,6 +16,7 @@ leaves numba alone.
 from __future__ import annotations
 
 import importlib.abc
+import os
 import sys
 
 
@@ -36,3 +38,39 @@ def skip_numba_blas_probe() -> None:
         import numba.np.arraymath  # noqa: F401
     finally:
         sys.meta_path.remove(blocker)
+
+
+# -- the first run's compilation ---------------------------------------------------
+
+def _cache_missing(dispatcher) -> bool:
+    """Whether numba has no cache index for ``dispatcher`` yet (it will
+    compile it on its first call). A stale index (its source edited since)
+    still counts as present: numba then recompiles silently, which only a
+    developer meets."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    return index is None or not os.path.exists(index)
+
+
+def announce_first_compile(*, planner: bool = True, model: bool = False) -> None:
+    """One line on stderr, before the wait, when this machine has not yet
+    compiled the kernels a command needs (the planner's, the numpy engine's
+    for a model); nothing once they are cached. The times are those measured
+    on a fresh install on two cores (benchmarks/RESULTS.md, "Cold start")."""
+    kernels, parts, seconds = [], [], 0
+    if planner:
+        from .query_kernel import plan_query
+        from .search.astar import search_query
+
+        kernels += [search_query, plan_query]
+        parts.append("the planner")
+        seconds += 15
+    if model:
+        from .model.numpy_layers import conv3x3
+
+        kernels.append(conv3x3)
+        parts.append("the model")
+        seconds += 5
+    if any(_cache_missing(kernel) for kernel in kernels):
+        print(f"vikpath: first run: compiling {' and '.join(parts)} for this machine (about {seconds} s, "
+              "once; later runs start in about a second)", file=sys.stderr, flush=True)

@@ -39,6 +39,10 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
     ``progress``: a rich Progress or None. Returns {split: number of maps}.
     """
     model = load_model(model_path, device=device)
+    if model.engine == "numpy":
+        from ..startup import announce_first_compile
+
+        announce_first_compile(planner=False, model=True)
     if _is_whole_store(source):
         present = _stores_splits(source)
         chosen = list(splits) if splits else present

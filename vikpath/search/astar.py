@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit
 
 from .clock import monotonic_ns
-from .grid import STEP_LENGTH, TURN_ANGLE, SearchGrid, open_move
+from .grid import STEP_LENGTHS, TURN_ANGLE, SearchGrid, open_move
 from .heap import open_pop, open_push, open_start
 from .indexing import unsigned
 from .workspace import SearchWorkspace, default_workspace, next_generation
@@ -93,14 +93,14 @@ def goal_sector(d_row, d_col):
 # with NRT on, every heap call increfs and decrefs each array it is given,
 # several atomic calls per expansion (measured: 1.8x slower).
 #
-# Compile time. The helpers (heap, heuristics, stamps, unsigned indices) are
-# plain numba functions: numba compiles each once and LLVM inlines them into
-# the search. Marked inline="always" they were inlined at numba-IR level
-# instead, where numba copies and re-types each helper's IR at every call
-# site in each of the four copies below: 12 s of a 19 s compile on a cold
-# start, for the same speed (in-process A/B on the bench maps, plain and full
-# search, 64x64 and 256x256: 0.99-1.01x). Only _search itself stays IR-inlined,
-# as that is what makes the four copies specialised.
+# Compile time. Most helpers (the push, heuristics, stamps, unsigned indices)
+# are plain numba functions: numba compiles each once and LLVM inlines them
+# into the search. Marked inline="always" they were inlined at numba-IR level,
+# where numba copies and re-types a helper's IR at every call site in every
+# copy of the search: 12 s of a 19 s compile on a cold start. The pop
+# (heap.open_pop, heap_pop, _sift_down) stays IR-inlined: LLVM leaves
+# _sift_down a call, two dozen arguments a pop, and the 64x64 searches ran
+# 8-15% slower that way (whole processes, alternated, 5 runs each).
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
@@ -119,26 +119,19 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
     # state by its constant number of slots into a multiplication (measured:
     # 5-7% faster for the layout, 6-8% more for the connectivity, in both
     # modes; dividing by a run-time value had cost 10% of the plain search).
-    four = offsets.shape[0] == 4
-    if directional and four:
-        return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
-                       corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
-                       prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
-                       heap_position, True, 4)
+    # The number of moves is the length of the ``step_length`` tuple, known
+    # from its type: each connectivity is a compiled version of its own, made
+    # when first used, with its two layouts.
+    n_moves = len(step_length)
     if directional:
         return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
                        corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
                        prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
-                       heap_position, True, 8)
-    if four:
-        return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
-                       corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
-                       prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
-                       heap_position, False, 4)
+                       heap_position, True, n_moves)
     return _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a,
                    corner_b, step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound,
                    prune_dominated, g, parent, stamp, generation, heap_items, heap_keys,
-                   heap_position, False, 8)
+                   heap_position, False, n_moves)
 
 
 @njit(cache=True, inline="always")
@@ -309,7 +302,8 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
     generation = ws.begin(grid.passable.shape[0] * n_slots)
     expanded, cost, path, _, _, ws.generation = search_query(
         grid.passable, grid.enter_cost, grid.height, grid.width, grid.offsets, grid.move_rows, grid.move_cols,
-        grid.corner_b, STEP_LENGTH, TURN_ANGLE, grid.turn_bound, n_slots, grid.cell(start), grid.cell(goal),
+        grid.corner_b, STEP_LENGTHS[grid.connectivity], TURN_ANGLE, grid.turn_bound, n_slots, grid.cell(start),
+        grid.cell(goal),
         float(w_h), float(w_s), float(w_s) if turn_aware_heuristic else 0.0, directional, prune_dominated,
         ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if path.shape[0] == 0:

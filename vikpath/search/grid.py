@@ -37,6 +37,12 @@ def _turn_angles(moves: np.ndarray) -> np.ndarray:
 
 
 STEP_LENGTH = np.linalg.norm(MOVES, axis=1)  # 1 or sqrt(2)
+#: The step lengths of a connectivity's moves as a tuple, the form the A*
+#: kernels take them in: a tuple's length is part of its numba type, so the
+#: search is compiled once per connectivity, when that connectivity is first
+#: used (a cold start compiles the 4-connected search alone), with the move
+#: count a constant in the inner loop.
+STEP_LENGTHS = {connectivity: tuple(float(step) for step in STEP_LENGTH[:connectivity]) for connectivity in (4, 8)}
 TURN_ANGLE = _turn_angles(MOVES)
 
 

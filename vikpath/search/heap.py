@@ -50,6 +50,10 @@ from .indexing import unsigned
 
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
 # slot and the moving entry is written once, at its final slot.
+#
+# The pop is inline="always" (numba inlines it into each search at IR level),
+# the rest are plain functions that LLVM inlines: see the note above
+# vikpath.search.astar._search_kernel for what each costs.
 
 #: Children per heap slot, a power of two (the parent is found by a shift).
 ARITY_BITS = 2
@@ -71,7 +75,7 @@ def _sift_up(items, keys, position, i, item, key):
     position[unsigned(item)] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sift_down(items, keys, position, size, i, item, key):
     while True:
         first = ARITY * i + 1
@@ -111,7 +115,7 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     return size + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_pop(items, keys, position, size):
     """Remove the first item; returns ``(item, new_size)``. ``size`` must be > 0."""
     top = items[0]
@@ -162,7 +166,7 @@ def open_push(items, keys, position, size, depth, item, key, stack_key):
     return heap_push_or_decrease(items, keys, position, size, where >= 0, item, key), depth
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def open_pop(items, keys, position, size, depth):
     """Remove the next item, from the stack if it holds any, else from the
     heap; returns ``(item, key, size, depth)``. The open list must not be empty."""
