@@ -11,6 +11,8 @@ with a ring of obstacle cells (:func:`with_border`) and the result cropped.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -200,9 +202,9 @@ def _distance_kernel(occupancy):
         for x in range(width):
             f[x] = squared[y, x]
         _squared_distance_1d(f[:width], out[:width], hull_at, hull_from)
-        for x in range(width):
-            squared[y, x] = out[x]
-    return np.sqrt(squared)
+        for x in range(width):  # (a loop rather than np.sqrt, whose compiled ufunc costs a cold start 0.3 s)
+            squared[y, x] = math.sqrt(out[x])
+    return squared
 
 
 def obstacle_distance(occupancy: np.ndarray, *, border: str = "free") -> np.ndarray:

@@ -57,20 +57,20 @@ def announce_first_compile(*, planner: bool = True, model: bool = False) -> None
     compiled the kernels a command needs (the planner's, the numpy engine's
     for a model); nothing once they are cached. The times are those measured
     on a fresh install on two cores (benchmarks/RESULTS.md, "Cold start")."""
-    kernels, parts, seconds = [], [], 0
+    parts, seconds = [], 0
     if planner:
         from .query_kernel import plan_query
         from .search.astar import search_query
 
-        kernels += [search_query, plan_query]
-        parts.append("the planner")
-        seconds += 15
+        if _cache_missing(search_query) or _cache_missing(plan_query):
+            parts.append("the planner")
+            seconds += 10
     if model:
         from .model.numpy_layers import conv3x3
 
-        kernels.append(conv3x3)
-        parts.append("the model")
-        seconds += 5
-    if any(_cache_missing(kernel) for kernel in kernels):
+        if _cache_missing(conv3x3):
+            parts.append("the model")
+            seconds += 5
+    if parts:
         print(f"vikpath: first run: compiling {' and '.join(parts)} for this machine (about {seconds} s, "
               "once; later runs start in about a second)", file=sys.stderr, flush=True)

@@ -213,7 +213,8 @@ def prepare_into(occupancy, prob_map, w_o, passable, enter_cost):
     return bad, bad_prob
 
 
-@njit(cache=True, nogil=True)
+# prepare_checked and column_distances are Python: numpy allocates as fast as
+# numba does, and as compiled wrappers they cost a cold start 1.3 s more.
 def prepare_checked(occupancy, prob_map, w_o):
     """The per-map work of :class:`vikpath.Planner` in one pass.
 
@@ -236,7 +237,6 @@ def prepare_checked(occupancy, prob_map, w_o):
     return bad, bad_prob, passable, enter_cost
 
 
-@njit(cache=True, nogil=True)
 def column_distances(passable, height, width, border_obstacle):
     """What the metrics need of a map, from its padded ``passable``:
     ``column_sq``, float64 (H, W), the squared
