@@ -34,18 +34,8 @@ def micro_config():
                        head_out=16, conv_channels=(8, 4, 3), student_dim=32)
 
 
-@pytest.fixture
-def model_file(tmp_path):
-    """A tiny, untrained Vision Kansformer saved as a vikpath model file: made
-    here with torch, or without it the stored copy of the same network."""
-    import shutil
-
-    from vikpath.model.inference import torch_installed
-
-    path = tmp_path / "micro.pt"
-    if not torch_installed():
-        shutil.copyfile(MICRO_MODEL, path)
-        return path
+def save_micro_model(path) -> None:
+    """The tiny untrained Vision Kansformer (seed 0) as a vikpath model file (needs torch)."""
     import torch
 
     from vikpath.model.checkpoint import save_checkpoint
@@ -57,4 +47,19 @@ def model_file(tmp_path):
     save_checkpoint(path, {"model_config": config.to_dict(), "model_state": network.state_dict(),
                            "preset": "micro", "epoch": 3, "seed": 39,
                            "losses_active": {"reconstruction": True}})
+
+
+@pytest.fixture
+def model_file(tmp_path):
+    """A tiny, untrained Vision Kansformer saved as a vikpath model file: made
+    here with torch, or without it the stored copy of the same network."""
+    import shutil
+
+    from vikpath.model.inference import torch_installed
+
+    path = tmp_path / "micro.pt"
+    if torch_installed():
+        save_micro_model(path)
+    else:
+        shutil.copyfile(MICRO_MODEL, path)
     return path
