@@ -93,14 +93,15 @@ def goal_sector(d_row, d_col):
 # with NRT on, every heap call increfs and decrefs each array it is given,
 # several atomic calls per expansion (measured: 1.8x slower).
 #
-# Compile time. Most helpers (the push, heuristics, stamps, unsigned indices)
-# are plain numba functions: numba compiles each once and LLVM inlines them
-# into the search. Marked inline="always" they were inlined at numba-IR level,
-# where numba copies and re-types a helper's IR at every call site in every
-# copy of the search: 12 s of a 19 s compile on a cold start. The pop
-# (heap.open_pop, heap_pop, _sift_down) stays IR-inlined: LLVM leaves
-# _sift_down a call, two dozen arguments a pop, and the 64x64 searches ran
-# 8-15% slower that way (whole processes, alternated, 5 runs each).
+# Compile time. The small helpers (heuristics, stamps, dominance, unsigned
+# indices, open_move) are plain numba functions: numba compiles each once and
+# LLVM inlines them into the search. Marked inline="always" they were inlined
+# at numba-IR level, where numba copies and re-types a helper's IR at every
+# call site in every copy of the search (with the heap, 12 s of a 19 s compile
+# on a cold start). The heap's push and pop stay IR-inlined: left to LLVM,
+# _sift_down stays a call with two dozen arguments and the search ran 5-15%
+# slower (bench_api's one-call rows, bench_planner's 64x64 rows; each heap
+# function has a single call site, which keeps the copies few).
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,

@@ -51,16 +51,17 @@ from .indexing import unsigned
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
 # slot and the moving entry is written once, at its final slot.
 #
-# The pop is inline="always" (numba inlines it into each search at IR level),
-# the rest are plain functions that LLVM inlines: see the note above
-# vikpath.search.astar._search_kernel for what each costs.
+# The push and the pop are inline="always" (numba inlines them into each
+# search at IR level), the start and unsigned are plain functions that LLVM
+# inlines: see the note above vikpath.search.astar._search_kernel for what
+# each costs.
 
 #: Children per heap slot, a power of two (the parent is found by a shift).
 ARITY_BITS = 2
 ARITY = 1 << ARITY_BITS
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sift_up(items, keys, position, i, item, key):
     while i > 0:
         parent = (i - 1) >> ARITY_BITS
@@ -100,7 +101,7 @@ def _sift_down(items, keys, position, size, i, item, key):
     position[unsigned(item)] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     """Insert ``item`` or lower its key; returns the new heap size.
 
@@ -108,11 +109,11 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     ever moves an item up, so callers must pass a key no larger than before
     (the A* relaxation guarantees it: f falls when g falls, h is fixed).
     """
-    if in_heap:
-        _sift_up(items, keys, position, position[unsigned(item)], item, key)
-        return size
-    _sift_up(items, keys, position, size, item, key)
-    return size + 1
+    # One call site, not one a branch: each site is a copy of the sift-up
+    # inlined at numba-IR level, and compile time grows with the copies.
+    start = np.int64(position[unsigned(item)]) if in_heap else size
+    _sift_up(items, keys, position, start, item, key)
+    return size if in_heap else size + 1
 
 
 @njit(cache=True, inline="always")
@@ -147,7 +148,7 @@ def open_start(items, keys, position, item, key):
     return heap_start(items, keys, position, item, key), np.int64(0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def open_push(items, keys, position, size, depth, item, key, stack_key):
     """Add ``item`` with ``key`` to the open list, or lower its key there;
     returns ``(size, depth)``. It goes on the stack when it is in neither
