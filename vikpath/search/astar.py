@@ -100,8 +100,9 @@ def goal_sector(d_row, d_col):
 # call site in every copy of the search (with the heap, 12 s of a 19 s compile
 # on a cold start). The heap's push and pop stay IR-inlined: left to LLVM,
 # _sift_down stays a call with two dozen arguments and the search ran 5-15%
-# slower (bench_api's one-call rows, bench_planner's 64x64 rows; each heap
-# function has a single call site, which keeps the copies few).
+# slower (bench_api's one-call rows, bench_planner's 64x64 rows). Inlining
+# the small helpers at IR level too cost a cold start 2-4 s and left the
+# warm search within the same run-to-run noise (±5%).
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,

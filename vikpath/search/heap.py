@@ -109,11 +109,11 @@ def heap_push_or_decrease(items, keys, position, size, in_heap, item, key):
     ever moves an item up, so callers must pass a key no larger than before
     (the A* relaxation guarantees it: f falls when g falls, h is fixed).
     """
-    # One call site, not one a branch: each site is a copy of the sift-up
-    # inlined at numba-IR level, and compile time grows with the copies.
-    start = np.int64(position[unsigned(item)]) if in_heap else size
-    _sift_up(items, keys, position, start, item, key)
-    return size if in_heap else size + 1
+    if in_heap:
+        _sift_up(items, keys, position, position[unsigned(item)], item, key)
+        return size
+    _sift_up(items, keys, position, size, item, key)
+    return size + 1
 
 
 @njit(cache=True, inline="always")
