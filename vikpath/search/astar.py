@@ -63,7 +63,7 @@ class SearchOutcome(NamedTuple):
     expanded: int
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def offset_heuristic(d_row, d_col, octile):
     """h0 for a goal ``d_row`` rows and ``d_col`` columns away: Manhattan, or octile."""
     dr = abs(d_row)
@@ -80,7 +80,7 @@ def grid_heuristic(cell, goal_row, goal_col, row_stride, octile):
     return offset_heuristic(goal_row - row, goal_col - (cell - row * row_stride), octile)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def goal_sector(d_row, d_col):
     """Where a goal ``d_row`` rows and ``d_col`` columns away lies, as a column
     of the ``TURN_BOUND`` tables: the signs of the two offsets, and whether
@@ -93,16 +93,16 @@ def goal_sector(d_row, d_col):
 # with NRT on, every heap call increfs and decrefs each array it is given,
 # several atomic calls per expansion (measured: 1.8x slower).
 #
-# Compile time. The small helpers (heuristics, stamps, dominance, unsigned
-# indices, open_move) are plain numba functions: numba compiles each once and
-# LLVM inlines them into the search. Marked inline="always" they were inlined
-# at numba-IR level, where numba copies and re-types a helper's IR at every
-# call site in every copy of the search (with the heap, 12 s of a 19 s compile
-# on a cold start). The heap's push and pop stay IR-inlined: left to LLVM,
-# _sift_down stays a call with two dozen arguments and the search ran 5-15%
-# slower (bench_api's one-call rows, bench_planner's 64x64 rows). Inlining
-# the small helpers at IR level too cost a cold start 2-4 s and left the
-# warm search within the same run-to-run noise (±5%).
+# Compile time. numba-IR inlining (inline="always") copies and re-types a
+# helper's IR at every call site in every copy of the search: with every
+# helper so marked, 12 s of a 19 s compile on a cold start. What is
+# IR-inlined now is what measurably pays: the heap's push and pop (left to
+# LLVM, _sift_down stays a call with two dozen arguments and the search ran
+# 5-15% slower), and the per-neighbour leaves _touch, open_move and the
+# heuristic (the full search 2-4% faster for 0.7 s of compile). _dominated,
+# grid_heuristic and unsigned are plain functions that LLVM inlines:
+# IR-inlining them too cost another 2-4 s for no difference beyond the
+# run-to-run noise (bench_api, bench_planner's 64x64 rows, alternated runs).
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,
@@ -202,7 +202,7 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     return -1, expanded
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _touch(cell, n_slots, g, stamp, generation, heap_position):
     """Stamp ``cell`` with this query's generation, its states' ``g`` at inf
     and in no open list, unless it is stamped already. One stamp per cell,

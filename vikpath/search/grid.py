@@ -88,7 +88,7 @@ def _turn_bound_table(connectivity: int) -> np.ndarray:
 TURN_BOUND = {4: _turn_bound_table(4), 8: _turn_bound_table(8)}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def open_move(passable, cell, move, offsets, corner_a, corner_b):
     """Whether ``move`` from ``cell`` lands on a free cell, and, for a
     diagonal, passes between two free ones (the rule in the module doc)."""
