@@ -99,10 +99,11 @@ def goal_sector(d_row, d_col):
 # IR-inlined now is what measurably pays: the heap's push and pop (left to
 # LLVM, _sift_down stays a call with two dozen arguments and the search ran
 # 5-15% slower), and the per-neighbour leaves _touch, open_move and the
-# heuristic (the full search 2-4% faster for 0.7 s of compile). _dominated,
-# grid_heuristic and unsigned are plain functions that LLVM inlines:
-# IR-inlining them too cost another 2-4 s for no difference beyond the
-# run-to-run noise (bench_api, bench_planner's 64x64 rows, alternated runs).
+# heuristic (the full search 2-4% faster for 0.7 s of compile). _dominated
+# and grid_heuristic are plain functions that LLVM inlines: IR-inlining them
+# too cost another 2-4 s for no difference beyond the run-to-run noise
+# (bench_api, bench_planner's 64x64 rows, alternated runs). unsigned is
+# numpy's uint64 cast itself (see indexing.py), nothing to inline.
 @njit(cache=True, nogil=True, _nrt=False)
 def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
                    step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, directional,

@@ -52,9 +52,8 @@ from .indexing import unsigned
 # slot and the moving entry is written once, at its final slot.
 #
 # The push and the pop are inline="always" (numba inlines them into each
-# search at IR level), the start and unsigned are plain functions that LLVM
-# inlines: see the note above vikpath.search.astar._search_kernel for what
-# each costs.
+# search at IR level), the start is a plain function that LLVM inlines: see
+# the note above vikpath.search.astar._search_kernel for what each costs.
 
 #: Children per heap slot, a power of two (the parent is found by a shift).
 ARITY_BITS = 2
