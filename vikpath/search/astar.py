@@ -316,8 +316,9 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
 
 # Every compiled caller of the search goes through this one function: numba
 # links a callee's code into each caller's own module and optimises it there
-# again, and the search's four copies are the bulk of what there is to
-# compile, so each further caller of _search_kernel cost ~1 s on a cold start.
+# again, and the search's copies (a layout each, per connectivity) are the
+# bulk of what there is to compile: each further caller of _search_kernel
+# cost ~1 s on a cold start.
 @njit(cache=True, nogil=True)
 def search_query(passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, step_length,
                  turn_angle, turn_bound, n_slots, start, goal, w_h, w_s, w_bound, directional,
