@@ -41,9 +41,8 @@ def test_numpy_engine_equals_stored_torch_output(label, maps):
 
 
 def test_the_comparison_can_fail():
-    """A perturbed model gives P off by far more than the bound: the check above sees a wrong engine."""
-    model = inference.load_model(FIXTURES / "micro.pt", engine="numpy")
-    maps = REFERENCES["maps_batch"]
-    changed = maps.copy()
-    changed[:, 20:40, 20:40] = 1 - changed[:, 20:40, 20:40]
-    assert np.abs(inference.predict_prob_maps(model, changed) - REFERENCES["micro/batch"]).max() > 100 * PARITY
+    """The stored P of one model against the numpy engine running another:
+    off by far more than the bound, so a wrong network or layer is caught."""
+    other = inference.load_model(inference.bundled_model_path(), engine="numpy")
+    got = inference.predict_prob_maps(other, REFERENCES["maps_batch"])
+    assert np.abs(got - REFERENCES["micro/batch"]).max() > 100 * PARITY

@@ -11,7 +11,7 @@ from vikpath import startup
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _plan(tmp_path, cache_dir):
+def _plan(cache_dir):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir)}
     return subprocess.run([sys.executable, "-m", "vikpath.cli", "plan", "examples/gaps_64.png", "--start", "1,1",
                            "--goal", "60,60", "--cost", "geometric"], cwd=REPO,
@@ -19,11 +19,11 @@ def _plan(tmp_path, cache_dir):
 
 
 def test_a_cold_cache_gets_one_line_and_a_warm_one_none(tmp_path):
-    cold = _plan(tmp_path, tmp_path / "numba")
+    cold = _plan(tmp_path / "numba")
     assert cold.returncode == 0, cold.stderr
     lines = cold.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("vikpath: first run: compiling the planner for this machine")
-    warm = _plan(tmp_path, tmp_path / "numba")
+    warm = _plan(tmp_path / "numba")
     assert warm.returncode == 0 and warm.stderr == ""
     assert json.loads(warm.stdout)["path"] == json.loads(cold.stdout)["path"]
 

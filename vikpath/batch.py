@@ -419,9 +419,8 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
             maps, probs, map_of, start_xy[first:stop], goal_xy[first:stop], w_h, w_o, w_s, w_bound,
             directional, prune_dominated, with_metrics, border_obstacle, offsets, move_rows, move_cols,
             corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
-            prepared is not None,
-            passable, enter_cost, column_sq, zero, ws.g, ws.parent, ws.stamp, generation, ws.heap_items,
-            ws.heap_keys, ws.heap_position)
+            prepared is not None, passable, enter_cost, column_sq, zero, ws.g, ws.parent, ws.stamp,
+            generation, ws.heap_items, ws.heap_keys, ws.heap_position)
         # Python numbers, as Planner.plan returns them
         expanded, cost, length, latency_ns = expanded.tolist(), cost.tolist(), length.tolist(), latency_ns.tolist()
         values, reference_expanded, shortest = values.tolist(), reference_expanded.tolist(), shortest.tolist()
