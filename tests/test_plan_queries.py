@@ -179,7 +179,7 @@ def test_many_queries_on_both_threads_equal_one_thread(tmp_path):
     errors = {a["error"] for a in json_lines(two) if "error" in a}
     assert errors == {"expected 4 comma-separated values sx,sy,gx,gy, got 3",
                       "start (-1, 0) is outside the 32x32 map (x in 0..31, y in 0..31)",
-                      "start (9223372036854775809, 0) is outside the 32x32 map (x in 0..31, y in 0..31)"}
+                      "bad sx '9223372036854775809': more than 18 digits; expected sx,sy,gx,gy as integers (cells)"}
 
 
 

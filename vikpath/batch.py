@@ -36,10 +36,10 @@ from numba import njit
 
 from .costmaps import check_border, cost_stack
 from .errors import InputError
-from .occupancy import validate_occupancy
+from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
-                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _check_weight, _query_result,
-                      plan_settings)
+                      LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
+                      plan_settings, prob_array)
 from .query_kernel import plan_query
 from .search.astar import search_query, state_slots
 from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
@@ -263,12 +263,12 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     if occupancy.ndim not in (2, 3):
         raise InputError(f"occupancy must be one (H, W) map or an (N, H, W) stack, got shape {occupancy.shape}")
     stack = occupancy.ndim == 3
+    if occupancy.shape[-1] == 0 or occupancy.shape[-2] == 0:
+        raise InputError(f"occupancy is empty (shape {occupancy.shape})")
     starts = _points("starts", starts, len(occupancy) if stack else None)
     goals = _points("goals", goals, len(starts))
-    if connectivity not in (4, 8):
-        raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
-    for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)):
-        _check_weight(name, value)
+    connectivity = check_connectivity(connectivity)
+    w_h, w_o, w_s = (check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
     check_border(border)
     workers = _validated_workers(workers)
     if model is not None and prob_map is not None:
@@ -344,14 +344,14 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
     elif isinstance(prob_map, str):
         label = prob_map  # computed chunk by chunk, on the threads
     else:
-        probs = np.ascontiguousarray(prob_map, dtype=np.float64)
+        probs = np.ascontiguousarray(prob_array(prob_map))
         if probs.shape != occupancy.shape:
             raise InputError(f"prob_map has shape {probs.shape}, the maps have shape {occupancy.shape}")
         label = "prob_map"
     w_h, w_o, w_s = float(options["w_h"]), float(options["w_o"]), float(options["w_s"])
     settings = plan_settings(w_h, w_o, w_s, options["connectivity"], label, border)
     maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
-    if maps.dtype.kind not in "iuf" or not maps.dtype.isnative:
+    if maps.dtype not in KERNEL_DTYPES:
         maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
     else:
         maps = np.ascontiguousarray(maps)

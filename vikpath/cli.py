@@ -14,11 +14,64 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperGroup
 
 from . import __version__
 from .errors import InputError
+from .values import parse_int, parse_pair, parse_real
+
+# typer re-exports click's BadParameter only; its bases are click's usage
+# error and click's error (from typer's own copy of click in typer >= 0.2x,
+# from click before), whatever module they live in.
+UsageError = typer.BadParameter.__base__
+ClickException = UsageError.__base__
+
+
+class OneLineErrors(TyperGroup):
+    """Click's usage errors (an unknown option, a missing argument, a value
+    of the wrong type) as the one line on stderr and exit 2 that every other
+    bad input gives, instead of a usage block and a framed box."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            status = super().main(*args, standalone_mode=False, **kwargs)
+        except UsageError as error:
+            command = error.ctx.command_path if error.ctx is not None else "vikpath"
+            typer.echo(f"vikpath: error: {' '.join(error.format_message().split())} "
+                       f"({command} -h for help)", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except ClickException as error:
+            typer.echo(f"vikpath: error: {' '.join(error.format_message().split())}", err=True)
+            sys.exit(error.exit_code)
+        except typer.Abort:
+            typer.echo("vikpath: interrupted", err=True)
+            sys.exit(130)
+        sys.exit(status if isinstance(status, int) else 0)
+
+
+def REAL(text) -> float:
+    """An option's number: finite, plain decimal notation (no ``1_0``, ``inf`` or ``nan``)."""
+    if isinstance(text, float):
+        return text
+    try:
+        return parse_real(text, "value")
+    except InputError:
+        raise typer.BadParameter(f"{text!r} is not a finite number in decimal notation, e.g. 0.5") from None
+
+
+def INT(text) -> int:
+    """An option's integer: plain decimal notation (no ``1_0``, no ``8.0``)."""
+    if isinstance(text, int):
+        return text
+    try:
+        return parse_int(text, "value")
+    except InputError:
+        raise typer.BadParameter(f"{text!r} is not an integer, e.g. 3") from None
 
 app = typer.Typer(
+    cls=OneLineErrors,
     add_completion=False,
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -78,13 +131,7 @@ def user_errors(command):
 
 def parse_xy(name: str, text: str) -> tuple[int, int]:
     """``"3,4"`` -> ``(3, 4)``; anything else is an :class:`InputError`."""
-    parts = text.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        return int(parts[0]), int(parts[1])
-    except ValueError:
-        raise InputError(f"bad {name} {text!r}: expected X,Y with two integers, e.g. 3,4") from None
+    return parse_pair(text, name, integers=True, example="3,4")
 
 
 class OutputFormat(str, Enum):
@@ -125,14 +172,14 @@ def plan(
                                            "learns), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
     model: Optional[Path] = typer.Option(None, help="Vision Kansformer model file for --cost model "
                                                     "(default: the bundled one)."),
-    w_h: float = typer.Option(1.0, "--w-h", help="Heuristic weight w_h."),
-    w_o: float = typer.Option(0.5, "--w-o", help="Obstacle-proximity weight w_o."),
-    w_s: float = typer.Option(0.2, "--w-s", help="Smoothness (turning) weight w_s."),
+    w_h: float = typer.Option(1.0, "--w-h", parser=REAL, help="Heuristic weight w_h."),
+    w_o: float = typer.Option(0.5, "--w-o", parser=REAL, help="Obstacle-proximity weight w_o."),
+    w_s: float = typer.Option(0.2, "--w-s", parser=REAL, help="Smoothness (turning) weight w_s."),
     connectivity: Connectivity = typer.Option(Connectivity.four, help="4 or 8 neighbours."),
     output_format: OutputFormat = typer.Option(OutputFormat.json, "--format", help="json, csv or text."),
     render: Optional[Path] = typer.Option(None, help="Write a picture of the path to this PNG."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
-    threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+    threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
     unknown: Optional[str] = typer.Option(None, metavar="obstacle|free",
                                           help="ROS maps: what cells not known to be free (unknown, or "
                                                "scale/raw values between free and occupied) are. Default "
@@ -143,7 +190,7 @@ def plan(
     border: Border = typer.Option(Border.free, help="What lies outside the map: 'free' (the paper's "
                                                     "convention) or 'obstacle' for a map whose edge is a "
                                                     "wall (obstacle distance, P, metrics)."),
-    workers: Optional[int] = typer.Option(None, help="With --queries: threads planning the queries that "
+    workers: Optional[int] = typer.Option(None, parser=INT, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries).
@@ -206,13 +253,13 @@ def _numbers(name: str, text: str | None, count: int) -> tuple[float, ...] | Non
     """``"0.8,0.1,0.1"`` -> ``(0.8, 0.1, 0.1)``."""
     if text is None:
         return None
+    parts = text.split(",")
     try:
-        values = tuple(float(part) for part in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != count:
-        raise InputError(f"bad {name} {text!r}: expected {count} comma-separated numbers")
-    return values
+        if len(parts) != count:
+            raise InputError("")
+        return tuple(parse_real(part, name) for part in parts)
+    except InputError:
+        raise InputError(f"bad {name} {text!r}: expected {count} comma-separated numbers") from None
 
 
 @app.command()
@@ -222,21 +269,21 @@ def prepare(
     source: Optional[Path] = typer.Option(None, "--from", help="Where the source data is (a folder, or a file for 'files')."),
     out: Optional[Path] = typer.Option(None, help="Map store to write (default datasets/NAME.h5)."),
     download: bool = typer.Option(False, help="Fetch the public source first (needs internet)."),
-    seed: int = typer.Option(39, help="Seed for every random choice."),
-    maps: Optional[int] = typer.Option(None, help="Maps after augmentation (paper's value by default)."),
-    originals: Optional[int] = typer.Option(None, help="Original maps before augmentation."),
-    size: Optional[int] = typer.Option(None, help="Map side in cells (64 by default)."),
+    seed: int = typer.Option(39, parser=INT, help="Seed for every random choice."),
+    maps: Optional[int] = typer.Option(None, parser=INT, help="Maps after augmentation (paper's value by default)."),
+    originals: Optional[int] = typer.Option(None, parser=INT, help="Original maps before augmentation."),
+    size: Optional[int] = typer.Option(None, parser=INT, help="Map side in cells (64 by default)."),
     splits: Optional[str] = typer.Option(None, help="Train,val,test fractions of the originals, e.g. 0.8,0.1,0.1."),
     rotate: Optional[bool] = typer.Option(None, "--rotate/--no-rotate", help="Quarter-turn rotations."),
     mirror: Optional[bool] = typer.Option(None, "--mirror/--no-mirror", help="Mirrored copies."),
-    translation_step: int = typer.Option(4, help="Cells between translated copies."),
-    tasks_per_map: int = typer.Option(1, help="Start-goal tasks drawn per map."),
+    translation_step: int = typer.Option(4, parser=INT, help="Cells between translated copies."),
+    tasks_per_map: int = typer.Option(1, parser=INT, help="Start-goal tasks drawn per map."),
     connectivity: Connectivity = typer.Option(Connectivity.eight, help="Moves for task distances: 4 or 8."),
-    min_distance: int = typer.Option(1, help="Least start-goal distance in moves."),
-    min_fraction: float = typer.Option(0.55, help="Least start-goal distance as a fraction of the farthest cell from the goal."),
-    min_obstacles: float = typer.Option(0.05, help="Crops: least obstacle fraction."),
-    max_obstacles: float = typer.Option(0.6, help="Crops: largest obstacle fraction."),
-    min_connected: float = typer.Option(0.95, help="Crops: least share of free cells in the largest free region."),
+    min_distance: int = typer.Option(1, parser=INT, help="Least start-goal distance in moves."),
+    min_fraction: float = typer.Option(0.55, parser=REAL, help="Least start-goal distance as a fraction of the farthest cell from the goal."),
+    min_obstacles: float = typer.Option(0.05, parser=REAL, help="Crops: least obstacle fraction."),
+    max_obstacles: float = typer.Option(0.6, parser=REAL, help="Crops: largest obstacle fraction."),
+    min_connected: float = typer.Option(0.95, parser=REAL, help="Crops: least share of free cells in the largest free region."),
     kinds: Optional[str] = typer.Option(None, help="MP types or synthetic kinds, comma-separated (synthetic: forest,bugtraps,gaps,maze by default; also rooms,corridors,streets,caves,open,mixed, or all)."),
     quiet: bool = typer.Option(False, help="No progress bars."),
 ) -> None:
@@ -269,7 +316,7 @@ def inspect(
     file: Path = typer.Argument(..., help="A map store or P store (.h5)."),
     render: Optional[Path] = typer.Option(None, help="Write PNGs of a few maps into this folder."),
     split: str = typer.Option("test", help="Split to render."),
-    count: int = typer.Option(4, help="How many maps to render."),
+    count: int = typer.Option(4, parser=INT, help="How many maps to render."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Print what a prepared HDF5 file holds; optionally render a few maps."""
@@ -287,8 +334,8 @@ def _int_list(option: str, text: str | None) -> tuple | None:
     if text is None:
         return None
     try:
-        values = tuple(int(part) for part in text.split(","))
-    except ValueError:
+        values = tuple(parse_int(part, option) for part in text.split(","))
+    except InputError:
         raise InputError(f"{option} must be positive integers separated by commas, got {text!r}") from None
     if not values or min(values) < 1:
         raise InputError(f"{option} must be positive integers separated by commas, got {text!r}")
@@ -313,7 +360,7 @@ def train(
     out: Path = typer.Option(..., help="Best model file; the latest epoch goes beside it as *.last.pt."),
     preset: str = typer.Option("tiny", help="paper (Section 4.2), tiny (CPU-sized) or general (the bundled "
                                             "model's: tiny with our options below)."),
-    epochs: Optional[int] = typer.Option(None, help="Epochs (default: the preset's)."),
+    epochs: Optional[int] = typer.Option(None, parser=INT, help="Epochs (default: the preset's)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint, with its settings "
                                             "(only --epochs can change)."),
@@ -322,14 +369,14 @@ def train(
     teacher: str = typer.Option("auto", help="auto: use ImageNet weights if found; imagenet: require them; none."),
     teacher_weights: Optional[Path] = typer.Option(None, help="torchvision vit_b_16-c867db91.pth."),
     vgg_weights: Optional[Path] = typer.Option(None, help="torchvision vgg16-397923af.pth."),
-    seed: int = typer.Option(39, help="Seed for initialisation, shuffling and masks."),
-    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
-    max_minutes: float = typer.Option(0.0, help="Stop after the last epoch that fits this budget (0: none)."),
-    maps_per_epoch: Optional[int] = typer.Option(None, help="Train maps per epoch, a fresh random subset "
+    seed: int = typer.Option(39, parser=INT, help="Seed for initialisation, shuffling and masks."),
+    threads: int = typer.Option(0, parser=INT, help="CPU threads for torch (0: torch's default)."),
+    max_minutes: float = typer.Option(0.0, parser=REAL, help="Stop after the last epoch that fits this budget (0: none)."),
+    maps_per_epoch: Optional[int] = typer.Option(None, parser=INT, help="Train maps per epoch, a fresh random subset "
                                                              "each epoch (default: the preset's; 0: all)."),
-    visible_weight: Optional[float] = typer.Option(None, help="Ours: weight of the BCE over the visible cells "
+    visible_weight: Optional[float] = typer.Option(None, parser=REAL, help="Ours: weight of the BCE over the visible cells "
                                                               "beside the masked cells' (paper: 0)."),
-    unmasked_fraction: Optional[float] = typer.Option(None, help="Ours: share of maps fed with no mask (paper: 0)."),
+    unmasked_fraction: Optional[float] = typer.Option(None, parser=REAL, help="Ours: share of maps fed with no mask (paper: 0)."),
     select_by: Optional[str] = typer.Option(None, help="val_bce (paper) or val_unmasked_mse: what picks the "
                                                        "best epoch and stops early."),
     mask_channel: Optional[bool] = typer.Option(None, "--mask-channel/--no-mask-channel",
@@ -384,12 +431,12 @@ def probmap(
     out: Path = typer.Option(..., help="P store to write (.h5)."),
     model: Optional[Path] = typer.Option(None, help="Model file (default: the bundled model)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
-    batch_size: int = typer.Option(64, help="Maps per forward pass."),
-    threads: int = typer.Option(0, help="CPU threads for the torch engine (0: torch's default); "
+    batch_size: int = typer.Option(64, parser=INT, help="Maps per forward pass."),
+    threads: int = typer.Option(0, parser=INT, help="CPU threads for the torch engine (0: torch's default); "
                                         "the numpy engine uses every core."),
     split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
-    threshold: int = typer.Option(128, help="Images: grey level splitting obstacle from free."),
+    threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
     compress: bool = typer.Option(False, help="gzip the P store (a third smaller, about 0.5 ms more per 64x64 map)."),
 ) -> None:
     """Compute obstacle probability maps P with a trained model."""
@@ -426,8 +473,8 @@ def evaluate(
     latex: Optional[Path] = typer.Option(None, help="The table as LaTeX."),
     shard: Optional[str] = typer.Option(None, metavar="I/N", help="Run only the I-th (0-based) of N task blocks."),
     merge: bool = typer.Option(False, "--merge", help="Combine shard CSVs instead of running."),
-    workers: Optional[int] = typer.Option(None, help="Worker processes (default: up to 2 cores)."),
-    limit: Optional[int] = typer.Option(None, help="Evaluate only the first N tasks (of the shard)."),
+    workers: Optional[int] = typer.Option(None, parser=INT, help="Worker processes (default: up to 2 cores)."),
+    limit: Optional[int] = typer.Option(None, parser=INT, help="Evaluate only the first N tasks (of the shard)."),
     paper: Optional[str] = typer.Option(None, help="Show the paper's numbers beside ours: "
                                                    + ", ".join(PAPER_TABLES) + "."),
     title: str = typer.Option("", help="Table title."),
@@ -436,7 +483,7 @@ def evaluate(
                                            help="Write the paper's qualitative figure: one PNG per query, "
                                                 "a panel per planner's path plus P."),
     figure_count: Optional[int] = typer.Option(None, "--figure-count", metavar="N",
-                                               help="Figures for the first N queries (default 4)."),
+                                               parser=INT, help="Figures for the first N queries (default 4)."),
     border: Border = typer.Option(Border.free, help="What lies outside the maps: 'free' (the paper's "
                                                     "convention) or 'obstacle' (obstacle distance, metrics, "
                                                     "geometric P, R(I), a P the model computes)."),
@@ -460,10 +507,10 @@ def reconstruction(
     data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with the split to score."),
     models: list[Path] = typer.Argument(..., metavar="MODEL.pt...", help="Trained model files to compare."),
     split: str = typer.Option("val", help="Split to score (val: maps no model trained on)."),
-    limit: int = typer.Option(0, help="Only the first N maps of the split (0: all)."),
-    seed: int = typer.Option(39, help="Seed of the masks of the masked protocol."),
-    batch_size: int = typer.Option(128, help="Maps per forward pass."),
-    threads: int = typer.Option(0, help="CPU threads for torch (0: torch's default)."),
+    limit: int = typer.Option(0, parser=INT, help="Only the first N maps of the split (0: all)."),
+    seed: int = typer.Option(39, parser=INT, help="Seed of the masks of the masked protocol."),
+    batch_size: int = typer.Option(128, parser=INT, help="Maps per forward pass."),
+    threads: int = typer.Option(0, parser=INT, help="CPU threads for torch (0: torch's default)."),
     device: str = typer.Option("cpu", help="cpu or cuda."),
     markdown: Optional[Path] = typer.Option(None, help="The table as Markdown."),
     json_path: Optional[Path] = typer.Option(None, "--json", help="Settings and scores as JSON."),
@@ -486,9 +533,9 @@ def train_baseline(
     data: Path = typer.Argument(..., metavar="DATA.h5", help="Map store with a training split."),
     out: Path = typer.Option(..., help="Weights file to write (.pt)."),
     split: str = typer.Option("train", help="Split to train on."),
-    tasks: int = typer.Option(1000, help="Tasks drawn (seeded) from the split."),
-    epochs: Optional[int] = typer.Option(None, help="Epochs (per round for sail); default: the trainer's."),
-    seed: int = typer.Option(39, help="Seed for sampling and initialisation."),
+    tasks: int = typer.Option(1000, parser=INT, help="Tasks drawn (seeded) from the split."),
+    epochs: Optional[int] = typer.Option(None, parser=INT, help="Epochs (per round for sail); default: the trainer's."),
+    seed: int = typer.Option(39, parser=INT, help="Seed for sampling and initialisation."),
 ) -> None:
     """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md)."""
     from .baselines.train_command import train_baseline_command

@@ -14,6 +14,12 @@ import numpy as np
 
 from .errors import InputError
 
+#: The dtypes the compiled passes take as they are (numba has no float16 or
+#: long double); any other goes through :func:`validate_occupancy`, which
+#: refuses it or makes it uint8.
+KERNEL_DTYPES = frozenset(np.dtype(name) for name in (
+    "bool", "int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64", "float32", "float64"))
+
 
 def validate_occupancy(occupancy) -> np.ndarray:
     """``occupancy`` as a C-contiguous uint8 array of 0/1, or :class:`InputError`

@@ -30,7 +30,8 @@ import numpy as np
 from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
 from .errors import InputError
 from .metrics import PATH_METRICS, exploration_reduction
-from .occupancy import validate_occupancy
+from .occupancy import KERNEL_DTYPES, validate_occupancy
+from .values import check_int, check_real, whole_number
 from .query_kernel import plan_query
 from .search import astar
 from .search.astar import load_kernels, search_query, state_slots
@@ -44,6 +45,14 @@ DEFAULT_W_H = 1.0
 DEFAULT_W_O = 0.5
 DEFAULT_W_S = 0.2
 DEFAULT_CONNECTIVITY = 4
+CONNECTIVITIES = (4, 8)
+
+#: The largest w_h, w_o and w_s taken. A path's cost is a float64 sum of up to
+#: 2^31 moves of at most sqrt(2) + w_o + pi·w_s each; below this bound such a
+#: sum stays under 2^53, so a unit step still counts in full and no cost
+#: overflows to infinity (which would read as "no path"). Useful weights are
+#: below 100.
+MAX_WEIGHT = 1e5
 
 #: ``prob_map=GEOMETRIC`` asks for the analytic P (no model, no torch).
 GEOMETRIC = "geometric"
@@ -59,7 +68,6 @@ TARGET = "target"
 #: least as thick as anything that could show inside the map.
 LEARNED_BORDER_WIDTH = 4
 
-_OCCUPANCY_KINDS = "buif"  # bool, int, uint, float: checked by the compiled pass
 _FLOAT64 = np.dtype(np.float64)
 _BOOL = np.dtype(np.bool_)
 
@@ -161,12 +169,11 @@ def _plain_point(point, height: int, width: int):
 
 
 def _plain_weight(value):
-    """``value`` as a float when it is a Python int or float, finite and >= 0,
-    else None (then :func:`_check_weight` decides)."""
+    """``value`` as a float when it is a Python int or float in
+    [0, :data:`MAX_WEIGHT`], else None (then :func:`check_weight` decides)."""
     if type(value) is float or type(value) is int:
-        number = float(value)
-        if 0.0 <= number < math.inf:
-            return number
+        if 0.0 <= value <= MAX_WEIGHT:
+            return float(value)
     return None
 
 
@@ -178,19 +185,31 @@ def _finite_or_none(value):
     return value
 
 
-def _check_weight(name: str, value, minimum: float = 0.0) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number) or number < minimum:
-        raise InputError(f"{name} must be a finite number >= {minimum:g}, got {value!r}")
+def check_weight(name: str, value) -> float:
+    """A weight ``w_h``, ``w_o`` or ``w_s`` as a float in [0, :data:`MAX_WEIGHT`]."""
+    return check_real(value, name, low=0.0, high=MAX_WEIGHT)
+
+
+def check_connectivity(value) -> int:
+    """``connectivity`` as the int 4 or 8 (not 8.0, not True)."""
+    number = check_int(value, "connectivity")
+    if number not in CONNECTIVITIES:
+        raise InputError(f"connectivity must be 4 or 8, got {value!r}")
     return number
+
+
+def prob_array(prob_map) -> np.ndarray:
+    """``prob_map`` as a float64 array, refusing what is not real numbers (a
+    complex P would lose its imaginary part, strings and objects fail later)."""
+    array = np.asarray(prob_map)
+    if array.dtype.kind not in "fiub":
+        raise InputError(f"prob_map must hold real numbers in [0, 1], got dtype {array.dtype}")
+    return array.astype(np.float64, copy=False)
 
 
 def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:
     """``prob_map`` as float64 in [0, 1] of the map's shape, or :class:`InputError`."""
-    array = np.asarray(prob_map, dtype=np.float64)
+    array = prob_array(prob_map)
     if array.shape != tuple(shape):
         raise InputError(f"prob_map has shape {array.shape}, the map has shape {tuple(shape)}")
     non_finite = np.count_nonzero(~np.isfinite(array))
@@ -204,12 +223,11 @@ def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:
 
 def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     try:
-        x, y = point
-        if isinstance(x, bool) or isinstance(y, bool) or int(x) != x or int(y) != y:
-            raise TypeError
-        x, y = int(x), int(y)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a pair of integers (x, y), got {point!r}") from None
+        x, y = (whole_number(value) for value in point)
+    except (TypeError, ValueError):  # not a pair
+        x = y = None
+    if x is None or y is None:
+        raise InputError(f"{name} must be a pair of integers (x, y), got {point!r}")
     height, width = occupancy.shape
     if not (0 <= x < width and 0 <= y < height):
         raise InputError(f"{name} ({x}, {y}) is outside the {width}x{height} map "
@@ -247,7 +265,7 @@ def _raw_occupancy(occupancy) -> tuple[np.ndarray, bool]:
     is already known to be valid (an unusual dtype goes through
     :func:`validate_occupancy`, which refuses it or makes it uint8)."""
     array = np.asarray(occupancy)
-    if array.ndim == 2 and array.size and array.dtype.kind in _OCCUPANCY_KINDS and array.dtype.isnative:
+    if array.ndim == 2 and array.size and array.dtype in KERNEL_DTYPES:
         return (array.view(np.uint8) if array.dtype == np.bool_ else array), False
     return validate_occupancy(array), True
 
@@ -290,11 +308,10 @@ class Planner:
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
                  border: str = "free") -> None:
         raw, checked = _raw_occupancy(occupancy)
-        if connectivity not in (4, 8):
-            raise InputError(f"connectivity must be 4 or 8, got {connectivity!r}")
-        self.w_h = _check_weight("w_h", w_h)
-        self.w_o = _check_weight("w_o", w_o)
-        self.w_s = _check_weight("w_s", w_s)
+        connectivity = check_connectivity(connectivity)
+        self.w_h = check_weight("w_h", w_h)
+        self.w_o = check_weight("w_o", w_o)
+        self.w_s = check_weight("w_s", w_s)
         self.border = border
         self._walled = check_border(border)
         self.connectivity = connectivity
@@ -321,7 +338,7 @@ class Planner:
                 learned, self.cost_source, self.prob_map_ms = learned_prob_map(raw, model, border=border)
                 prob = validate_prob_map(learned, raw.shape)
         else:
-            prob = np.asarray(prob_map, dtype=np.float64)
+            prob = prob_array(prob_map)
             if prob.shape != raw.shape:
                 raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
             self.cost_source = "prob_map"
@@ -445,7 +462,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     bad value): then :class:`Planner` runs, which raises the error or plans
     as before."""
     if (type(occupancy) is not np.ndarray or occupancy.ndim != 2 or prob_map.dtype != _FLOAT64
-            or occupancy.dtype.kind not in _OCCUPANCY_KINDS or not occupancy.dtype.isnative
+            or occupancy.dtype not in KERNEL_DTYPES
             or prob_map.shape != occupancy.shape or occupancy.size == 0
             or type(connectivity) is not int or (connectivity != 4 and connectivity != 8)
             or (border != "free" and border != "obstacle")):

@@ -29,9 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
-import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +39,7 @@ from .batch import planner_chunks
 from .errors import InputError
 from .plan_job import PlanMap, PlanReport, check_options, load_plan_map, make_planner
 from .planner import Planner
+from .values import parse_int, parse_real
 
 FIELDS = ("sx", "sy", "gx", "gy")
 FORMATS = ("json", "csv", "text")
@@ -48,14 +47,6 @@ NO_PATH = "no path between start and goal"
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_LINE = 0, 1, 2
 #: The most bytes read from the query source at once (~4,000 lines).
 READ_BYTES = 1 << 16
-
-_INTEGER = re.compile(r"[+-]?[0-9]+")
-
-
-def _shown(text: str, limit: int = 40) -> str:
-    """``text`` quoted for a message, cut short when long."""
-    return repr(text if len(text) <= limit else text[:limit] + "...")
-
 
 def parse_query(text: str, *, world: bool = False):
     """One query line -> ``((sx, sy), (gx, gy))``: integer cells, or float
@@ -77,18 +68,11 @@ def parse_query(text: str, *, world: bool = False):
         raise InputError(f"expected {len(FIELDS)} comma-separated values sx,sy,gx,gy, got {len(parts)}")
     values = []
     for name, part in zip(FIELDS, parts):
-        if world:
-            try:
-                value = float(part)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise InputError(f"bad {name} {_shown(part)}: expected sx,sy,gx,gy in metres (map frame)")
-        else:
-            if not _INTEGER.fullmatch(part):
-                raise InputError(f"bad {name} {_shown(part)}: expected sx,sy,gx,gy as integers (cells)")
-            value = int(part)
-        values.append(value)
+        try:
+            values.append(parse_real(part, name) if world else parse_int(part, name))
+        except InputError as error:
+            unit = "in metres (map frame)" if world else "as integers (cells)"
+            raise InputError(f"{error}; expected sx,sy,gx,gy {unit}") from None
     return (values[0], values[1]), (values[2], values[3])
 
 
@@ -151,9 +135,6 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
             except InputError as error:
                 entries.append((number, _one_line(error)))
                 continue
-            if not _fits_int64(*start, *goal):  # the kernels take int64 points
-                entries.append((number, _refusal(planner, start, goal)))
-                continue
             entries.append((number, None))
             starts.append(start)
             goals.append(goal)
@@ -176,20 +157,6 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
                 group.append(QueryAnswer(line, PlanReport(result, plan_map.geometry, plan_map.unknown)))
         if group:
             yield group
-
-
-def _fits_int64(*values) -> bool:
-    return all(-2 ** 62 < value < 2 ** 62 for value in values)
-
-
-def _refusal(planner: Planner, start, goal) -> str:
-    """What :meth:`Planner.plan` says of a query with a point past int64:
-    that point is far off the map, so it refuses the query."""
-    try:
-        planner.plan(start, goal, with_metrics=False)
-    except InputError as error:
-        return _one_line(error)
-    raise AssertionError(f"planned {start} -> {goal}: no map is 2**62 cells wide")
 
 
 def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "json", *,

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .values import parse_real, shown
 
 # nav2_util/occ_grid_values.hpp
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
@@ -64,8 +65,12 @@ class RosMapMetadata:
     mode: str = "trinary"
 
 
-# YAML 1.2 core-schema floats and integers, without .inf / .nan.
-_NUMBER = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+#: The geometry vikpath takes, so that every cell's metres and every point's
+#: cell stay exact, finite numbers: resolution from a micrometre to 10 km a
+#: cell, the origin within 10,000 km of the frame's (Nav2 checks neither; a
+#: map outside these is a typo).
+MIN_RESOLUTION, MAX_RESOLUTION = 1e-6, 1e4
+MAX_ORIGIN = 1e7
 _KEY_LINE = re.compile(r"(?P<key>[A-Za-z_][A-Za-z0-9_]*)[ \t]*:(?:[ \t]+(?P<value>.*)|)")
 _BOOLEANS = {"0": False, "1": True, "false": False, "true": True}
 
@@ -114,9 +119,9 @@ def read_ros_yaml(path: str | Path) -> RosMapMetadata:
     if not image:
         raise InputError(f"{where('image')}: image is empty (expected the map's image file name)")
     resolution = _number(where("resolution"), "resolution", raw["resolution"][1])
-    if not resolution > 0:
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
         raise InputError(f"{where('resolution')}: bad resolution {resolution:g}: expected metres per "
-                         "cell, a number > 0")
+                         f"cell, a number in [{MIN_RESOLUTION:g}, {MAX_RESOLUTION:g}]")
     origin = _origin(where("origin"), raw["origin"][1])
     negate = _boolean(where("negate"), raw["negate"][1])
     thresholds = {}
@@ -160,9 +165,10 @@ def _string(where: str, key: str, value: str) -> str:
 
 def _number(where: str, key: str, value: str) -> float:
     text = _strip_comment(value).strip()
-    if not _NUMBER.fullmatch(text) or not math.isfinite(float(text)):
-        raise InputError(f"{where}: bad {key} {text!r}: expected a number")
-    return float(text)
+    try:
+        return parse_real(text, key)
+    except InputError:
+        raise InputError(f"{where}: bad {key} {shown(text)}: expected a finite number") from None
 
 
 def _boolean(where: str, value: str) -> bool:
@@ -175,11 +181,15 @@ def _boolean(where: str, value: str) -> bool:
 def _origin(where: str, value: str) -> tuple[float, float, float]:
     text = _strip_comment(value).strip()
     parts = text[1:-1].split(",") if text.startswith("[") and text.endswith("]") else []
-    if len(parts) != 3 or not all(_NUMBER.fullmatch(part.strip()) for part in parts):
-        raise InputError(f"{where}: bad origin {text!r}: expected [x, y, yaw], three numbers")
-    x, y, yaw = (float(part) for part in parts)
-    if not all(map(math.isfinite, (x, y, yaw))):
-        raise InputError(f"{where}: bad origin {text!r}: the numbers must be finite")
+    try:
+        if len(parts) != 3:
+            raise InputError("")
+        x, y, yaw = (parse_real(part, "origin") for part in parts)
+    except InputError:
+        raise InputError(f"{where}: bad origin {shown(text)}: expected [x, y, yaw], three finite numbers") from None
+    if max(abs(x), abs(y)) > MAX_ORIGIN:
+        raise InputError(f"{where}: bad origin {shown(text)}: x and y must be within {MAX_ORIGIN:g} m "
+                         "of the frame's origin")
     return x, y, yaw
 
 
@@ -345,9 +355,17 @@ def world_to_cell(geometry: MapGeometry, x: float, y: float) -> tuple[int, int]:
     """
     _unrotated(geometry)
     x0, y0, _ = geometry.origin
-    col = math.floor((x - x0) / geometry.resolution)
-    row_from_bottom = math.floor((y - y0) / geometry.resolution)
+    col = _cell_index((x - x0) / geometry.resolution, geometry.width)
+    row_from_bottom = _cell_index((y - y0) / geometry.resolution, geometry.height)
     return col, geometry.height - 1 - row_from_bottom
+
+
+def _cell_index(cells: float, size: int) -> int:
+    """floor(cells), with anything beyond the map's edge (up to 1e308 metres
+    away, or not a number) read as the first index outside it."""
+    if not cells >= 0:
+        return -1
+    return math.floor(cells) if cells < size else size
 
 
 def cell_to_world(geometry: MapGeometry, col, row):
