@@ -81,7 +81,7 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
     (``FILE.npy:INDEX`` for one field of a stack).
 
     A store spec with no index takes the map's own split and index when the
-    map came from a store too.
+    map came from a map store too (``vikpath probmap STORE.h5`` keeps them).
     """
     spec = MapSpec.parse(cost_spec)
     suffix = Path(spec.path).suffix.lower()
@@ -92,7 +92,9 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
 
         split, index = spec.split, spec.index
         if index is None:
-            if map_spec.index is None:
+            # a map from a map store: the P field of the same split and index
+            # (what `vikpath probmap STORE.h5` wrote); any other map must say
+            if map_spec.index is None or not map_spec.path.lower().endswith(HDF5_SUFFIXES):
                 raise InputError(f"--cost {cost_spec}: say which P field, e.g. {spec.path}:0")
             split, index = map_spec.split, map_spec.index
         return read_prob_map(spec.path, split or "test", index)

@@ -59,69 +59,200 @@ def atomic_path(target: str | os.PathLike):
         raise
 
 
-def _open(path: str | os.PathLike, expected_format: str):
+# --- reading ------------------------------------------------------------------------------
+#
+# Every read goes through open_store and StoreReader: a damaged file (a store
+# left by a killed run, a truncated copy, a flipped bit), a file of another
+# kind, or a dataset of the wrong kind, shape, dtype or values is an
+# InputError naming the file and the dataset, never an h5py, numpy or Python
+# error from deep inside.
+
+#: What each dataset must be: its number of dimensions, the dtype kinds it
+#: may have (b bool, i int, u unsigned, f float), and words for messages.
+DATASET_RULES = {
+    "maps": (3, "biu", "(N, H, W) maps of 0/1"),
+    "P": (3, "f", "(N, H, W) P fields of floats in [0, 1]"),
+    "tasks": (2, "iu", f"(K, 5) integer tasks ({', '.join(TASK_COLUMNS)})"),
+}
+
+
+def _reason(error: BaseException) -> str:
+    """A library error's message, on one line (h5py's can span several)."""
+    text = " ".join(str(error).split())
+    return text or type(error).__name__
+
+
+@contextmanager
+def _guarded(path, what: str):
+    """Turn what h5py (and numpy under it) raises while reading ``what`` of
+    ``path`` into an :class:`InputError` naming both."""
+    try:
+        yield
+    except InputError:
+        raise
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError, IndexError, AttributeError) as error:
+        raise InputError(f"{path}: cannot read {what}: {_reason(error)} (a damaged or foreign file?)") from None
+
+
+def _text_attribute(value):
+    """An attribute as Python: strings decoded (bytes that are not UTF-8 kept
+    readable as escapes), numpy scalars as Python numbers."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", "backslashreplace")
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+class StoreReader:
+    """An open map or P store whose reads are checked (see :data:`DATASET_RULES`)."""
+
+    def __init__(self, handle, path) -> None:
+        self.handle = handle
+        self.path = path
+
+    def splits(self) -> list[str]:
+        """The splits the file holds, in train, val, test order."""
+        import h5py
+
+        with _guarded(self.path, "its splits"):
+            return [split for split in SPLITS if isinstance(self.handle.get(split), h5py.Group)]
+
+    def names(self, split: str) -> dict[str, tuple]:
+        """The datasets of ``split`` and their shapes."""
+        import h5py
+
+        with _guarded(self.path, f"split {split!r}"):
+            group = self.handle.get(split)
+            if not isinstance(group, h5py.Group):
+                raise InputError(f"{self.path} has no split {split!r} (it has: {', '.join(self.splits()) or 'none'})")
+            return {name: item.shape for name, item in group.items() if isinstance(item, h5py.Dataset)}
+
+    def dataset(self, split: str, name: str):
+        """The h5py dataset ``split/name``, checked for kind, shape and dtype."""
+        import h5py
+
+        with _guarded(self.path, f"{split}/{name}"):
+            group = self.handle.get(split)
+            if group is None:
+                raise InputError(f"{self.path} has no split {split!r} (it has: {', '.join(self.splits()) or 'none'})")
+            if not isinstance(group, h5py.Group):
+                raise InputError(f"{self.path}: {split!r} is not a group of datasets")
+            data = group.get(name)
+            if data is None:
+                raise InputError(f"{self.path}: split {split!r} has no {name!r} dataset")
+            if not isinstance(data, h5py.Dataset):
+                raise InputError(f"{self.path}: {split}/{name} is not a dataset")
+            ndim, kinds, words = DATASET_RULES[name]
+            if data.ndim != ndim or data.dtype.kind not in kinds:
+                raise InputError(f"{self.path}: {split}/{name} holds shape {data.shape} of {data.dtype}; "
+                                 f"expected {words}")
+            if name == "tasks" and data.shape[1] != len(TASK_COLUMNS):
+                raise InputError(f"{self.path}: {split}/tasks has {data.shape[1]} columns; expected "
+                                 f"{len(TASK_COLUMNS)} ({', '.join(TASK_COLUMNS)})")
+            if name != "tasks" and 0 in data.shape[1:]:
+                raise InputError(f"{self.path}: {split}/{name} holds empty maps (shape {data.shape})")
+            return data
+
+    def read(self, split: str, name: str, index: int | None = None) -> np.ndarray:
+        """``split/name`` whole, or its item ``index``, with its values checked."""
+        data = self.dataset(split, name)
+        with _guarded(self.path, f"{split}/{name}"):
+            if index is None:
+                values = data[...]
+            else:
+                if not 0 <= index < data.shape[0]:
+                    raise InputError(f"{self.path}: index {index} out of range for split {split!r} "
+                                     f"(it holds {data.shape[0]} {name})")
+                values = data[index]
+        _check_values(values, f"{self.path}: {split}/{name}" + ("" if index is None else f"[{index}]"), name)
+        if name == "tasks":
+            self._check_tasks(values, split)
+        return values
+
+    def _check_tasks(self, tasks: np.ndarray, split: str) -> None:
+        """Tasks name maps and cells that exist (when the split has maps)."""
+        with _guarded(self.path, f"{split}/maps"):
+            if not len(tasks) or "maps" not in self.handle[split]:
+                return
+        n_maps, height, width = self.dataset(split, "maps").shape
+        limits = np.array([n_maps, width, height, width, height])
+        bad = (tasks < 0) | (tasks >= limits)
+        if bad.any():
+            row, column = np.argwhere(bad)[0]
+            raise InputError(f"{self.path}: {split}/tasks row {row}: {TASK_COLUMNS[column]} "
+                             f"{tasks[row, column]} is outside 0..{limits[column] - 1}")
+
+
+def _check_values(values: np.ndarray, where: str, name: str) -> None:
+    if name == "maps" and values.dtype.kind != "b" and values.size:
+        if values.min() < 0 or values.max() > 1:
+            raise InputError(f"{where} holds values other than 0 (free) and 1 (obstacle), "
+                             f"e.g. {values.max() if values.max() > 1 else values.min()}")
+    if name == "P" and values.size:
+        finite = np.isfinite(values)
+        if not finite.all():
+            raise InputError(f"{where} holds {values.size - np.count_nonzero(finite)} NaN or infinite values")
+        if values.min() < 0 or values.max() > 1:
+            raise InputError(f"{where} holds values outside [0, 1] (range [{values.min():g}, {values.max():g}])")
+
+
+@contextmanager
+def open_store(path, formats: tuple[str, ...] = (MAP_FORMAT,)):
+    """A :class:`StoreReader` for the store at ``path``, which must be of one
+    of ``formats`` (its ``format`` attribute)."""
     import h5py
 
+    if not Path(path).is_file():
+        raise InputError(f"no such file: {path}")
     try:
         handle = h5py.File(path, "r")
-    except FileNotFoundError:
-        raise InputError(f"no such file: {path}") from None
-    except OSError as error:
-        raise InputError(f"cannot read {path} as HDF5: {error}") from None
-    found = handle.attrs.get("format")
-    if isinstance(found, bytes):
-        found = found.decode()
-    if found != expected_format:
-        handle.close()
-        raise InputError(f"{path} is not a {expected_format} file (format attribute: {found!r})")
-    return handle
-
-
-def _dataset(handle, path, split: str, name: str):
-    if split not in handle:
-        have = [s for s in SPLITS if s in handle]
-        raise InputError(f"{path} has no split {split!r} (it has: {', '.join(have) or 'none'})")
-    group = handle[split]
-    if name not in group:
-        raise InputError(f"{path}: split {split!r} has no {name!r} dataset")
-    return group[name]
-
-
-def _read_one(path, expected_format: str, split: str, index: int, name: str) -> np.ndarray:
-    with _open(path, expected_format) as handle:
-        data = _dataset(handle, path, split, name)
-        if not 0 <= index < data.shape[0]:
-            raise InputError(f"{path}: index {index} out of range for split {split!r} "
-                             f"(it holds {data.shape[0]} {name})")
-        return data[index]
+    except Exception as error:  # noqa: BLE001 - h5py raises OSError, and others on damaged files
+        raise InputError(f"cannot read {path} as HDF5: {_reason(error)}") from None
+    with handle:
+        with _guarded(path, "its format attribute"):
+            found = _text_attribute(handle.attrs.get("format"))
+        if found not in formats:
+            wanted = " or ".join(formats)
+            raise InputError(f"{path} is not a {wanted} file (format attribute: {found!r})")
+        yield StoreReader(handle, path)
 
 
 def read_map(path, split: str, index: int) -> np.ndarray:
-    """One occupancy map (H, W) uint8 from a map store."""
-    return _read_one(path, MAP_FORMAT, split, index, "maps")
+    """One occupancy map (H, W) from a map store."""
+    with open_store(path) as store:
+        return store.read(split, "maps", index)
 
 
 def read_prob_map(path, split: str, index: int) -> np.ndarray:
     """One P field (H, W) float from a P store."""
-    return _read_one(path, PROB_FORMAT, split, index, "P")
+    with open_store(path, (PROB_FORMAT,)) as store:
+        return store.read(split, "P", index)
 
 
 def read_maps(path, split: str) -> np.ndarray:
-    """All maps of a split, (N, H, W) uint8."""
-    with _open(path, MAP_FORMAT) as handle:
-        return _dataset(handle, path, split, "maps")[...]
+    """All maps of a split, (N, H, W)."""
+    with open_store(path) as store:
+        return store.read(split, "maps")
 
 
 def read_prob_maps(path, split: str) -> np.ndarray:
     """All P fields of a split, (N, H, W) float32, from a P store."""
-    with _open(path, PROB_FORMAT) as handle:
-        return _dataset(handle, path, split, "P")[...]
+    with open_store(path, (PROB_FORMAT,)) as store:
+        return store.read(split, "P")
 
 
 def read_tasks(path, split: str) -> np.ndarray:
-    """All tasks of a split, (K, 5) int32 (see :data:`TASK_COLUMNS`)."""
-    with _open(path, MAP_FORMAT) as handle:
-        return _dataset(handle, path, split, "tasks")[...]
+    """All tasks of a split, (K, 5) (see :data:`TASK_COLUMNS`), each naming
+    a map of the split and cells inside it."""
+    with open_store(path) as store:
+        return store.read(split, "tasks")
+
+
+def store_splits(path, formats: tuple[str, ...] = (MAP_FORMAT,)) -> list[str]:
+    """The splits a store holds."""
+    with open_store(path, formats) as store:
+        return store.splits()
 
 
 MAPS_PER_CHUNK_BYTES = 1 << 20  # about 1 MiB of maps per chunk: whole-split reads stay fast
@@ -172,16 +303,9 @@ def _write(path, file_format: str, splits: dict, attrs: dict, *, compress: bool 
 
 def read_attributes(path) -> dict:
     """The root attributes of a map or P store (strings decoded)."""
-    import h5py
-
-    try:
-        with h5py.File(path, "r") as handle:
-            return {key: (value.decode() if isinstance(value, bytes) else value)
-                    for key, value in handle.attrs.items()}
-    except FileNotFoundError:
-        raise InputError(f"no such file: {path}") from None
-    except OSError as error:
-        raise InputError(f"cannot read {path} as HDF5: {error}") from None
+    with open_store(path, (MAP_FORMAT, PROB_FORMAT)) as store:
+        with _guarded(path, "its attributes"):
+            return {key: _text_attribute(value) for key, value in store.handle.attrs.items()}
 
 
 def write_map_store(path, splits: dict[str, dict[str, np.ndarray]], *, attrs: dict | None = None) -> None:

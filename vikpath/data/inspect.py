@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..store import MAP_FORMAT, PROB_FORMAT, SPLITS, read_attributes
+from ..store import MAP_FORMAT, PROB_FORMAT, open_store, read_attributes
 
 
 def _spread(values: np.ndarray) -> dict:
@@ -32,31 +32,25 @@ def octile(tasks: np.ndarray) -> np.ndarray:
 
 def summarise(path: str | Path) -> dict:
     """A dict describing the file (attributes and per-split statistics)."""
-    import h5py
-
     attrs = read_attributes(path)
-    kind = attrs.get("format")
-    if kind not in (MAP_FORMAT, PROB_FORMAT):
-        raise InputError(f"{path} is not a vikpath map or P store (format attribute: {kind!r})")
     summary = {"file": str(path), "bytes": Path(path).stat().st_size, "attributes": attrs, "splits": {}}
-    with h5py.File(path, "r") as handle:
-        for split in SPLITS:
-            if split not in handle:
-                continue
-            group, info = handle[split], {}
-            if "maps" in group:
-                maps = group["maps"][...]
+    with open_store(path, (MAP_FORMAT, PROB_FORMAT)) as store:
+        for split in store.splits():
+            info = {}
+            names = store.names(split)
+            if "maps" in names:
+                maps = store.read(split, "maps")
                 density = maps.reshape(len(maps), -1).mean(axis=1) if len(maps) else np.zeros(0)
                 info.update(maps=len(maps), size=list(maps.shape[1:]), obstacle_density=_spread(density))
-            if "P" in group:
-                field = group["P"][...]
+            if "P" in names:
+                field = store.read(split, "P")
                 info.update(fields=len(field), size=list(field.shape[1:]), P=_spread(field.ravel()))
-            if "tasks" in group:
-                tasks = group["tasks"][...]
+            if "tasks" in names:
+                tasks = store.read(split, "tasks")
                 info.update(tasks=len(tasks), task_distance=_spread(octile(tasks)))
                 if "maps" in info:
                     info["maps_without_task"] = int(info["maps"] - len(np.unique(tasks[:, 0])))
-            extras = {name: list(group[name].shape) for name in group if name not in ("maps", "tasks", "P")}
+            extras = {name: list(shape) for name, shape in names.items() if name not in ("maps", "tasks", "P")}
             if extras:
                 info["per_map_arrays"] = extras
             summary["splits"][split] = info
@@ -98,17 +92,13 @@ def format_summary(summary: dict) -> str:
 
 def render_maps(path: str | Path, folder: str | Path, *, split: str = "test", count: int = 4) -> list[Path]:
     """PNGs of the first ``count`` maps of ``split``, each with its first task."""
-    import h5py
-
     from ..render import render_path, save_png
 
     if count < 1:
         raise InputError(f"--count must be >= 1, got {count}")
-    with h5py.File(path, "r") as handle:
-        if split not in handle or "maps" not in handle[split]:
-            raise InputError(f"{path}: no maps in split {split!r}")
-        maps = handle[split]["maps"][:count]
-        tasks = handle[split]["tasks"][...] if "tasks" in handle[split] else np.zeros((0, 5), int)
+    with open_store(path) as store:
+        maps = store.read(split, "maps")[:count]
+        tasks = store.read(split, "tasks") if "tasks" in store.names(split) else np.zeros((0, 5), int)
     written = []
     for index, occupancy in enumerate(maps):
         mine = tasks[tasks[:, 0] == index]

@@ -8,24 +8,12 @@ import sys
 
 from .. import __version__
 from ..errors import InputError
-from ..store import SPLITS, read_maps, write_prob_store
+from ..store import read_maps, store_splits, write_prob_store
 from .inference import load_model, model_attributes, predict_prob_maps
 
 
 def _is_whole_store(source: str) -> bool:
     return source.lower().endswith((".h5", ".hdf5"))
-
-
-def _stores_splits(source: str) -> list[str]:
-    import h5py
-
-    try:
-        with h5py.File(source, "r") as handle:
-            return [split for split in SPLITS if split in handle]
-    except FileNotFoundError:
-        raise InputError(f"no such file: {source}") from None
-    except OSError as error:
-        raise InputError(f"cannot read {source} as HDF5: {error}") from None
 
 
 def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu", batch_size: int = 64,
@@ -44,7 +32,7 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
 
         announce_first_compile(planner=False, model=True)
     if _is_whole_store(source):
-        present = _stores_splits(source)
+        present = store_splits(source)
         chosen = list(splits) if splits else present
         missing = [s for s in chosen if s not in present]
         if missing:
