@@ -36,6 +36,7 @@ from numba import njit
 
 from .costmaps import check_border, cost_stack
 from .errors import InputError
+from .memory import check_plan_memory
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
@@ -44,6 +45,7 @@ from .query_kernel import plan_query
 from .search.astar import search_query, state_slots
 from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import default_workspace
+from .values import check_int
 
 #: Chunks per worker: enough that a slow chunk does not leave a core idle at
 #: the end, few enough that handing them out costs nothing.
@@ -240,7 +242,8 @@ def _validated_workers(workers) -> int:
 def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
               w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
               connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
-              workers: int | None = None, border: str = "free") -> list[PlanResult]:
+              workers: int | None = None, border: str = "free",
+              max_memory: int | None = None) -> list[PlanResult]:
     """Plan query i from ``starts[i]`` to ``goals[i]`` for every i, on every core.
 
     ``occupancy``: one (H, W) map (every query on it: it and P are prepared
@@ -250,7 +253,9 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     (``None`` for the learned P, computed for the whole stack in one batch;
     ``"geometric"``; ``"target"``; or an array shaped like ``occupancy``).
     ``workers``: threads (default: up to 2 cores; 1 runs in this thread).
-    The other options are :func:`vikpath.plan`'s.
+    ``max_memory``: bytes for the searches, one per thread (default: what
+    is available; see :class:`~vikpath.planner.Planner`). The other options
+    are :func:`vikpath.plan`'s.
 
     Returns one :class:`~vikpath.planner.PlanResult` per query, in query
     order, each equal to what :func:`vikpath.plan` gives for it (timings
@@ -275,9 +280,14 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         raise InputError("give either prob_map or model, not both")
     if isinstance(prob_map, str) and prob_map not in (GEOMETRIC, TARGET):
         raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, got {prob_map!r}")
-    options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border)
+    if max_memory is not None:
+        max_memory = check_int(max_memory, "max_memory", low=1)
+    options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory)
     if len(starts) == 0:
         return []
+    source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
+    check_plan_memory(*occupancy.shape[-2:], connectivity=connectivity, directional=w_s > 0.0, cost=source,
+                      with_metrics=with_metrics, max_memory=max_memory, copies=min(workers, len(starts)))
     if not stack:
         planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
         chunks = _planner_chunks(planner, starts, goals, with_metrics, workers)

@@ -192,6 +192,9 @@ def plan(
                                                     "wall (obstacle distance, P, metrics)."),
     workers: Optional[int] = typer.Option(None, parser=INT, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
+    max_memory: Optional[str] = typer.Option(None, "--max-memory", metavar="SIZE",
+                                             help="Refuse, before planning, a map whose search would need "
+                                                  "more memory than this (e.g. 8G; default: what is available)."),
 ) -> None:
     """Plan a safe, smooth path on MAP from --start to --goal (or one per line of --queries).
 
@@ -217,8 +220,10 @@ def plan(
         for name, value in (("--start", start), ("--goal", goal)):
             if value is None:  # as click words it for a required option
                 ctx.fail(f"Missing option '{name}'.")
+    from .memory import parse_size
     from .startup import skip_numba_blas_probe
 
+    memory_limit = None if max_memory is None else parse_size(max_memory)
     skip_numba_blas_probe()
     if queries is not None:
         from .query_stream import stream_queries
@@ -227,7 +232,7 @@ def plan(
                                         model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
-                                        border=border.value, workers=workers))
+                                        border=border.value, workers=workers, max_memory=memory_limit))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -235,7 +240,7 @@ def plan(
                          cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                          connectivity=int(connectivity.value), render=render,
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
-                         border=border.value)
+                         border=border.value, max_memory=memory_limit)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(json.dumps(report.to_dict()))

@@ -235,7 +235,9 @@ def geometric_prob_map(occupancy: np.ndarray, *, radius: float = DEFAULT_CLEARAN
     if not radius > 0:
         raise ValueError(f"radius must be > 0, got {radius!r}")
     d = obstacle_distance(occupancy, border=border) if distance is None else distance
-    return np.clip(1.0 - d / radius, 0.0, 1.0)
+    prob = d / radius  # then in place: one array a cell, not three, on a big map
+    np.subtract(1.0, prob, out=prob)
+    return np.clip(prob, 0.0, 1.0, out=prob)
 
 
 @njit(cache=True, nogil=True)

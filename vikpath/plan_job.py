@@ -171,7 +171,8 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
 
 
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
-                 w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free") -> Planner:
+                 w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free",
+                 max_memory: int | None = None) -> Planner:
     """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
     from .startup import announce_first_compile
 
@@ -183,13 +184,14 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
     else:
         prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity, border=border)
+                   connectivity=connectivity, border=border, max_memory=max_memory)
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
                 w_h: float, w_o: float, w_s: float, connectivity: int,
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
-                unknown: str | None = None, world: bool = False, border: str = "free") -> PlanReport:
+                unknown: str | None = None, world: bool = False, border: str = "free",
+                max_memory: int | None = None) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
@@ -197,14 +199,15 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     ``obstacle`` (the default) or ``free``. ``world`` (ROS maps only):
     ``start`` and ``goal`` are ``(x, y)`` metres in the map frame.
     ``border``: what lies outside the map, ``free`` or ``obstacle``
-    (:class:`~vikpath.planner.Planner`).
+    (:class:`~vikpath.planner.Planner`). ``max_memory``: bytes the search
+    may take (default: what is available).
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
     # metres are checked before P is made: a bad point fails at once
     start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                           connectivity=connectivity, border=border)
+                           connectivity=connectivity, border=border, max_memory=max_memory)
     result = planner.plan(start, goal)
     if render is not None:
         from .render import render_path, save_png

@@ -29,6 +29,7 @@ import numpy as np
 
 from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
 from .errors import InputError
+from .memory import check_plan_memory
 from .metrics import PATH_METRICS, exploration_reduction
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .values import check_int, check_real, whole_number
@@ -300,18 +301,28 @@ class Planner:
     ``workspace``: the search's scratch arrays (default: the process-wide
     one). A Planner is not thread-safe unless each thread plans with its own
     workspace (:meth:`plan` takes one per call).
+
+    ``max_memory``: bytes the planner may use (default: what the machine has
+    available now). A map whose estimated need is larger
+    (:func:`vikpath.memory.plan_bytes`, about 130 bytes a cell 4-connected
+    and 210 8-connected with the turning term) is refused with the estimate
+    before anything is allocated.
     """
 
     def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
                  w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
-                 border: str = "free") -> None:
+                 border: str = "free", max_memory: int | None = None) -> None:
         raw, checked = _raw_occupancy(occupancy)
         connectivity = check_connectivity(connectivity)
         self.w_h = check_weight("w_h", w_h)
         self.w_o = check_weight("w_o", w_o)
         self.w_s = check_weight("w_s", w_s)
+        source = ("model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map")
+        # before P is made or anything is laid out: a map that cannot fit is refused at once
+        check_plan_memory(*raw.shape, connectivity=connectivity, directional=self.w_s > 0.0, cost=source,
+                          max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
         self.border = border
         self._walled = check_border(border)
         self.connectivity = connectivity
@@ -328,8 +339,8 @@ class Planner:
             raw = validate_occupancy(raw) if not checked else raw  # P is made from it
             checked = True
             if prob_map == GEOMETRIC:
-                self._distance = obstacle_distance(raw, border=border)
-                prob = geometric_prob_map(raw, distance=self._distance)
+                # not kept: 8 bytes a cell that the metrics do without (the distance property remakes it)
+                prob = geometric_prob_map(raw, distance=obstacle_distance(raw, border=border))
                 self.cost_source = prob_map
             elif prob_map == TARGET:
                 prob = proximity_target(raw, border=border).astype(np.float64)
@@ -508,7 +519,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
          connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
-         border: str = "free") -> PlanResult:
+         border: str = "free", max_memory: int | None = None) -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
     to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
     default P comes from the bundled Vision Kansformer. ``with_metrics=False``
@@ -524,13 +535,14 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     ...
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
-    if model is None and type(prob_map) is np.ndarray:  # the common case, without a Planner
+    if model is None and max_memory is None and type(prob_map) is np.ndarray:  # the common case, without a Planner
         result = _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity,
                             with_metrics, border)
         if result is not None:
             return result
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity, border=border).plan(start, goal, with_metrics=with_metrics)
+                   connectivity=connectivity, border=border, max_memory=max_memory).plan(
+        start, goal, with_metrics=with_metrics)
 
 
 def _register_on_package() -> None:

@@ -62,16 +62,30 @@ class SearchWorkspace:
         self.generation = 0
 
     def begin(self, n_states: int) -> int:
-        """Make room for ``n_states`` states and return a fresh generation."""
-        if n_states > _STATE_LIMIT:
-            raise ValueError(f"map too large for one search: {n_states} states")
+        """Make room for ``n_states`` states and return a fresh generation.
+        Growing is refused (:class:`~vikpath.errors.InputError`) when the
+        states could not be indexed or would not fit in the memory available."""
         if n_states > self.capacity:
+            _check_room(n_states)
             self._allocate(n_states)
         self.generation += 1
         if self.generation == GENERATION_LIMIT:
             self.stamp.fill(0)
             self.generation = 1
         return self.generation
+
+
+def _check_room(n_states: int) -> None:
+    from ..errors import InputError
+    from ..memory import OPEN_LIST_BYTES, STATE_BYTES, available_bytes, format_size
+
+    if n_states > _STATE_LIMIT:
+        raise InputError(f"map too large for one search: {n_states:,} states (at most {_STATE_LIMIT:,})")
+    need = n_states * (STATE_BYTES + OPEN_LIST_BYTES)
+    available = available_bytes() if need > 1 << 28 else None  # small searches: no system call
+    if available is not None and need > available:
+        raise InputError(f"map too large for the memory available: its search needs about "
+                         f"{format_size(need)}, {format_size(available)} available")
 
 
 @njit(cache=True, nogil=True)

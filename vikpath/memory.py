@@ -1,0 +1,133 @@
+"""What a search needs in memory, known before anything is allocated, and
+what the machine has.
+
+A search on an H x W map keeps, per *state* (a cell, or with the turning
+term a cell and the move that entered it: 5 states a cell 4-connected, 9
+8-connected), its cost ``g`` (float64), its parent (int32) and its place in
+the open list (int32); per cell a generation stamp (int32), whether it is
+passable (uint8), its entry cost (float64), its P (float64) and the map
+itself; the metrics add the column distances (float64). The open list's
+entries (an int32 state and a float64 key) are counted for a quarter of the
+states: the list holds the search's frontier, far fewer in every map we
+measured, and only pages the search touches take memory.
+
+Measured against this estimate (``/usr/bin/time -v``, the whole ``vikpath
+plan`` with ``--cost geometric``, 4-connected, corner to corner on an empty
+map): 4096 x 4096 1.88 GiB for an estimate of 2.2 GiB, 10000 x 10000 10.4 GiB
+for 13.1 GiB (benchmarks/RESULTS.md, "Hardening").
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+from .errors import InputError
+
+#: g (float64), parent (int32), open-list position (int32): search/workspace.py.
+STATE_BYTES = 8 + 4 + 4
+#: Open-list entries (int32 state + float64 key) for a quarter of the states.
+OPEN_LIST_BYTES = 12 / 4
+#: stamp (int32), passable (uint8), entry cost (float64), P (float64), the map (uint8).
+CELL_BYTES = 4 + 1 + 8 + 8 + 1
+#: The metrics' column distances (float64).
+METRICS_CELL_BYTES = 8
+#: What making P takes beside P itself, per cell: the obstacle distance and
+#: one float64 temporary for the geometric P and R(I); the model's input,
+#: output and a window's activations for the learned P (numpy engine).
+SOURCE_CELL_BYTES = {"geometric": 16, "target": 16, "model": 24, "prob_map": 0}
+#: States are int32 indices (search/workspace.py).
+MAX_STATES = 2 ** 31 - 1
+
+
+def search_states(height: int, width: int, *, connectivity: int, directional: bool) -> int:
+    """The states of one search on an ``height`` x ``width`` map (padded by a ring of cells)."""
+    slots = connectivity + 1 if directional else 1
+    return (height + 2) * (width + 2) * slots
+
+
+def plan_bytes(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
+               with_metrics: bool = True) -> int:
+    """The estimated peak bytes of planning on one map (see the module doc)."""
+    cells = (height + 2) * (width + 2)
+    states = search_states(height, width, connectivity=connectivity, directional=directional)
+    per_cell = CELL_BYTES + SOURCE_CELL_BYTES.get(cost, 0) + (METRICS_CELL_BYTES if with_metrics else 0)
+    return int(states * (STATE_BYTES + OPEN_LIST_BYTES) + cells * per_cell)
+
+
+def available_bytes() -> int | None:
+    """Memory this process may still use: the smaller of what the kernel
+    reports available (``MemAvailable``) and what is left under a cgroup
+    (container) limit; ``None`` where neither can be read."""
+    found = []
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max", encoding="ascii") as handle:
+            limit = handle.read().strip()
+        if limit != "max":
+            with open("/sys/fs/cgroup/memory.current", encoding="ascii") as handle:
+                found.append(int(limit) - int(handle.read().strip()))
+    except (OSError, ValueError):
+        pass
+    if not found:
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (AttributeError, OSError, ValueError):
+            return None
+    return max(0, min(found))
+
+
+_SIZE = re.compile(r"([0-9]+(?:\.[0-9]*)?|\.[0-9]+)\s*([kmgt]?)(i?b?)", re.IGNORECASE)
+_UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+
+
+def parse_size(text: str, what: str = "--max-memory") -> int:
+    """``"8G"``, ``"512MB"``, ``"1.5GiB"``, ``"4000000000"`` -> bytes (K, M, G, T are powers of 1024).
+
+    >>> parse_size("8G"), parse_size("512mb"), parse_size("1000")
+    (8589934592, 536870912, 1000)
+    """
+    match = _SIZE.fullmatch(text.strip())
+    if match is None or len(text) > 32:
+        raise InputError(f"bad {what} {text!r}: expected a size such as 8G, 512M or 4000000000 (bytes)")
+    size = float(match[1]) * _UNITS[match[2].lower()]
+    if not 1 <= size < 2 ** 63:
+        raise InputError(f"bad {what} {text!r}: expected a size of at least one byte")
+    return int(size)
+
+
+def format_size(size: float) -> str:
+    """Bytes for a message, in the units :func:`parse_size` reads: ``'13.1 GiB'``."""
+    for unit, scale in (("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
+        if size >= scale:
+            return f"{size / scale:.1f} {unit}"
+    return f"{size:.0f} bytes"
+
+
+def check_plan_memory(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
+                      with_metrics: bool = True, max_memory: int | None = None, copies: int = 1) -> int:
+    """Refuse, with the estimate, a plan that cannot fit: more states than a
+    search can index, or more bytes than ``max_memory`` (default: what is
+    available now). ``copies``: searches at once (one per thread). Returns
+    the estimate."""
+    states = search_states(height, width, connectivity=connectivity, directional=directional)
+    layout = f"{connectivity}-connected{', with turning states' if directional else ''}"
+    if states > MAX_STATES:
+        raise InputError(f"a {width}x{height} map is too large for one search ({layout}: {states:,} states, "
+                         f"at most {MAX_STATES:,})")
+    need = plan_bytes(height, width, connectivity=connectivity, directional=directional, cost=cost,
+                      with_metrics=with_metrics)
+    need += (copies - 1) * int(states * (STATE_BYTES + OPEN_LIST_BYTES))
+    limit = max_memory if max_memory is not None else available_bytes()
+    if limit is not None and need > limit:
+        budget = (f"the limit is {format_size(limit)} (--max-memory)" if max_memory is not None
+                  else f"{format_size(limit)} is available")
+        raise InputError(f"a {width}x{height} map needs about {format_size(need)} to plan ({layout}); {budget}")
+    return need
