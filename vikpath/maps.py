@@ -114,19 +114,16 @@ def _checked(occupancy: np.ndarray, spec: str) -> np.ndarray:
 def read_image(path: str, *, invert: bool = False, threshold: int = 128) -> np.ndarray:
     """Occupancy from an image: grey level < ``threshold`` is an obstacle
     (>= when ``invert``). ``path`` ``-`` reads standard input."""
-    from PIL import Image, UnidentifiedImageError
+    from .imagefile import open_image
 
     if not 0 <= threshold <= 255:
         raise InputError(f"threshold must be in 0..255, got {threshold}")
     source = io.BytesIO(sys.stdin.buffer.read()) if path == "-" else path
     name = "standard input" if path == "-" else path
-    try:
-        with Image.open(source) as image:
-            grey = np.asarray(image.convert("L"))
-    except (UnidentifiedImageError, OSError, ValueError) as error:
-        raise InputError(f"cannot read {name} as an image: {error}") from None
+    with open_image(source, name) as image:
+        grey = np.asarray(image.convert("L"))
     obstacle = grey >= threshold if invert else grey < threshold
-    return obstacle.astype(np.uint8)
+    return obstacle.view(np.uint8)  # bools are 0/1 bytes: no copy
 
 
 def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> np.ndarray:

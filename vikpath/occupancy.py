@@ -29,9 +29,12 @@ def validate_occupancy(occupancy) -> np.ndarray:
         raise InputError(f"occupancy must be a 2-D array, got shape {array.shape}")
     if array.size == 0:
         raise InputError(f"occupancy is empty (shape {array.shape})")
-    if array.dtype != bool:
-        if not np.issubdtype(array.dtype, np.number):
-            raise InputError(f"occupancy must be numeric 0/1, got dtype {array.dtype}")
+    if array.dtype == bool:
+        return np.ascontiguousarray(array).view(np.uint8)
+    if not np.issubdtype(array.dtype, np.number):
+        raise InputError(f"occupancy must be numeric 0/1, got dtype {array.dtype}")
+    # integers: one pass for the range (a 20000x20000 map: 0.1 s, not 1 s of temporaries)
+    if array.dtype.kind not in "iu" or (array.dtype.kind == "i" and array.min() < 0) or array.max() > 1:
         bad = (array != 0) & (array != 1)
         if bad.any():
             y, x = np.argwhere(bad)[0]

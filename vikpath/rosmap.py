@@ -201,26 +201,22 @@ def read_quanta(image_path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
     the alpha quanta (65535 = opaque) or ``None`` when the image has no alpha
     channel. 8-bit samples v become 257·v; 16-bit ones (PGM/PNG) stay as they
     are; other PGM maximum values are scaled by Pillow to 8 or 16 bits."""
-    from PIL import Image, UnidentifiedImageError
+    from .imagefile import open_image
 
-    try:
-        with Image.open(image_path) as image:
-            image.load()
-            if image.mode in ("I", "I;16", "I;16B", "I;16L", "I;16N"):  # 16-bit grey
-                grey = np.asarray(image).astype(np.int64)
-                if grey.min() < 0 or grey.max() > QUANTUM_MAX:
-                    raise InputError(f"{image_path}: pixel values outside 0..65535 "
-                                     f"(mode {image.mode}); expected an 8- or 16-bit image")
-                return 3 * grey, None
-            if image.mode in ("F",):
-                raise InputError(f"{image_path}: floating-point image (mode F); expected an 8- or "
-                                 "16-bit greyscale or colour image")
-            has_alpha = "A" in image.getbands() or "transparency" in image.info
-            rgba = np.asarray(image.convert("RGBA" if has_alpha else "RGB")).astype(np.int64) * 257
-    except InputError:
-        raise
-    except (UnidentifiedImageError, OSError, ValueError) as error:
-        raise InputError(f"cannot read {image_path} as an image: {error}") from None
+    with open_image(image_path, str(image_path)) as image:
+        if image.mode in ("I", "I;16", "I;16B", "I;16L", "I;16N"):  # 16-bit grey
+            grey = np.asarray(image).astype(np.int64)
+            if grey.min() < 0 or grey.max() > QUANTUM_MAX:
+                raise InputError(f"{image_path}: pixel values outside 0..65535 "
+                                 f"(mode {image.mode}); expected an 8- or 16-bit image")
+            return 3 * grey, None
+        if image.mode == "L":  # most maps: 8-bit grey, summed in int32 (4 bytes a pixel, not 32)
+            return np.asarray(image).astype(np.int32) * (3 * 257), None
+        if image.mode in ("F",):
+            raise InputError(f"{image_path}: floating-point image (mode F); expected an 8- or "
+                             "16-bit greyscale or colour image")
+        has_alpha = "A" in image.getbands() or "transparency" in image.info
+        rgba = np.asarray(image.convert("RGBA" if has_alpha else "RGB")).astype(np.int64) * 257
     return rgba[..., :3].sum(axis=2), (rgba[..., 3] if has_alpha else None)
 
 

@@ -42,17 +42,14 @@ def otsu_threshold(values: np.ndarray, bins: int = 256) -> float:
 
 def resize_like_neural_astar(path: Path, size: int) -> np.ndarray:
     """Occupancy (size, size) uint8, 1 = obstacle, from one MP PNG."""
-    from PIL import Image, UnidentifiedImageError
+    from PIL import Image
 
-    try:
-        with Image.open(path) as image:
-            if image.width != image.height:  # MP maps are 201x201; resizing would distort
-                raise InputError(f"{path}: {image.width}x{image.height} pixels; an MP map is square")
-            grey = image.convert("L").resize((size, size), Image.Resampling.BICUBIC)
-    except (UnidentifiedImageError, OSError, ValueError) as error:
-        if isinstance(error, InputError):
-            raise
-        raise InputError(f"cannot read {path} as an image: {error}") from None
+    from ..imagefile import open_image
+
+    with open_image(path, str(path)) as image:
+        if image.width != image.height:  # MP maps are 201x201; resizing would distort
+            raise InputError(f"{path}: {image.width}x{image.height} pixels; an MP map is square")
+        grey = image.convert("L").resize((size, size), Image.Resampling.BICUBIC)
     scaled = np.asarray(grey, dtype=np.float64) / 255.0
     if scaled.min() == scaled.max():  # all free or all wall: no threshold to find
         return np.full((size, size), 0 if scaled.min() > 0.5 else 1, dtype=np.uint8)
