@@ -146,6 +146,7 @@ def _load(path: Path, device: str, engine: str | None) -> ProbabilityModel:
                 raise
             content = None
         if content is not None:
+            _check_content(path, content)
             config = _config(path, content)
             reason = torch_only_reason(config)
             if reason is None:
@@ -157,9 +158,28 @@ def _load(path: Path, device: str, engine: str | None) -> ProbabilityModel:
     return ProbabilityModel(network, config=config, engine="torch", device=device, info=info)
 
 
+def _check_content(path: Path, content) -> None:
+    """A model file holds a dict with the settings (a dict) and the weights
+    (a dict of arrays), every weight finite: a file that does not is refused
+    here, naming it, rather than failing in the network or giving a P of NaN."""
+    if not isinstance(content, dict) or not isinstance(content.get("model_config"), dict) \
+            or not isinstance(content.get("model_state"), dict):
+        raise InputError(f"{path} is not a vikpath model file (no model_config and model_state)")
+    for name, weights in content["model_state"].items():
+        values = weights.detach().cpu().numpy() if hasattr(weights, "detach") else np.asarray(weights)
+        if values.dtype.kind == "f" and not np.isfinite(values).all():
+            raise InputError(f"{path}: the model's weights {name} hold NaN or infinite values")
+    try:
+        _describe_fields(content)
+    except (TypeError, ValueError, AttributeError) as error:
+        raise InputError(f"{path}: the model's record is malformed: {error}") from None
+
+
 def _config(path: Path, content: dict) -> ModelConfig:
     try:
         return ModelConfig.from_dict(content["model_config"])
+    except InputError as error:  # names the setting
+        raise InputError(f"{path}: {error}") from None
     except (TypeError, ValueError) as error:
         raise InputError(f"{path}: model settings are not readable: {error}") from None
 
@@ -177,6 +197,7 @@ def _load_torch_network(path: Path, device: str):
     from .network import ProbabilityMapNetwork
 
     content = read_checkpoint(path)
+    _check_content(path, content)
     config = _config(path, content)
 
     def build():
@@ -199,10 +220,12 @@ def load_torch_network(path: str | os.PathLike | None = None, *, device: str = "
 
 
 def _describe(path: Path, content: dict) -> dict:
+    return {"model_path": str(path), "model_sha256": file_sha256(path), **_describe_fields(content)}
+
+
+def _describe_fields(content: dict) -> dict:
     best = content.get("best") or {}
     return {
-        "model_path": str(path),
-        "model_sha256": file_sha256(path),
         "model_preset": str(content.get("preset", "")),
         "model_epochs": int(content.get("epoch", 0)),
         "model_settings": json.dumps(content["model_config"], sort_keys=True),
@@ -251,6 +274,15 @@ def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     return np.clip(prob, 0.0, 1.0, out=prob)
 
 
+def _finite(prob: np.ndarray, model) -> np.ndarray:
+    """``prob``, unless the model gave NaN or infinite scores (then P would be
+    NaN, which no search can use): an :class:`InputError` naming the model."""
+    if not np.isfinite(prob).all():
+        raise InputError(f"{(model.info or {}).get('model_path', 'the model')}: the model's P is not finite "
+                         "(NaN or infinite scores): the file's weights are damaged or untrained")
+    return prob
+
+
 def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: str | None = None,
                       threads: int | None = None, progress=None, overlap: int | None = None,
                       margin: int | None = None) -> np.ndarray:
@@ -286,13 +318,13 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
                                         batch_size=batch_size)
-                out[index] = normalise(scores, model.config.delta)
+                out[index] = _finite(normalise(scores, model.config.delta), model)
                 if progress is not None:
                     progress(index + 1)
         else:
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
-                out[begin:begin + len(chunk)] = normalise(model.scores(chunk), model.config.delta)
+                out[begin:begin + len(chunk)] = _finite(normalise(model.scores(chunk), model.config.delta), model)
                 if progress is not None:
                     progress(begin + len(chunk))
     return out[0] if maps.ndim == 2 else out

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from ..errors import InputError
+from ..values import is_integer
 
 #: The encoder backbones ``ModelConfig.backbone`` can name (Table 4).
 BACKBONES = ("kansformer", "vit", "mamba")
@@ -54,8 +55,43 @@ class ModelConfig:
             raise InputError(f"model settings have unknown keys: {', '.join(unknown)}")
         values = dict(values)
         if "conv_channels" in values:
-            values["conv_channels"] = tuple(values["conv_channels"])
-        return cls(**values)
+            try:
+                values["conv_channels"] = tuple(values["conv_channels"])
+            except TypeError:
+                raise InputError(f"model settings: conv_channels must be a list of integers, "
+                                 f"got {values['conv_channels']!r}") from None
+        config = cls(**values)
+        config.check()
+        return config
+
+    def check(self) -> None:
+        """Refuse settings no network can be built or run with (a model file
+        is input like any other: its settings are checked before use)."""
+        def fail(message: str) -> None:
+            raise InputError(f"model settings: {message}")
+
+        for name in ("image_size", "patch_size", "dim", "depth", "heads", "grid_size", "spline_order",
+                     "head_hidden", "head_out", "student_dim"):
+            value = getattr(self, name)
+            if not is_integer(value) or not 1 <= value <= 1 << 16:
+                fail(f"{name} must be an integer in 1..65536, got {value!r}")
+        if self.image_size % self.patch_size:
+            fail(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")
+        if self.backbone != "mamba" and self.dim % self.heads:
+            fail(f"dim {self.dim} is not a multiple of heads {self.heads}")
+        if self.backbone not in BACKBONES:
+            fail(f"backbone must be one of {', '.join(BACKBONES)}, got {self.backbone!r}")
+        for name, low, high in (("mlp_ratio", 0.0, 64.0), ("drop_path", 0.0, 1.0), ("delta", 0.0, 1.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+                fail(f"{name} must be a number in [{low:g}, {high:g}], got {value!r}")
+        if not self.delta > 0:
+            fail(f"delta must be > 0 (it keeps the normalisation from dividing by zero), got {self.delta!r}")
+        if not self.conv_channels or not all(is_integer(c) and 1 <= c <= 1 << 16 for c in self.conv_channels):
+            fail(f"conv_channels must be integers in 1..65536, got {list(self.conv_channels)!r}")
+        for name in ("mask_channel", "head_skip"):
+            if not isinstance(getattr(self, name), bool):
+                fail(f"{name} must be true or false, got {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)
