@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -39,14 +40,85 @@ def file_sha256(path: str | os.PathLike) -> str:
     return digest.hexdigest()
 
 
+#: A temporary file's name: ``.<target name>.vikpath-<pid>-<random>.tmp``
+#: beside the target, so that a run can tell its own from one a killed run left.
+_TEMP_PATTERN = re.compile(r"\.(?P<name>.+)\.vikpath-(?P<pid>[0-9]+)-[a-z0-9_]+\.tmp")
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # someone else's process, or we cannot tell: leave its file alone
+    return True
+
+
+def remove_stale_temps(target: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files that runs killed while writing ``target``
+    left beside it (their process is gone); the paths removed."""
+    target = Path(target)
+    removed = []
+    try:
+        candidates = list(target.parent.glob(f".{glob_escape(target.name)}.vikpath-*.tmp"))
+    except OSError:
+        return removed
+    for candidate in candidates:
+        match = _TEMP_PATTERN.fullmatch(candidate.name)
+        if match and match["name"] == target.name and not _process_alive(int(match["pid"])):
+            try:
+                candidate.unlink()
+                removed.append(candidate)
+            except OSError:
+                pass
+    return removed
+
+
+def glob_escape(name: str) -> str:
+    """``name`` with glob's special characters taken literally."""
+    return re.sub(r"([*?\[])", r"[\1]", name)
+
+
+def _write_error(target: Path, error: OSError) -> InputError:
+    """An error writing ``target`` (or its temporary file), naming ``target``."""
+    if isinstance(error, FileExistsError) or (target.parent.exists() and not target.parent.is_dir()):
+        return InputError(f"cannot write {target}: {target.parent} is not a folder")
+    reason = error.strerror or " ".join(str(error).split())
+    return InputError(f"cannot write {target}: {reason}")
+
+
+def check_writable(target: str | os.PathLike) -> None:
+    """Refuse at once an output that could not be written at the end of a
+    long run: its folder is not writable, or it is a folder."""
+    target = Path(target)
+    if target.is_dir():
+        raise InputError(f"cannot write {target}: it is a folder")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
+                                     dir=target.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise _write_error(target, error) from None
+
+
 @contextmanager
 def atomic_path(target: str | os.PathLike):
     """Yield a temporary path beside ``target``; rename it onto ``target`` on
-    success, delete it on failure."""
+    success, delete it on failure. Temporary files that killed runs left for
+    the same target are removed first; an error writing either file is an
+    :class:`InputError` naming ``target``."""
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
+    remove_stale_temps(target)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
+                                   dir=target.parent)
+        os.close(fd)
+    except OSError as error:
+        raise _write_error(target, error) from None
     try:
         yield Path(tmp)
         # mkstemp makes the file private (0600); give it the usual permissions
@@ -54,6 +126,11 @@ def atomic_path(target: str | os.PathLike):
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
+    except OSError as error:
+        Path(tmp).unlink(missing_ok=True)
+        if error.filename in (None, tmp, str(target)) or str(error.filename) == str(target):
+            raise _write_error(target, error) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -14,12 +14,13 @@ KINDS = ("sail", "bbastar")
 def train_baseline_command(kind: str, data, out, *, split: str = "train", n_tasks: int = 1000,
                            seed: int = 39, epochs: int | None = None, log=print) -> dict:
     from ..evaluate.runner import load_split_tasks
-    from ..store import file_sha256
+    from ..store import check_writable, file_sha256
 
     if kind not in KINDS:
         raise InputError(f"unknown baseline {kind!r} to train (known: {', '.join(KINDS)})")
     if n_tasks < 1:
         raise InputError(f"--tasks must be >= 1, got {n_tasks}")
+    check_writable(out)
     maps, tasks = load_split_tasks(data, split)
     rng = np.random.default_rng(seed)
     chosen = np.sort(rng.choice(len(tasks), min(n_tasks, len(tasks)), replace=False))

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..baselines.planners import PLANNERS, parse_overrides, parse_planner_list
 from ..errors import InputError
-from ..store import atomic_path
+from ..store import atomic_path, check_writable
 from .aggregate import summarize
 from .figures import check_figure_options, write_figures
 from .paper import ALL_TABLES
@@ -23,6 +23,9 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
                  progress: bool, echo, figures: Path | None = None,
                  figure_count: int | None = None, border: str = "free") -> EvaluationResult:
     n_figures = check_figure_options(figures, figure_count, merging=merge_shards)
+    for target in (out, json_path, markdown, latex):  # found now, not after the whole run
+        if target is not None:
+            check_writable(target)
     if paper is not None and paper not in ALL_TABLES:
         raise InputError(f"unknown --paper {paper!r} (known: {', '.join(ALL_TABLES)})")
     if workers is not None and workers < 1:

@@ -8,7 +8,7 @@ import sys
 
 from .. import __version__
 from ..errors import InputError
-from ..store import read_maps, store_splits, write_prob_store
+from ..store import check_writable, read_maps, store_splits, write_prob_store
 from .inference import load_model, model_attributes, predict_prob_maps
 
 
@@ -26,6 +26,7 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
     ``compress``: gzip the store (``store.write_prob_store``).
     ``progress``: a rich Progress or None. Returns {split: number of maps}.
     """
+    check_writable(out)  # before any map is read or P computed
     model = load_model(model_path, device=device)
     if model.engine == "numpy":
         from ..startup import announce_first_compile

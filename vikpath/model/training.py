@@ -36,7 +36,7 @@ import torch
 
 from .. import costmaps
 from ..errors import InputError
-from ..store import read_maps
+from ..store import check_writable, read_maps
 from . import distributed, losses, teachers
 from .checkpoint import last_checkpoint_path, read_checkpoint, save_checkpoint
 from .masking import group_masks
@@ -306,6 +306,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
     """
     out = Path(out)
     last_path = last_checkpoint_path(out)
+    for target in (out, last_path):  # found now, not at the first checkpoint
+        check_writable(target)
     torch_device = resolve_device(device)
     group = distributed.start(torch_device.type)
     if group.active and torch_device.type == "cuda":
