@@ -7,7 +7,6 @@ stderr naming the problem).
 from __future__ import annotations
 
 import functools
-import json
 import sys
 from enum import Enum
 from pathlib import Path
@@ -16,7 +15,7 @@ from typing import Optional
 import typer
 from typer.core import TyperGroup
 
-from . import __version__
+from . import __version__, jsonout
 from .errors import InputError
 from .values import parse_int, parse_pair, parse_real
 
@@ -243,7 +242,7 @@ def plan(
                          border=border.value, max_memory=memory_limit)
     result = report.result
     if output_format is OutputFormat.json:
-        typer.echo(json.dumps(report.to_dict()))
+        typer.echo(jsonout.dumps(report.to_dict()))
     elif result.found:
         if output_format is OutputFormat.csv:
             typer.echo("x,y")
@@ -328,7 +327,7 @@ def inspect(
     from .data.inspect import format_summary, render_maps, summarise
 
     summary = summarise(file)
-    typer.echo(json.dumps(summary, default=str) if as_json else format_summary(summary))
+    typer.echo(jsonout.dumps(summary) if as_json else format_summary(summary))
     if render is not None:
         for written in render_maps(file, render, split=split, count=count):
             typer.echo(f"wrote {written}")

@@ -28,13 +28,13 @@ Exit status: 2 if any line was bad, else 1 if any query found no path, else 0.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, Iterable, Iterator, TextIO
 
+from . import jsonout
 from .batch import planner_chunks
 from .errors import InputError
 from .plan_job import PlanMap, PlanReport, check_options, load_plan_map, make_planner
@@ -185,7 +185,7 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
                 if answer.error is not None:
                     bad = True
                     if output_format == "json":
-                        pending.append(json.dumps({"line": answer.line, "error": answer.error}) + "\n")
+                        pending.append(jsonout.dumps({"line": answer.line, "error": answer.error}) + "\n")
                     else:
                         say(f"line {answer.line}: {answer.error}")
                         pending.append(f"# line {answer.line}\n")
@@ -194,7 +194,7 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
                 found = report.result.found
                 no_path = no_path or not found
                 if output_format == "json":
-                    pending.append(json.dumps({"line": answer.line, **report.to_dict()}) + "\n")
+                    pending.append(jsonout.dumps({"line": answer.line, **report.to_dict()}) + "\n")
                     continue
                 if not found:
                     say(f"line {answer.line}: {NO_PATH}")

@@ -21,13 +21,12 @@ kept in :data:`PAPER_TABLE4` for comparison.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, jsonout
 from ..errors import InputError
 from ..store import atomic_path, file_sha256, read_maps
 
@@ -179,7 +178,7 @@ def reconstruction_command(data, model_paths: list, *, split: str, limit: int, s
     if json_path is not None:
         document = {"settings": settings, "rows": [vars(row) for row in rows]}
         with atomic_path(json_path) as tmp:
-            Path(tmp).write_text(json.dumps(document, indent=2))
+            Path(tmp).write_text(jsonout.dumps(document, indent=2))
     echo(f"{Path(data).name} [{split}], {settings['n_maps']} maps; masked: seed {seed}, "
          f"{settings['mask_ratio'][0]:.0%}-{settings['mask_ratio'][1]:.0%} of each map hidden")
     echo(table.rstrip("\n"))

@@ -16,7 +16,9 @@ import math
 from pathlib import Path
 
 from ..errors import InputError
+from .. import jsonout
 from ..store import atomic_path
+from ..values import is_integer, parse_int, parse_real
 from .aggregate import summarize
 from .queries import ROW_COLUMNS
 from .runner import EvaluationResult
@@ -45,36 +47,63 @@ def write_csv(result: EvaluationResult, path) -> None:
                 writer.writerow([_cell(row[column]) for column in ROW_COLUMNS])
 
 
+#: The settings a shard must record for --merge to check it against the others.
+_REQUIRED_SETTINGS = ("planners", "n_tasks_in_split", "learned_p")
+
+
 def read_csv(path) -> EvaluationResult:
-    """A CSV written by :func:`write_csv`, or :class:`InputError`."""
+    """A CSV written by :func:`write_csv`, or :class:`InputError` naming the
+    file and, for a bad row, its line."""
     try:
-        with open(path, newline="") as handle:
+        with open(path, newline="", encoding="utf-8") as handle:
             first = handle.readline()
             if not first.startswith(CSV_MARKER):
                 raise InputError(f"{path} is not a vikpath eval CSV (no settings line)")
             settings = json.loads(first[len(CSV_MARKER):])
+            if not isinstance(settings, dict) or any(key not in settings for key in _REQUIRED_SETTINGS) \
+                    or not isinstance(settings["planners"], dict) or not isinstance(settings["learned_p"], dict) \
+                    or not is_integer(settings["n_tasks_in_split"]):
+                raise InputError(f"{path}: the settings line is not a vikpath eval's")
             reader = csv.DictReader(handle)
             if tuple(reader.fieldnames or ()) != ROW_COLUMNS:
                 raise InputError(f"{path}: unexpected columns {reader.fieldnames}")
-            rows = [_parse_row(row) for row in reader]
+            rows = []
+            for row in reader:
+                try:
+                    rows.append(_parse_row(row))
+                except (ValueError, TypeError):
+                    raise InputError(f"{path}:{reader.line_num}: a malformed row") from None
     except FileNotFoundError:
         raise InputError(f"no such file: {path}") from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path} is not a vikpath eval CSV (not UTF-8 text at byte {error.start})") from None
     except json.JSONDecodeError as error:
         raise InputError(f"{path}: unreadable settings line ({error})") from None
+    except csv.Error as error:
+        raise InputError(f"{path}: not a readable CSV ({error})") from None
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error.strerror or error}") from None
+    unknown = {row["planner"] for row in rows} - set(settings["planners"])
+    if unknown:
+        raise InputError(f"{path}: rows of planner {sorted(unknown)[0]!r}, which its settings do not list")
     return EvaluationResult(rows, settings)
 
 
 def _parse_row(row: dict) -> dict:
     parsed = {}
     for key, text in row.items():
+        if text is None or key is None:  # a row with too few or too many cells
+            raise ValueError("wrong number of cells")
         if key == "planner":
             parsed[key] = text
         elif key in _BOOL_COLUMNS:
+            if text not in ("0", "1"):
+                raise ValueError(f"{key} {text!r}")
             parsed[key] = text == "1"
         elif key in _INT_COLUMNS:
-            parsed[key] = int(text)
+            parsed[key] = parse_int(text, key)
         else:
-            parsed[key] = float(text) if text != "" else float("nan")
+            parsed[key] = parse_real(text, key) if text not in ("", "inf", "-inf") else float(text or "nan")
     return parsed
 
 
@@ -88,7 +117,7 @@ def summary_document(result: EvaluationResult) -> dict:
 
 def write_json(result: EvaluationResult, path) -> None:
     with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(summary_document(result), indent=2, sort_keys=True) + "\n")
+        Path(tmp).write_text(jsonout.dumps(summary_document(result), indent=2, sort_keys=True) + "\n")
 
 
 #: Settings that legitimately differ between shards of one evaluation.
