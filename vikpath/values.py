@@ -97,8 +97,10 @@ def parse_pair(text: str, what: str, *, integers: bool, example: str) -> tuple:
     parse = parse_int if integers else parse_real
     try:
         return tuple(parse(part, what) for part in parts)
-    except InputError:
-        raise InputError(f"bad {what} {shown(text)}: expected X,Y with two {kind}, e.g. {example}") from None
+    except InputError as error:
+        reason = "a coordinate has" + str(error).rsplit(":", 1)[1] if "digits" in str(error) else \
+            f"expected X,Y with two {kind}, e.g. {example}"
+        raise InputError(f"bad {what} {shown(text)}: {reason}") from None
 
 
 def is_integer(value) -> bool:
