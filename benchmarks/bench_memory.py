@@ -6,9 +6,10 @@ cannot fit is refused.
 For each side N it writes an empty N x N ``.npy`` map and runs, as a separate
 process, ``vikpath plan MAP --start 0,0 --goal N-1,N-1 --cost geometric``
 (4-connected, the turning term on: 5 states a cell), reading the child's peak
-resident memory from ``getrusage``. It reports bytes a cell and the ratio of
-the peak to :func:`vikpath.memory.plan_bytes` (the estimate the refusal uses:
-it should stay >= 1, i.e. never promise less than a plan takes). Then it
+resident memory from ``getrusage``. It reports bytes a cell above the peak
+of a 64 x 64 plan (the process itself: Python, numba, the kernels) and the
+ratio of :func:`vikpath.memory.plan_bytes` (the estimate the refusal uses)
+to that: it should stay >= 1, never promising less than a plan takes. Then it
 times a refusal: the largest side with ``--max-memory`` set below its
 estimate (target, issue 20: exit 2 with the estimate within 5 s), and the
 peer in the same run, ``python -c "import numba"``.
@@ -50,6 +51,11 @@ def main() -> None:
     vikpath = [sys.executable, "-m", "vikpath.cli"]
     rows = []
     with tempfile.TemporaryDirectory() as folder:
+        # the process itself (Python, numba, the compiled kernels): a 64x64 plan's peak
+        small = Path(folder) / "empty64.npy"
+        np.save(small, np.zeros((64, 64), dtype=np.uint8))
+        _, base, _ = run([*vikpath, "plan", str(small), "--start", "0,0", "--goal", "63,63", "--cost", "geometric"])
+        print(f"64x64 (the process itself): peak {base / 2 ** 20:.0f} MiB", flush=True)
         for side in sides:
             path = Path(folder) / f"empty{side}.npy"
             np.save(path, np.zeros((side, side), dtype=np.uint8))
@@ -57,12 +63,13 @@ def main() -> None:
                                        "--goal", f"{side - 1},{side - 1}", "--cost", "geometric"])
             estimate = plan_bytes(side, side, connectivity=4, directional=True, cost="geometric")
             found = done.returncode == 0 and json.loads(done.stdout)["found"]
+            grown = peak - base  # what the map took, which the estimate is of
             rows.append({"side": side, "seconds": round(seconds, 2), "peak_bytes": peak, "found": found,
-                         "bytes_per_cell": round(peak / side ** 2, 1), "estimate_bytes": estimate,
-                         "estimate_over_peak": round(estimate / peak, 3)})
-            print(f"{side}x{side}: {seconds:.1f} s, peak {peak / 2 ** 30:.2f} GiB "
-                  f"({peak / side ** 2:.0f} bytes a cell), estimate {estimate / 2 ** 30:.2f} GiB "
-                  f"({estimate / peak:.2f}x the peak), found {found}", flush=True)
+                         "process_bytes": base, "bytes_per_cell": round(grown / side ** 2, 1),
+                         "estimate_bytes": estimate, "estimate_over_peak": round(estimate / grown, 3)})
+            print(f"{side}x{side}: {seconds:.1f} s, peak {peak / 2 ** 30:.2f} GiB, {grown / side ** 2:.0f} bytes "
+                  f"a cell above the process; estimate {estimate / 2 ** 30:.2f} GiB ({estimate / grown:.2f}x "
+                  f"that), found {found}", flush=True)
         side = sides[-1]
         limit = plan_bytes(side, side, connectivity=4, directional=True, cost="geometric") // 2
         seconds, _, done = run([*vikpath, "plan", str(Path(folder) / f"empty{side}.npy"), "--start", "0,0",

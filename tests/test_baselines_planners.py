@@ -221,9 +221,9 @@ def test_bad_planner_names_and_parameters_are_input_errors():
         make_planner("dijkstra")
     with pytest.raises(InputError, match="no parameter 'weight'"):
         make_planner("wastar", weight=2)
-    with pytest.raises(InputError, match="wastar.w must be a number"):
+    with pytest.raises(InputError, match="bad wastar.w .heavy.: expected a number"):
         make_planner("wastar", w="heavy")
-    with pytest.raises(InputError, match="fdw-astar.connectivity must be an integer"):
+    with pytest.raises(InputError, match="bad fdw-astar.connectivity .4.5.: expected an integer"):
         make_planner("fdw-astar", connectivity="4.5")
     with pytest.raises(InputError, match="unknown planner 'bogus'"):
         parse_planner_list("astar,bogus")

@@ -29,6 +29,7 @@ import numpy as np
 
 from .errors import InputError
 from .occupancy import validate_occupancy
+from .values import parse_int, shown
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
 ROS_SUFFIXES = (".yaml", ".yml")
@@ -58,9 +59,9 @@ class MapSpec:
         if "/" in selector:
             split, selector = selector.split("/", 1)
         try:
-            index = int(selector)
-        except ValueError:
-            raise InputError(f"bad index {selector!r} in {spec!r}: expected an integer") from None
+            index = parse_int(selector, "index")
+        except InputError:
+            raise InputError(f"bad index {shown(selector)} in {shown(spec, 80)}: expected an integer") from None
         return cls(path, split, index)
 
 

@@ -36,10 +36,12 @@ import numpy as np
 
 from ..costmaps import geometric_prob_map, proximity_target
 from ..errors import InputError
+from ..planner import MAX_WEIGHT
 from ..search.astar import search
 from ..search.fdw import dynamic_weighted_search
 from ..search.grid import prepare_grid
 from ..search.jps import jump_point_search, padded_distance
+from ..values import check_int, check_real, parse_int, parse_real
 from .apf import repulsive_potential
 from .bundled import BBASTAR_WEIGHTS, SAIL_WEIGHTS, weights_path
 
@@ -120,17 +122,14 @@ def _coerce(planner: str, key: str, value, default):
     """An override as the default's type, or :class:`InputError`."""
     if isinstance(default, str):
         return str(value)
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{planner}.{key} must be a number, got {value!r}") from None
-    if not np.isfinite(number) or number < 0:
-        raise InputError(f"{planner}.{key} must be a finite number >= 0, got {value!r}")
+    what = f"{planner}.{key}"
+    if isinstance(value, str):  # from --set on the command line
+        if isinstance(default, int):
+            return parse_int(value, what, low=0)
+        return parse_real(value, what, low=0.0, high=MAX_WEIGHT)
     if isinstance(default, int):
-        if number != int(number):
-            raise InputError(f"{planner}.{key} must be an integer, got {value!r}")
-        return int(number)
-    return number
+        return check_int(value, what, low=0)
+    return check_real(value, what, low=0.0, high=MAX_WEIGHT)
 
 
 def _cell_search(grid, w_h: float, w_s: float) -> QueryFunction:

@@ -58,8 +58,8 @@ class ShardSpec:
     def parse(cls, text: str) -> "ShardSpec":
         left, sep, right = text.partition("/")
         try:
-            index, count = int(left), int(right)
-        except ValueError:
+            index, count = parse_int(left, "--shard"), parse_int(right, "--shard")
+        except InputError:
             index = count = -1
         if not sep or count < 1 or not 0 <= index < count:
             raise InputError(f"bad --shard {text!r}: expected I/N with 0 <= I < N, e.g. 0/4")
