@@ -31,6 +31,7 @@ from .. import __version__
 from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
 from ..store import file_sha256, read_attributes, read_maps, read_tasks
+from ..values import parse_int
 from .figures import FigureQuery
 from .queries import Chunk, evaluate_chunk
 
