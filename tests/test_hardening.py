@@ -359,6 +359,8 @@ def _malformed(folder: Path) -> dict:
     variant("task_of_no_map", lambda h: replace(h, "test/tasks", np.array([[9, 0, 0, 1, 1]])))
     variant("no_format", lambda h: h.attrs.__delitem__("format"))
     variant("format_not_utf8", lambda h: h.attrs.__setitem__("format", np.bytes_(b"\xff\xfe")))
+    variant("format_array", lambda h: h.attrs.__setitem__("format", ["vikpath-maps", "x"]))
+    variant("format_version_99", lambda h: h.attrs.__setitem__("format_version", 99))
     variant("scalar_p", lambda h: replace(h, "test/P", np.float32(0.5)), source="P.h5")
     variant("nan_p", lambda h: replace(h, "test/P", np.full((4, 16, 16), np.nan, np.float32)), source="P.h5")
     variant("p_above_1", lambda h: replace(h, "test/P", np.full((4, 16, 16), 2, np.float32)), source="P.h5")
@@ -367,13 +369,15 @@ def _malformed(folder: Path) -> dict:
 
 
 @pytest.mark.parametrize("name", ["scalar_maps", "split_is_a_dataset", "tasks_3_columns", "float_maps", "maps_of_7",
-                                  "task_off_the_map", "task_of_no_map", "no_format", "format_not_utf8"])
+                                  "task_off_the_map", "task_of_no_map", "no_format", "format_not_utf8",
+                                  "format_array", "format_version_99"])
 def test_malformed_map_stores_are_one_line(tmp_path, name):
     _stores(tmp_path)
     path = _malformed(tmp_path)[name]
     commands = [["eval", str(path), "--planners", "astar", "--probmap", "geometric", "--quiet", "--workers", "1"]]
-    if "task" not in name:  # plan reads the maps only
+    if "task" not in name:  # plan and probmap read the maps only
         commands.append(["plan", f"{path}:0", "--start", "0,0", "--goal", "15,15", "--cost", "geometric"])
+        commands.append(["probmap", str(path), "--out", str(tmp_path / "P_out.h5")])
     for args in commands:
         assert_one_line_refusal(runner.invoke(app, args), path.name)
 
@@ -388,6 +392,27 @@ def test_malformed_p_stores_are_one_line(tmp_path, name):
     result = runner.invoke(app, ["eval", str(tmp_path / "maps.h5"), "--probmap", str(path), "--planners",
                                  "vikpath", "--quiet", "--workers", "1"])
     assert_one_line_refusal(result, path.name)
+
+
+def test_a_store_with_no_split_gives_no_empty_p_store(tmp_path):
+    import h5py
+
+    with h5py.File(tmp_path / "none.h5", "w") as handle:
+        handle.attrs["format"] = "vikpath-maps"
+        handle.attrs["format_version"] = 1
+    result = runner.invoke(app, ["probmap", str(tmp_path / "none.h5"), "--out", str(tmp_path / "P.h5")])
+    assert_one_line_refusal(result, "has no split")
+    assert not (tmp_path / "P.h5").exists()
+
+
+def test_an_npy_whose_header_promises_more_than_the_file_holds(tmp_path):
+    path = tmp_path / "lying.npy"
+    with open(path, "wb") as handle:
+        np.lib.format.write_array_header_1_0(handle, {"descr": "|u1", "fortran_order": False,
+                                                      "shape": (200000, 200000)})
+        handle.write(bytes(100))
+    result = runner.invoke(app, ["plan", str(path), "--start", "0,0", "--goal", "1,1", "--cost", "geometric"])
+    assert_one_line_refusal(result, "shorter than its header says")
 
 
 def test_a_p_store_is_not_matched_to_a_map_of_an_npy_stack(tmp_path):
@@ -426,6 +451,17 @@ def test_model_files_with_bad_settings_or_weights_are_refused(tmp_path, monkeypa
         monkeypatch.setattr(inference, "read_model_arrays", lambda _path, content=content: content)
         with pytest.raises(InputError, match=re.escape(fragment)):
             inference.load_model(path)
+    huge = dict(good, model_state={k: v * np.float32(1e30) if v.dtype.kind == "f" else v
+                                   for k, v in good["model_state"].items()})
+    monkeypatch.setattr(inference, "read_model_arrays", lambda _path: huge)
+    path = tmp_path / "huge.pt"
+    path.write_bytes(MICRO_MODEL.read_bytes())
+    with _no_warnings():  # overflow inside the numpy engine is refused, not warned about
+        try:
+            prob = inference.predict_prob_maps(inference.load_model(path), OCC)
+            assert np.isfinite(prob).all()
+        except InputError as error:
+            assert "not finite" in str(error)
     zero = dict(good, model_state={k: np.zeros_like(v) for k, v in good["model_state"].items()})
     monkeypatch.setattr(inference, "read_model_arrays", lambda _path: zero)
     path = tmp_path / "zero.pt"
@@ -436,6 +472,22 @@ def test_model_files_with_bad_settings_or_weights_are_refused(tmp_path, monkeypa
         assert "not finite" in str(error) and "zero.pt" in str(error)
     else:
         assert np.isfinite(prob).all()
+
+
+def _no_warnings():
+    import warnings
+
+    catcher = warnings.catch_warnings()
+
+    class Strict:
+        def __enter__(self):
+            catcher.__enter__()
+            warnings.simplefilter("error")
+
+        def __exit__(self, *exc):
+            return catcher.__exit__(*exc)
+
+    return Strict()
 
 
 def test_damaged_images_are_one_line(tmp_path):
@@ -507,6 +559,26 @@ def test_write_errors_name_the_output_not_its_temporary_file(tmp_path, monkeypat
                                  "--render", str(out)])
     assert_one_line_refusal(result, f"cannot write {out}: Permission denied")
     assert not list(tmp_path.glob(".picture.png.*"))
+
+
+def test_an_output_is_never_a_device_or_a_pipe(tmp_path, map_png):
+    pipe = tmp_path / "pipe.png"
+    os.mkfifo(pipe)
+    result = runner.invoke(app, ["plan", str(map_png), "--start", "0,0", "--goal", "15,0", "--cost", "geometric",
+                                 "--render", str(pipe)])
+    assert_one_line_refusal(result, "not a regular file")
+    assert pipe.is_fifo()
+
+
+def test_a_store_the_disk_cannot_hold_is_refused_before_writing(tmp_path, monkeypatch, map_png):
+    import shutil
+    from collections import namedtuple
+
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda _path: usage(10 ** 6, 10 ** 6 - 1000, 1000))
+    result = runner.invoke(app, ["probmap", str(map_png), "--out", str(tmp_path / "P.h5")])
+    assert_one_line_refusal(result, "the disk has")
+    assert not list(tmp_path.glob("*.h5")) and not list(tmp_path.glob(".P.h5*"))
 
 
 def test_outputs_are_checked_before_the_work(tmp_path, map_png):

@@ -131,10 +131,7 @@ def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> 
     """One 2-D array from a ``.npy``/``.npz`` spec: the file's array, or
     ``[INDEX]`` of an (N, H, W) stack; an ``.npz`` holds one array or one named
     ``key``. ``what`` names the stack's items in error messages."""
-    try:
-        loaded = np.load(spec.path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as error:
-        raise InputError(f"cannot read {spec.path} as a numpy file: {error}") from None
+    loaded = load_numpy(spec.path)
     if isinstance(loaded, np.lib.npyio.NpzFile):
         with loaded:
             keys = list(loaded.keys())
@@ -156,6 +153,25 @@ def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> 
     if spec.index is not None:
         raise InputError(f"{spec.path} holds a single array; drop ':{spec.index}'")
     return array
+
+
+def load_numpy(path) -> np.ndarray | np.lib.npyio.NpzFile:
+    """``np.load`` of a ``.npy``/``.npz`` file, refusing pickles, damaged
+    files and headers that promise more data than the file holds (which
+    would otherwise ask for the memory first and fail after)."""
+    try:
+        if str(path).lower().endswith(".npy"):
+            # memory-mapped first: the header's shape is checked against the
+            # file's size before anything is read
+            return np.array(np.load(path, allow_pickle=False, mmap_mode="r"))
+        return np.load(path, allow_pickle=False)
+    except MemoryError:
+        raise InputError(f"cannot read {path}: its array is larger than the memory available") from None
+    except (OSError, ValueError, EOFError, TypeError) as error:
+        reason = " ".join(str(error).split())
+        if "mmap length is greater than file size" in reason:
+            reason = "the file is shorter than its header says (truncated?)"
+        raise InputError(f"cannot read {path} as a numpy file: {reason}") from None
 
 
 def read_movingai_map(path: str) -> np.ndarray:

@@ -111,6 +111,22 @@ def format_size(size: float) -> str:
     return f"{size:.0f} bytes"
 
 
+#: Making the learned P of a map, per cell: the map (uint8), its float32
+#: copy, the blended window scores (float64) with their weights and P (float32).
+PROB_MAP_CELL_BYTES = 1 + 4 + 16 + 4
+
+
+def check_prob_map_memory(n_cells: int, *, max_memory: int | None = None) -> int:
+    """Refuse, with the estimate, learned P for ``n_cells`` cells (all maps of
+    a ``vikpath probmap`` run, held until the store is written) that cannot fit."""
+    need = n_cells * PROB_MAP_CELL_BYTES
+    limit = max_memory if max_memory is not None else available_bytes()
+    if limit is not None and need > limit:
+        raise InputError(f"P for {n_cells:,} cells needs about {format_size(need)}; "
+                         f"{format_size(limit)} is available")
+    return need
+
+
 def check_plan_memory(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
                       with_metrics: bool = True, max_memory: int | None = None, copies: int = 1) -> int:
     """Refuse, with the estimate, a plan that cannot fit: more states than a

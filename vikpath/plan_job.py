@@ -17,7 +17,7 @@ import numpy as np
 from .costmaps import BORDERS
 from .errors import InputError
 from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
-from .planner import GEOMETRIC, TARGET, Planner, PlanResult
+from .planner import GEOMETRIC, TARGET, Planner, PlanResult, check_planner_options
 from .rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
 
 #: path_world is rounded to this many decimals of a metre: 1 nm, far below any
@@ -174,15 +174,20 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
                  w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free",
                  max_memory: int | None = None) -> Planner:
     """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
-    from .startup import announce_first_compile
+    from .startup import announce_first_compile, announce_large_prob_map
 
-    announce_first_compile(model=cost == "model")
     if cost == "model":
         prob_map = None
     elif cost in (GEOMETRIC, TARGET):
         prob_map = cost
     else:
         prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
+    # every refusal before the notices, so that a bad option is one line
+    check_planner_options(plan_map.occupancy.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
+                          connectivity=connectivity, max_memory=max_memory)
+    announce_first_compile(model=cost == "model")
+    if cost == "model":
+        announce_large_prob_map(*plan_map.occupancy.shape)
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory)
 

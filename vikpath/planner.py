@@ -315,14 +315,9 @@ class Planner:
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
                  border: str = "free", max_memory: int | None = None) -> None:
         raw, checked = _raw_occupancy(occupancy)
-        connectivity = check_connectivity(connectivity)
-        self.w_h = check_weight("w_h", w_h)
-        self.w_o = check_weight("w_o", w_o)
-        self.w_s = check_weight("w_s", w_s)
-        source = ("model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map")
-        # before P is made or anything is laid out: a map that cannot fit is refused at once
-        check_plan_memory(*raw.shape, connectivity=connectivity, directional=self.w_s > 0.0, cost=source,
-                          max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
+        connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
+            raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
+            max_memory=max_memory)
         self.border = border
         self._walled = check_border(border)
         self.connectivity = connectivity
@@ -453,6 +448,22 @@ class Planner:
 
         chunks = planner_chunks(self, starts, goals, with_metrics=with_metrics, workers=workers)
         return [result for chunk in chunks for result in chunk]
+
+
+def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
+                          w_s=DEFAULT_W_S, connectivity=DEFAULT_CONNECTIVITY,
+                          max_memory: int | None = None) -> tuple[int, float, float, float]:
+    """What :class:`Planner` checks of its options before it makes anything:
+    the connectivity, the weights, and whether a map of ``shape`` fits in
+    memory (``max_memory``, or what is available). Returns ``(connectivity,
+    w_h, w_o, w_s)``; :class:`InputError` for the first that is wrong. The
+    command line calls it before its notices, so a refusal is its one line."""
+    connectivity = check_connectivity(connectivity)
+    weights = tuple(check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
+    source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
+    check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=source,
+                      max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
+    return (connectivity, *weights)
 
 
 def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,

@@ -74,3 +74,21 @@ def announce_first_compile(*, planner: bool = True, model: bool = False) -> None
     if parts:
         print(f"vikpath: first run: compiling {' and '.join(parts)} for this machine (about {seconds} s, "
               "once; later runs start in about a second)", file=sys.stderr, flush=True)
+
+
+#: A map above this many cells gets a word before its learned P is computed.
+LARGE_PROB_MAP_CELLS = 1 << 22
+#: The numpy engine's rough speed on a large map, window by window, on two
+#: cores (benchmarks/RESULTS.md, "Torch-free inference": 1.68 M cells in 2.0 s).
+PROB_MAP_SECONDS_PER_CELL = 1.2e-6
+
+
+def announce_large_prob_map(height: int, width: int) -> None:
+    """One stderr line before the learned P of a large map, which takes a
+    while (minutes above ~100 M cells) with no other sign of life."""
+    cells = height * width
+    if cells >= LARGE_PROB_MAP_CELLS:
+        seconds = cells * PROB_MAP_SECONDS_PER_CELL
+        print(f"vikpath: computing the learned P of a {width}x{height} map window by window "
+              f"(roughly {seconds:.0f} s on two cores; --cost geometric needs no model)", file=sys.stderr,
+              flush=True)

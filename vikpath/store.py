@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -23,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .values import is_integer
 
 MAP_FORMAT = "vikpath-maps"
 PROB_FORMAT = "vikpath-probmaps"
@@ -88,12 +90,20 @@ def _write_error(target: Path, error: OSError) -> InputError:
     return InputError(f"cannot write {target}: {reason}")
 
 
-def check_writable(target: str | os.PathLike) -> None:
-    """Refuse at once an output that could not be written at the end of a
-    long run: its folder is not writable, or it is a folder."""
-    target = Path(target)
+def _check_replaceable(target: Path) -> None:
+    """An output may replace a regular file, not a folder, a device or a pipe
+    (as root, renaming onto /dev/full would replace the device itself)."""
     if target.is_dir():
         raise InputError(f"cannot write {target}: it is a folder")
+    if target.exists() and not target.is_file():
+        raise InputError(f"cannot write {target}: it exists and is not a regular file")
+
+
+def check_writable(target: str | os.PathLike) -> None:
+    """Refuse at once an output that could not be written at the end of a
+    long run: its folder is not writable, or it is a folder or a device."""
+    target = Path(target)
+    _check_replaceable(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
@@ -111,6 +121,7 @@ def atomic_path(target: str | os.PathLike):
     the same target are removed first; an error writing either file is an
     :class:`InputError` naming ``target``."""
     target = Path(target)
+    _check_replaceable(target)
     remove_stale_temps(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -193,7 +204,11 @@ class StoreReader:
         import h5py
 
         with _guarded(self.path, "its splits"):
-            return [split for split in SPLITS if isinstance(self.handle.get(split), h5py.Group)]
+            found = [split for split in SPLITS if split in self.handle]
+            for split in found:
+                if not isinstance(self.handle.get(split), h5py.Group):
+                    raise InputError(f"{self.path}: {split!r} is not a group of datasets")
+            return found
 
     def names(self, split: str) -> dict[str, tuple]:
         """The datasets of ``split`` and their shapes."""
@@ -289,9 +304,14 @@ def open_store(path, formats: tuple[str, ...] = (MAP_FORMAT,)):
     with handle:
         with _guarded(path, "its format attribute"):
             found = _text_attribute(handle.attrs.get("format"))
-        if found not in formats:
+            version = _text_attribute(handle.attrs.get("format_version", FORMAT_VERSION))
+        if not isinstance(found, str) or found not in formats:
             wanted = " or ".join(formats)
-            raise InputError(f"{path} is not a {wanted} file (format attribute: {found!r})")
+            shown = found if isinstance(found, str) or found is None else type(found).__name__
+            raise InputError(f"{path} is not a {wanted} file (format attribute: {shown!r})")
+        if not is_integer(version) or not 1 <= version <= FORMAT_VERSION:
+            raise InputError(f"{path}: format_version {version!r} is not one this vikpath reads "
+                             f"(1..{FORMAT_VERSION}; a newer vikpath wrote it?)")
         yield StoreReader(handle, path)
 
 
@@ -354,9 +374,30 @@ def _attribute(value):
     return json.dumps(value, sort_keys=True, default=str)
 
 
+def _check_disk_space(path, splits: dict, compress: bool) -> None:
+    """Refuse a store the disk cannot hold, before writing it: HDF5 does not
+    recover from a full disk (h5py's cleanup fails over and over, and the
+    process may crash). gzip is counted at a tenth of the raw size, below
+    what it reaches on maps (a P field shrinks by a third only, and is
+    written raw by default)."""
+    raw = sum(np.asarray(array).nbytes for datasets in splits.values() for array in datasets.values())
+    need = (raw // 10 if compress else raw) + (1 << 20)
+    folder = Path(path).parent
+    try:
+        free = shutil.disk_usage(folder if folder.exists() else Path.cwd()).free
+    except OSError:
+        return
+    if need > free:
+        from .memory import format_size
+
+        raise InputError(f"cannot write {path}: it needs about {format_size(need)} and the disk has "
+                         f"{format_size(free)} free")
+
+
 def _write(path, file_format: str, splits: dict, attrs: dict, *, compress: bool = True) -> None:
     import h5py
 
+    _check_disk_space(path, splits, compress)
     with atomic_path(path) as tmp:
         # track_times=False: no timestamps, so the same input gives the same bytes
         with h5py.File(tmp, "w", track_order=True) as handle:

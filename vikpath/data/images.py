@@ -13,17 +13,17 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..maps import read_image
+from ..maps import load_numpy, read_image
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".pgm")
 
 
 def read_npy_stack(path: str | Path) -> np.ndarray:
     """(N, H, W) uint8 maps from an ``.npy`` file of 0/1 (1 = obstacle)."""
-    try:
-        stack = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as error:
-        raise InputError(f"cannot read {path} as a numpy file: {error}") from None
+    stack = load_numpy(path)
+    if not isinstance(stack, np.ndarray):
+        stack.close()
+        raise InputError(f"{path}: expected an .npy array of maps, got an .npz archive")
     if stack.ndim == 2:
         stack = stack[None]
     if stack.ndim == 4 and stack.shape[1] == 1:

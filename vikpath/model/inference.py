@@ -166,8 +166,12 @@ def _check_content(path: Path, content) -> None:
             or not isinstance(content.get("model_state"), dict):
         raise InputError(f"{path} is not a vikpath model file (no model_config and model_state)")
     for name, weights in content["model_state"].items():
-        values = weights.detach().cpu().numpy() if hasattr(weights, "detach") else np.asarray(weights)
-        if values.dtype.kind == "f" and not np.isfinite(values).all():
+        if hasattr(weights, "detach"):  # a torch tensor (from torch.load): any float dtype, bfloat16 too
+            finite = not weights.is_floating_point() or bool(weights.detach().isfinite().all())
+        else:
+            values = np.asarray(weights)
+            finite = values.dtype.kind != "f" or bool(np.isfinite(values).all())
+        if not finite:
             raise InputError(f"{path}: the model's weights {name} hold NaN or infinite values")
     try:
         _describe_fields(content)
@@ -186,7 +190,8 @@ def _config(path: Path, content: dict) -> ModelConfig:
 
 def _fitted(path: Path, build):
     try:
-        return build()
+        with np.errstate(all="ignore"):  # huge weights: refused by the finite check on P, not warned about
+            return build()
     except (TypeError, ValueError, RuntimeError, KeyError) as error:
         first = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise InputError(f"{path}: model settings and weights do not fit together: {first}") from None
@@ -313,7 +318,9 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
     window = model.config.image_size
     windowed = stack.shape[1] > window or stack.shape[2] > window
     out = np.empty(stack.shape, dtype=np.float32)
-    with _torch_threads(model, threads, single=len(stack) == 1):
+    # damaged weights can overflow in the numpy engine: no warnings, the
+    # finite check below refuses the P in one line
+    with _torch_threads(model, threads, single=len(stack) == 1), np.errstate(all="ignore"):
         if windowed:
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,

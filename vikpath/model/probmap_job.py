@@ -9,6 +9,8 @@ import sys
 from .. import __version__
 from ..errors import InputError
 from ..store import check_writable, read_maps, store_splits, write_prob_store
+from ..memory import check_prob_map_memory
+from ..startup import announce_first_compile, announce_large_prob_map
 from .inference import load_model, model_attributes, predict_prob_maps
 
 
@@ -28,12 +30,10 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
     """
     check_writable(out)  # before any map is read or P computed
     model = load_model(model_path, device=device)
-    if model.engine == "numpy":
-        from ..startup import announce_first_compile
-
-        announce_first_compile(planner=False, model=True)
     if _is_whole_store(source):
         present = store_splits(source)
+        if not present:
+            raise InputError(f"{source} has no split (train, val or test) to compute P for")
         chosen = list(splits) if splits else present
         missing = [s for s in chosen if s not in present]
         if missing:
@@ -43,6 +43,12 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
         from ..maps import load_map
 
         stacks = {"test": load_map(source, invert=invert, threshold=threshold)[None]}
+    check_prob_map_memory(sum(stack.size for stack in stacks.values()))
+    # the notices after every check, so that a refusal is one line
+    if model.engine == "numpy":
+        announce_first_compile(planner=False, model=True)
+    if len(stacks) == 1 and len(next(iter(stacks.values()))) == 1:
+        announce_large_prob_map(*next(iter(stacks.values())).shape[1:])
     total = sum(len(stack) for stack in stacks.values())
     task = progress.add_task("probability maps", total=total) if progress else None
     fields, done = {}, 0
