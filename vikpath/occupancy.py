@@ -39,5 +39,5 @@ def validate_occupancy(occupancy) -> np.ndarray:
         if bad.any():
             y, x = np.argwhere(bad)[0]
             raise InputError(f"occupancy must hold only 0 (free) and 1 (obstacle); "
-                             f"found {array[y, x]!r} at x={x}, y={y}")
+                             f"found {array[y, x].item()!r} at x={x}, y={y}")
     return np.ascontiguousarray(array, dtype=np.uint8)

@@ -187,7 +187,7 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
                           connectivity=connectivity, max_memory=max_memory)
     announce_first_compile(model=cost == "model")
     if cost == "model":
-        announce_large_prob_map(*plan_map.occupancy.shape)
+        announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory)
 

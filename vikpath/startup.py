@@ -83,12 +83,12 @@ LARGE_PROB_MAP_CELLS = 1 << 22
 PROB_MAP_SECONDS_PER_CELL = 1.2e-6
 
 
-def announce_large_prob_map(height: int, width: int) -> None:
+def announce_large_prob_map(height: int, width: int, *, alternative: str = "") -> None:
     """One stderr line before the learned P of a large map, which takes a
-    while (minutes above ~100 M cells) with no other sign of life."""
+    while (minutes above ~100 M cells) with no other sign of life;
+    ``alternative`` ends it (what the user could do instead)."""
     cells = height * width
     if cells >= LARGE_PROB_MAP_CELLS:
         seconds = cells * PROB_MAP_SECONDS_PER_CELL
         print(f"vikpath: computing the learned P of a {width}x{height} map window by window "
-              f"(roughly {seconds:.0f} s on two cores; --cost geometric needs no model)", file=sys.stderr,
-              flush=True)
+              f"(roughly {seconds:.0f} s on two cores{alternative})", file=sys.stderr, flush=True)
