@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..costmaps import dilate
 from ..errors import InputError
 from ..store import file_sha256
 from .checkpoint import read_checkpoint, read_model_arrays
@@ -270,6 +271,27 @@ def _checked_maps(maps) -> np.ndarray:
     return maps
 
 
+#: The learned P is exactly 0 farther than this many cells (8-connected
+#: steps, i.e. Chebyshev distance) from every obstacle: one ring beyond the
+#: four of R(I), the target the model learns (costmaps.DEFAULT_RING_WEIGHTS).
+#: The min-max normalisation leaves small noise everywhere (mean 0.003 where
+#: R(I) is 0; up to 0.9997 on an obstacle-free map, whose scores it stretches
+#: to [0, 1]), and those tiny values break the ties of f that the search's
+#: stack follows. Measured on the City / Game crops (benchmarks/RESULTS.md,
+#: "Open space"): PSNR to R(I) 23.46 -> 23.46 dB / 25.45 -> 25.48 dB; the
+#: paths' clearance 1.001 / 1.005 of R(I)'s (at reach 4, R(I)'s own support,
+#: it fell to 0.996 / 0.997); expanded states 0.99 / 1.01 of R(I)'s.
+OPEN_SPACE_REACH = 5
+
+
+def zero_in_open_space(prob: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """``prob`` (H, W) or (N, H, W), set to 0 in place beyond
+    :data:`OPEN_SPACE_REACH` of every obstacle of ``maps``."""
+    for field, occupancy in zip(prob.reshape(-1, *prob.shape[-2:]), maps.reshape(-1, *maps.shape[-2:])):
+        field[~dilate(occupancy, OPEN_SPACE_REACH)] = 0.0
+    return prob
+
+
 def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     """P = (A - min A) / (max A - min A + delta) per map (eq.
     probability_normalization) over the last two axes, clipped to [0, 1]."""
@@ -325,13 +347,14 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
                                         batch_size=batch_size)
-                out[index] = _finite(normalise(scores, model.config.delta), model)
+                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy)
                 if progress is not None:
                     progress(index + 1)
         else:
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
-                out[begin:begin + len(chunk)] = _finite(normalise(model.scores(chunk), model.config.delta), model)
+                prob = _finite(normalise(model.scores(chunk), model.config.delta), model)
+                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)])
                 if progress is not None:
                     progress(begin + len(chunk))
     return out[0] if maps.ndim == 2 else out
