@@ -41,7 +41,7 @@ from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
                       plan_settings, prob_array)
-from .query_kernel import plan_query
+from .query_kernel import NO_VALUES, plan_query
 from .search.astar import search_query, state_slots
 from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import default_workspace
@@ -102,7 +102,8 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, w
     length = np.full(n, np.inf)
     latency_ns = np.zeros(n, dtype=np.int64)
     path_bounds = np.zeros((n, 2), dtype=np.int64)
-    values = np.zeros((n, 6))
+    n_metrics = len(NO_VALUES)
+    values = np.zeros((n, n_metrics))
     reference_expanded = np.zeros(n, dtype=np.int64)
     shortest = np.full(n, np.inf)
     paths = np.empty((max(1024, min(n * (width + height), 1 << 20)), 2), dtype=np.int64)
@@ -138,7 +139,7 @@ def _plan_chunk(occupancy, prob_map, map_of, start_xy, goal_xy, w_h, w_o, w_s, w
                 heap_items, heap_keys, heap_position)
             if path.shape[0] > 0:
                 columns_ready = True  # plan_query made them for the path it measured
-                for k in range(6):
+                for k in range(n_metrics):
                     values[i, k] = measured[k]
         else:
             expanded[i], cost[i], path, latency_ns[i], length[i], generation = search_query(
@@ -243,7 +244,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
               w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
               connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
               workers: int | None = None, border: str = "free",
-              max_memory: int | None = None) -> list[PlanResult]:
+              max_memory: int | None = None, robot_radius: float | None = None) -> list[PlanResult]:
     """Plan query i from ``starts[i]`` to ``goals[i]`` for every i, on every core.
 
     ``occupancy``: one (H, W) map (every query on it: it and P are prepared
@@ -254,8 +255,8 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     ``"geometric"``; ``"target"``; or an array shaped like ``occupancy``).
     ``workers``: threads (default: up to 2 cores; 1 runs in this thread).
     ``max_memory``: bytes for the searches, one per thread (default: what
-    is available; see :class:`~vikpath.planner.Planner`). The other options
-    are :func:`vikpath.plan`'s.
+    is available; see :class:`~vikpath.planner.Planner`); ``robot_radius``
+    as there. The other options are :func:`vikpath.plan`'s.
 
     Returns one :class:`~vikpath.planner.PlanResult` per query, in query
     order, each equal to what :func:`vikpath.plan` gives for it (timings
@@ -282,7 +283,8 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, got {prob_map!r}")
     if max_memory is not None:
         max_memory = check_int(max_memory, "max_memory", low=1)
-    options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory)
+    options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory,
+                   robot_radius=robot_radius)
     if len(starts) == 0:
         return []
     source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
@@ -361,7 +363,8 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
     w_h, w_o, w_s = float(options["w_h"]), float(options["w_o"]), float(options["w_s"])
     settings = plan_settings(w_h, w_o, w_s, options["connectivity"], label, border)
     maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
-    if maps.dtype not in KERNEL_DTYPES:
+    if maps.dtype not in KERNEL_DTYPES or options.get("robot_radius"):
+        # (with a robot radius each map's Planner keeps out of the zone around its obstacles)
         maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
     else:
         maps = np.ascontiguousarray(maps)

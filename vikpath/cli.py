@@ -191,6 +191,11 @@ def plan(
                                                     "wall (obstacle distance, P, metrics)."),
     workers: Optional[int] = typer.Option(None, parser=INT, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
+    robot_radius: Optional[float] = typer.Option(None, "--robot-radius", metavar="R", parser=REAL,
+                                                 help="The robot's radius: cells closer than R to an obstacle "
+                                                      "(on ROS maps also to a cell --unknown makes one) are not "
+                                                      "entered. Metres on ROS maps, cells otherwise; the JSON's "
+                                                      "metrics.min_clearance says how close the path came."),
     max_memory: Optional[str] = typer.Option(None, "--max-memory", metavar="SIZE",
                                              help="Refuse, before planning, a map whose search would need "
                                                   "more memory than this (e.g. 8G; default: what is available)."),
@@ -231,7 +236,8 @@ def plan(
                                         model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
-                                        border=border.value, workers=workers, max_memory=memory_limit))
+                                        border=border.value, workers=workers, max_memory=memory_limit,
+                                        robot_radius=robot_radius))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -239,7 +245,7 @@ def plan(
                          cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                          connectivity=int(connectivity.value), render=render,
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
-                         border=border.value, max_memory=memory_limit)
+                         border=border.value, max_memory=memory_limit, robot_radius=robot_radius)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(jsonout.dumps(report.to_dict()))

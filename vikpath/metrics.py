@@ -22,7 +22,9 @@ of the map and ``prob_map`` the P the metric is measured on.
 - turns: how many times the direction changes along the path (ours, not the
   paper's: on a 4-connected grid the angular deviation is set mostly by the
   start–goal displacement, so a path with two turns and a staircase with
-  twenty can score alike; the turn count tells them apart).
+  twenty can score alike; the turn count tells them apart);
+- min clearance: the least obstacle distance along the path (ours: what a
+  robot of a given radius needs, ``--robot-radius``).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ PATH_METRICS = (
     "average_obstacle_cost",
     "path_length",
     "turns",
+    "min_clearance",
 )
 
 
@@ -51,9 +54,11 @@ def _path_values(path, clearance, prob_map):
     distance (``clearance``), as a tuple."""
     n = path.shape[0]
     total_clearance = 0.0
+    least_clearance = np.inf
     cost = 0.0
     for i in range(n):
         total_clearance += clearance[i]
+        least_clearance = min(least_clearance, clearance[i])
         cost += prob_map[path[i, 1], path[i, 0]]
     angle_sum = 0.0
     angle_sq = 0.0
@@ -85,7 +90,7 @@ def _path_values(path, clearance, prob_map):
         mean = angle_sum / n_seg
         deviation = math.sqrt(max(angle_sq / n_seg - mean * mean, 0.0))
     return (total_clearance, total_clearance / n, deviation, cost / n, path_length(path),
-            float(turns))
+            float(turns), least_clearance)
 
 
 @njit(cache=True, nogil=True)
@@ -129,7 +134,7 @@ def path_clearance(path, column_sq, border_obstacle):
 
 @njit(cache=True, nogil=True)
 def path_values_kernel(path, column_sq, border_obstacle, prob_map):
-    """The six :data:`PATH_METRICS` of one found path, in order, with the
+    """The :data:`PATH_METRICS` of one found path, in order, with the
     obstacle distance from :func:`path_clearance` (what
     :func:`vikpath.query_kernel.plan_query` measures)."""
     return _path_values(path, path_clearance(path, column_sq, border_obstacle), prob_map)

@@ -27,12 +27,21 @@ WORLD_DECIMALS = 9
 
 @dataclass(frozen=True)
 class PlanReport:
-    """What ``vikpath plan`` prints: the planner's result and, with ``--world``,
-    the geometry that puts its cells in metres (``None`` otherwise)."""
+    """What ``vikpath plan`` prints: the planner's result and the map it was
+    planned on (:class:`PlanMap`: with ``--world`` the geometry that puts
+    its cells in metres; a ROS map's resolution and unknown cells; the robot
+    radius as given)."""
 
     result: PlanResult
-    geometry: MapGeometry | None = None
-    unknown: str | None = None  # how a ROS map's unknown cells were read
+    plan_map: "PlanMap"
+
+    @property
+    def geometry(self) -> MapGeometry | None:
+        return self.plan_map.geometry
+
+    @property
+    def unknown(self) -> str | None:  # how a ROS map's unknown cells were read
+        return self.plan_map.unknown
 
     @property
     def path_world(self) -> np.ndarray | None:
@@ -48,6 +57,15 @@ class PlanReport:
         answer = self.result.to_dict()
         if self.unknown is not None:
             answer["settings"] = {**answer["settings"], "unknown": self.unknown}
+        plan_map = self.plan_map
+        if plan_map.robot_radius is not None:
+            answer["settings"] = {**answer["settings"], "robot_radius": plan_map.robot_radius,
+                                  "robot_radius_unit": plan_map.robot_radius_unit,
+                                  "robot_radius_cells": plan_map.robot_radius_cells}
+        resolution = plan_map.resolution
+        least = answer.get("metrics", {}).get("min_clearance")
+        if resolution is not None and least is not None:
+            answer["metrics"] = {**answer["metrics"], "min_clearance_m": round(least * resolution, WORLD_DECIMALS)}
         if self.geometry is not None:
             world = self.path_world
             answer["path_world"] = None if world is None else world.tolist()
@@ -129,17 +147,43 @@ class PlanMap:
     ros_map: RosMap | None = None
     unknown: str | None = None
     world: bool = False
+    robot_radius: float | None = None  # as given: metres on a ROS map, else cells
+    clearance: np.ndarray | None = None  # obstacle distance in cells, with a radius and --world
 
     @property
     def geometry(self) -> MapGeometry | None:
         """The map frame of a ``--world`` job, else ``None``."""
         return self.ros_map.geometry if self.world else None
 
+    @property
+    def resolution(self) -> float | None:
+        """Metres a cell of a ROS map, else ``None``."""
+        return self.ros_map.metadata.resolution if self.ros_map is not None else None
+
+    @property
+    def robot_radius_unit(self) -> str:
+        return "m" if self.ros_map is not None else "cells"
+
+    @property
+    def robot_radius_cells(self) -> float | None:
+        """The robot radius the planner takes, in cells."""
+        if self.robot_radius is None:
+            return None
+        return self.robot_radius / self.resolution if self.ros_map is not None else self.robot_radius
+
     def cell(self, name: str, point) -> tuple[int, int]:
         """A query point as a cell: ``world`` turns metres into the free cell
-        under them (or an :class:`InputError`); a cell is passed on as it is,
-        for the planner to check."""
-        return _world_cell(name, point, self.ros_map, self.occupancy) if self.world else point
+        under them (or an :class:`InputError`, in metres, also for a point
+        closer to an obstacle than the robot radius); a cell is passed on as
+        it is, for the planner to check."""
+        if not self.world:
+            return point
+        col, row = _world_cell(name, point, self.ros_map, self.occupancy)
+        if self.clearance is not None and self.clearance[row, col] < self.robot_radius_cells:
+            x, y = point
+            raise InputError(f"{name} {x:g},{y:g} m is {self.clearance[row, col] * self.resolution:.3g} m from "
+                             f"the nearest obstacle or unknown cell, closer than --robot-radius {self.robot_radius:g} m")
+        return col, row
 
 
 def check_options(*, cost: str, model: Path | None, unknown: str | None, border: str = "free") -> None:
@@ -153,21 +197,31 @@ def check_options(*, cost: str, model: Path | None, unknown: str | None, border:
 
 
 def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
-                  unknown: str | None = None, world: bool = False) -> PlanMap:
+                  unknown: str | None = None, world: bool = False,
+                  robot_radius: float | None = None) -> PlanMap:
     """Read ``map_spec`` as ``vikpath plan`` does (``unknown`` and ``world``:
-    ROS maps only; ``world`` also needs a map with origin yaw 0)."""
+    ROS maps only; ``world`` also needs a map with origin yaw 0;
+    ``robot_radius``: metres on a ROS map, cells on any other)."""
+    if robot_radius is not None and not (math.isfinite(robot_radius) and robot_radius >= 0):
+        raise InputError(f"bad --robot-radius {robot_radius!r}: expected a distance >= 0")
     if is_ros_map(map_spec):
         ros_map = read_ros(map_spec, invert=invert, threshold=threshold)
         unknown = unknown or "obstacle"
         if world:
             world_to_cell(ros_map.geometry, 0.0, 0.0)  # refuses a turned map at once
-        return PlanMap(ros_map.occupancy(unknown), ros_map, unknown, world)
+        occupancy = ros_map.occupancy(unknown)
+        clearance = None
+        if world and robot_radius:
+            from .costmaps import obstacle_distance
+
+            clearance = obstacle_distance(occupancy)
+        return PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance)
     # both options describe a ROS map; elsewhere they would be silently ignored
     if world:
         raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
     if unknown is not None:
         raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
-    return PlanMap(load_map(map_spec, invert=invert, threshold=threshold))
+    return PlanMap(load_map(map_spec, invert=invert, threshold=threshold), robot_radius=robot_radius)
 
 
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
@@ -189,14 +243,15 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
     if cost == "model":
         announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity, border=border, max_memory=max_memory)
+                   connectivity=connectivity, border=border, max_memory=max_memory,
+                   robot_radius=plan_map.robot_radius_cells)
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
                 w_h: float, w_o: float, w_s: float, connectivity: int,
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
                 unknown: str | None = None, world: bool = False, border: str = "free",
-                max_memory: int | None = None) -> PlanReport:
+                max_memory: int | None = None, robot_radius: float | None = None) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
@@ -205,10 +260,13 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     ``start`` and ``goal`` are ``(x, y)`` metres in the map frame.
     ``border``: what lies outside the map, ``free`` or ``obstacle``
     (:class:`~vikpath.planner.Planner`). ``max_memory``: bytes the search
-    may take (default: what is available).
+    may take (default: what is available). ``robot_radius``: cells whose
+    centre is closer than this to an obstacle (or, on a ROS map, a cell
+    ``unknown`` makes one) are not entered; metres on a ROS map, else cells.
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
-    plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
+    plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
+                             robot_radius=robot_radius)
     # metres are checked before P is made: a bad point fails at once
     start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
@@ -218,4 +276,4 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
         from .render import render_path, save_png
 
         save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal), render)
-    return PlanReport(result, plan_map.geometry, plan_map.unknown)
+    return PlanReport(result, plan_map)

@@ -302,6 +302,13 @@ class Planner:
     one). A Planner is not thread-safe unless each thread plans with its own
     workspace (:meth:`plan` takes one per call).
 
+    ``robot_radius``: the robot's radius in cells (default none: a point).
+    Cells whose centre is closer than this to an obstacle cell's centre
+    (Euclidean) cannot be entered; a start or goal among them is refused,
+    naming its distance to the nearest obstacle. P and the metrics still see
+    the map's own obstacles; the metrics' ``min_clearance`` is then at least
+    the radius.
+
     ``max_memory``: bytes the planner may use (default: what the machine has
     available now). A map whose estimated need is larger
     (:func:`vikpath.memory.plan_bytes`, about 130 bytes a cell 4-connected
@@ -313,8 +320,11 @@ class Planner:
                  w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
-                 border: str = "free", max_memory: int | None = None) -> None:
+                 border: str = "free", max_memory: int | None = None,
+                 robot_radius: float | None = None) -> None:
         raw, checked = _raw_occupancy(occupancy)
+        self.robot_radius = 0.0 if robot_radius is None else check_real(
+            robot_radius, "robot_radius", low=0.0, high=float(sum(raw.shape)))
         connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
             raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
             max_memory=max_memory)
@@ -358,6 +368,13 @@ class Planner:
         self.prob_map = np.ascontiguousarray(prob)
         height, width = self.occupancy.shape
         self._height, self._width = height, width
+        self._obstacle_passable = passable  # the map's own obstacles: the metrics' clearance
+        self._clearance = None
+        if self.robot_radius > 0:
+            # kept for the start and goal messages
+            self._clearance = obstacle_distance(self.occupancy, border=border)
+            passable = passable.copy()
+            passable.reshape(height + 2, width + 2)[1:-1, 1:-1][self._clearance < self.robot_radius] = 0
         self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
         grid = self._grid
         directional = self.w_s > 0.0
@@ -377,6 +394,8 @@ class Planner:
         self._settings = plan_settings(self.w_h, self.w_o, self.w_s, self.connectivity, self.cost_source, border,
                                        prune_dominated=self.prune_dominated,
                                        turn_aware_heuristic=self.turn_aware_heuristic)
+        if self.robot_radius > 0:
+            self._settings["robot_radius"] = self.robot_radius
         load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
@@ -396,7 +415,7 @@ class Planner:
         """The map's column distances the metrics start from, made on first use."""
         if self._column_sq is None:
             grid = self._grid
-            self._column_sq = column_distances(grid.passable, grid.height, grid.width, self._walled)
+            self._column_sq = column_distances(self._obstacle_passable, grid.height, grid.width, self._walled)
         return self._column_sq
 
     def plan(self, start, goal, *, with_metrics: bool = True,
@@ -408,17 +427,10 @@ class Planner:
         ``workspace``: scratch arrays for this call (one per thread when
         threads share a Planner); default: the planner's.
         """
-        height, width = self._height, self._width
-        stride = width + 2
+        stride = self._width + 2
         passable = self._grid.passable
-        point = _plain_point(start, height, width)
-        if point is None or not passable[(point[1] + 1) * stride + point[0] + 1]:
-            point = _check_point("start", start, self.occupancy)  # raises, or a point of another type
-        start_cell = (point[1] + 1) * stride + point[0] + 1
-        point = _plain_point(goal, height, width)
-        if point is None or not passable[(point[1] + 1) * stride + point[0] + 1]:
-            point = _check_point("goal", goal, self.occupancy)
-        goal_cell = (point[1] + 1) * stride + point[0] + 1
+        start_cell = self._cell("start", start, passable, stride)
+        goal_cell = self._cell("goal", goal, passable, stride)
         ws = workspace or self._workspace or default_workspace()
         generation = ws.begin(self._n_states)
         if not with_metrics:
@@ -433,6 +445,20 @@ class Planner:
             ws.heap_position)
         return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
                              True, self.prob_map_ms, self._settings.copy())
+
+    def _cell(self, name: str, point, passable: np.ndarray, stride: int) -> int:
+        """``point`` as a padded flat cell the search may start or end in, or
+        :class:`InputError` naming what is wrong with it."""
+        plain = _plain_point(point, self._height, self._width)
+        if plain is None or not passable[(plain[1] + 1) * stride + plain[0] + 1]:
+            plain = _check_point(name, point, self.occupancy)  # raises, or a point of another type
+            cell = (plain[1] + 1) * stride + plain[0] + 1
+            if not passable[cell]:  # free, but too close for the robot
+                x, y = plain
+                raise InputError(f"{name} ({x}, {y}) is {self._clearance[y, x]:.3g} cells from the nearest "
+                                 f"obstacle, closer than the robot radius {self.robot_radius:g}")
+            return cell
+        return (plain[1] + 1) * stride + plain[0] + 1
 
     def plan_many(self, starts, goals, *, with_metrics: bool = True,
                   workers: int | None = None) -> list[PlanResult]:
@@ -530,7 +556,8 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
          connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
-         border: str = "free", max_memory: int | None = None) -> PlanResult:
+         border: str = "free", max_memory: int | None = None,
+         robot_radius: float | None = None) -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
     to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
     default P comes from the bundled Vision Kansformer. ``with_metrics=False``
@@ -546,13 +573,15 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     ...
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
-    if model is None and max_memory is None and type(prob_map) is np.ndarray:  # the common case, without a Planner
+    if model is None and max_memory is None and robot_radius is None and type(prob_map) is np.ndarray:
+        # the common case, without a Planner
         result = _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity,
                             with_metrics, border)
         if result is not None:
             return result
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                   connectivity=connectivity, border=border, max_memory=max_memory).plan(
+                   connectivity=connectivity, border=border, max_memory=max_memory,
+                   robot_radius=robot_radius).plan(
         start, goal, with_metrics=with_metrics)
 
 

@@ -20,7 +20,7 @@ from .search.astar import search_query
 from .search.grid import column_distances_into
 
 #: What :func:`plan_query` returns for the metrics of a query with no path.
-NO_VALUES = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+NO_VALUES = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # one per metrics.PATH_METRICS
 
 
 # Not search_query with a flag: with the metrics' code in the same compiled
@@ -39,7 +39,7 @@ def plan_query(passable, enter_cost, height, width, offsets, move_rows, move_col
     ``column_sq``: the map's column distances
     (:func:`vikpath.search.grid.column_distances`), made here first unless
     ``columns_ready``. Returns ``(expanded, cost, path, latency_ns, length,
-    values, reference_expanded, shortest, generation)``: ``values`` the six
+    values, reference_expanded, shortest, generation)``: ``values`` the
     :data:`~vikpath.metrics.PATH_METRICS`, ``reference_expanded`` and
     ``shortest`` the standard A*'s expansions and path length (zeros, 0 and
     inf when no path was found).

@@ -154,7 +154,7 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
             if error is not None:
                 group.append(QueryAnswer(line, error=error))
             else:
-                group.append(QueryAnswer(line, PlanReport(result, plan_map.geometry, plan_map.unknown)))
+                group.append(QueryAnswer(line, PlanReport(result, plan_map)))
         if group:
             yield group
 
@@ -229,7 +229,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
                    model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
                    world: bool = False, border: str = "free", workers: int | None = None,
-                   max_memory: int | None = None,
+                   max_memory: int | None = None, robot_radius: float | None = None,
                    out: TextIO | None = None, err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
     every query line of ``queries`` on ``workers`` threads (default: up to 2
@@ -244,7 +244,8 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
     if workers is not None and workers < 1:
         raise InputError(f"bad --workers {workers}: expected a number of threads >= 1")
     with open_queries(queries) as source:
-        plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world)
+        plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
+                                 robot_radius=robot_radius)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border, max_memory=max_memory)
         answers = answer_queries(plan_map, planner, read_batches(source), workers=workers)

@@ -225,10 +225,13 @@ class FdwAStar(Baseline):
 
 class VikPath(Baseline):
     """The paper's planner (Section 3.3) with P from ``p``: "learned",
-    "geometric" or "target" (R(I), the P the model is trained to imitate)."""
+    "geometric" or "target" (R(I), the P the model is trained to imitate).
+    ``robot_radius`` (cells, default 0): cells closer than that to an
+    obstacle are not entered, as ``vikpath plan --robot-radius`` does; a
+    task whose start or goal lies among them counts as not found."""
 
     name = "vikpath"
-    defaults = {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned"}
+    defaults = {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned", "robot_radius": 0.0}
     needs_learned_p = True
     description = "VikPath: step 1 + w_o*P + w_s*turn angle, f = g + w_h*h, learned P"
 
@@ -249,8 +252,19 @@ class VikPath(Baseline):
             prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
         else:
             raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
-        grid = prepare_grid(context.occupancy, self.params["w_o"] * prob_map)
-        return _cell_search(grid, self.params["w_h"], self.params["w_s"])
+        radius = self.params["robot_radius"]
+        if radius <= 0:
+            grid = prepare_grid(context.occupancy, self.params["w_o"] * prob_map)
+            return _cell_search(grid, self.params["w_h"], self.params["w_s"])
+        zone = context.distance < radius  # obstacles too (distance 0)
+        grid = prepare_grid(zone.astype(np.uint8), self.params["w_o"] * prob_map)
+        search_in_free_space = _cell_search(grid, self.params["w_h"], self.params["w_s"])
+
+        def query(start, goal):
+            if zone[start[1], start[0]] or zone[goal[1], goal[0]]:
+                return Attempt(False, None, 0)
+            return search_in_free_space(start, goal)
+        return query
 
 
 class VikPathNoProximity(VikPath):
