@@ -194,11 +194,13 @@ def test_dynamic_weight_cuts_expansions_on_random_maps():
 
 def test_vikpath_variants_use_their_weights_and_p():
     occupancy = np.zeros((4, 4), dtype=np.uint8)
-    assert make_planner("vikpath").params == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned"}
+    assert make_planner("vikpath").params == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned",
+                                              "robot_radius": 0.0}
     assert make_planner("vikpath-no-proximity").params["w_o"] == 0.0
     assert make_planner("vikpath-no-smoothing").params["w_s"] == 0.0
     assert make_planner("improved-astar").params["p"] == "geometric"
-    assert make_planner("vikpath-target").params == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "target"}
+    assert make_planner("vikpath-target").params == {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "target",
+                                                     "robot_radius": 0.0}
     assert not make_planner("vikpath-no-proximity").needs_learned_p
     assert not make_planner("vikpath-target").needs_learned_p
     with pytest.raises(InputError, match="needs a learned P"):
