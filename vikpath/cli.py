@@ -196,6 +196,11 @@ def plan(
                                                       "(on ROS maps also to a cell --unknown makes one) are not "
                                                       "entered. Metres on ROS maps, cells otherwise; the JSON's "
                                                       "metrics.min_clearance says how close the path came."),
+    smooth: bool = typer.Option(False, "--smooth", help="Also give the path as a few straight segments: the JSON "
+                                                        "adds waypoints (cells; waypoints_world [x, y, yaw] with "
+                                                        "--world) and their length, clearance and turns; csv/text "
+                                                        "print the waypoints. Never closer to an obstacle than the "
+                                                        "grid path or --robot-radius."),
     max_memory: Optional[str] = typer.Option(None, "--max-memory", metavar="SIZE",
                                              help="Refuse, before planning, a map whose search would need "
                                                   "more memory than this (e.g. 8G; default: what is available)."),
@@ -237,7 +242,7 @@ def plan(
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
                                         border=border.value, workers=workers, max_memory=memory_limit,
-                                        robot_radius=robot_radius))
+                                        robot_radius=robot_radius, smooth=smooth))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -245,7 +250,8 @@ def plan(
                          cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                          connectivity=int(connectivity.value), render=render,
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
-                         border=border.value, max_memory=memory_limit, robot_radius=robot_radius)
+                         border=border.value, max_memory=memory_limit, robot_radius=robot_radius,
+                         smooth=smooth)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(jsonout.dumps(report.to_dict()))

@@ -19,6 +19,7 @@ from .errors import InputError
 from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
 from .planner import GEOMETRIC, TARGET, Planner, PlanResult, check_planner_options
 from .rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
+from .smoothing import Waypoints, smooth_path
 
 #: path_world is rounded to this many decimals of a metre: 1 nm, far below any
 #: map's resolution, and it keeps float noise like 1.0250000000000001 out of the JSON.
@@ -30,10 +31,22 @@ class PlanReport:
     """What ``vikpath plan`` prints: the planner's result and the map it was
     planned on (:class:`PlanMap`: with ``--world`` the geometry that puts
     its cells in metres; a ROS map's resolution and unknown cells; the robot
-    radius as given)."""
+    radius as given) and, with ``--smooth``, its waypoints."""
 
     result: PlanResult
     plan_map: "PlanMap"
+    waypoints: Waypoints | None = None
+
+    @classmethod
+    def of(cls, result: PlanResult, plan_map: "PlanMap", *, smooth: bool = False,
+           border: str = "free") -> "PlanReport":
+        """The report of ``result``, with its smoothed waypoints when asked
+        and a path was found (:mod:`vikpath.smoothing`)."""
+        waypoints = None
+        if smooth and result.found:
+            waypoints = smooth_path(result.path, plan_map.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
+                                    border=border)
+        return cls(result, plan_map, waypoints)
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -51,9 +64,18 @@ class PlanReport:
         x, y = cell_to_world(self.geometry, self.result.path[:, 0], self.result.path[:, 1])
         return np.round(np.stack([x, y], axis=1), WORLD_DECIMALS)
 
+    def waypoints_world(self) -> np.ndarray | None:
+        """The waypoints as (K, 3) ``[x, y, yaw]``: metres and radians in the map frame."""
+        if self.geometry is None or self.waypoints is None:
+            return None
+        points = self.waypoints.points
+        x, y = cell_to_world(self.geometry, points[:, 0], points[:, 1])
+        return np.round(np.stack([x, y, self.waypoints.headings()], axis=1), WORLD_DECIMALS)
+
     def to_dict(self) -> dict:
-        """The planner's JSON, plus ``path_world`` with ``--world`` and
-        ``settings.unknown`` for a ROS map."""
+        """The planner's JSON, plus ``path_world`` with ``--world``,
+        ``settings.unknown`` for a ROS map, the robot radius as given, and the
+        waypoints with ``--smooth``."""
         answer = self.result.to_dict()
         if self.unknown is not None:
             answer["settings"] = {**answer["settings"], "unknown": self.unknown}
@@ -63,18 +85,34 @@ class PlanReport:
                                   "robot_radius_unit": plan_map.robot_radius_unit,
                                   "robot_radius_cells": plan_map.robot_radius_cells}
         resolution = plan_map.resolution
-        least = answer.get("metrics", {}).get("min_clearance")
-        if resolution is not None and least is not None:
-            answer["metrics"] = {**answer["metrics"], "min_clearance_m": round(least * resolution, WORLD_DECIMALS)}
+        metrics = dict(answer.get("metrics", {}))
+        if self.waypoints is not None:
+            answer["settings"] = {**answer["settings"], "smooth": True}
+            answer["waypoints"] = self.waypoints.points.tolist()
+            metrics.update(smoothed_length=self.waypoints.length, smoothed_min_clearance=self.waypoints.min_clearance,
+                           smoothed_turns=self.waypoints.turns)
+        if resolution is not None:
+            for name in ("min_clearance", "smoothed_min_clearance", "smoothed_length"):
+                if metrics.get(name) is not None:
+                    metrics[f"{name}_m"] = round(metrics[name] * resolution, WORLD_DECIMALS)
+        if metrics:
+            answer["metrics"] = metrics
         if self.geometry is not None:
             world = self.path_world
             answer["path_world"] = None if world is None else world.tolist()
+            if self.waypoints is not None:
+                answer["waypoints_world"] = self.waypoints_world().tolist()
         return answer
 
     def path_lines(self) -> list[str]:
-        """The path one ``x,y`` a line: cells, or metres with ``--world``."""
+        """The path one ``x,y`` a line: cells, or metres with ``--world``;
+        with ``--smooth`` the waypoints (``x,y,yaw`` with ``--world``)."""
         if self.result.path is None:
             return []
+        if self.waypoints is not None:
+            if self.geometry is None:
+                return [f"{x!r},{y!r}" for x, y in self.waypoints.points.tolist()]
+            return [f"{x!r},{y!r},{yaw!r}" for x, y, yaw in self.waypoints_world().tolist()]
         if self.geometry is None:
             return [f"{x},{y}" for x, y in self.result.path.tolist()]
         return [f"{x!r},{y!r}" for x, y in self.path_world.tolist()]
@@ -251,7 +289,8 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
                 w_h: float, w_o: float, w_s: float, connectivity: int,
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
                 unknown: str | None = None, world: bool = False, border: str = "free",
-                max_memory: int | None = None, robot_radius: float | None = None) -> PlanReport:
+                max_memory: int | None = None, robot_radius: float | None = None,
+                smooth: bool = False) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
@@ -263,6 +302,7 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     may take (default: what is available). ``robot_radius``: cells whose
     centre is closer than this to an obstacle (or, on a ROS map, a cell
     ``unknown`` makes one) are not entered; metres on a ROS map, else cells.
+    ``smooth``: add the path's waypoints (:mod:`vikpath.smoothing`).
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
@@ -276,4 +316,4 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
         from .render import render_path, save_png
 
         save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal), render)
-    return PlanReport(result, plan_map)
+    return PlanReport.of(result, plan_map, smooth=smooth, border=border)

@@ -115,7 +115,7 @@ def _one_line(message) -> str:
 
 
 def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[str]], *,
-                   workers: int | None = None) -> Iterator[list[QueryAnswer]]:
+                   workers: int | None = None, smooth: bool = False) -> Iterator[list[QueryAnswer]]:
     """Plan each query of ``batches`` (lists of lines, see :func:`read_batches`)
     on ``planner``, lazily, in order, each batch's queries on ``workers``
     threads (default: up to 2 cores); blank and comment lines give nothing,
@@ -154,7 +154,7 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
             if error is not None:
                 group.append(QueryAnswer(line, error=error))
             else:
-                group.append(QueryAnswer(line, PlanReport(result, plan_map)))
+                group.append(QueryAnswer(line, PlanReport.of(result, plan_map, smooth=smooth, border=planner.border)))
         if group:
             yield group
 
@@ -229,7 +229,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
                    model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
                    world: bool = False, border: str = "free", workers: int | None = None,
-                   max_memory: int | None = None, robot_radius: float | None = None,
+                   max_memory: int | None = None, robot_radius: float | None = None, smooth: bool = False,
                    out: TextIO | None = None, err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
     every query line of ``queries`` on ``workers`` threads (default: up to 2
@@ -248,6 +248,6 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
                                  robot_radius=robot_radius)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border, max_memory=max_memory)
-        answers = answer_queries(plan_map, planner, read_batches(source), workers=workers)
+        answers = answer_queries(plan_map, planner, read_batches(source), workers=workers, smooth=smooth)
         with contextlib.closing(answers):
             return write_answers(answers, output_format, out=out, err=err)
