@@ -245,3 +245,18 @@ def test_skipping_numba_blas_probe_leaves_blas_for_code_that_needs_it():
             "print(before, 'scipy.linalg' in sys.modules)\n")
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert completed.stdout.split() == ["False", "True"], completed.stderr
+
+
+def test_a_p_store_of_one_map_serves_that_map_and_no_other(tmp_path, png):
+    """Replanning on a big map: P computed once (`vikpath probmap MAP`), then
+    `plan MAP --cost P.h5` with no index."""
+    from vikpath.costmaps import geometric_prob_map
+
+    write_prob_store(tmp_path / "P.h5", {"test": geometric_prob_map(OCCUPANCY)[None]})
+    result = run(png, "--start", "0,0", "--goal", "7,0", "--cost", tmp_path / "P.h5")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["path"] == json.loads(run(png, "--start", "0,0", "--goal", "7,0").stdout)["path"]
+    other = tmp_path / "other.npy"
+    np.save(other, np.zeros((5, 5), dtype=np.uint8))
+    assert_bad_input(run(other, "--start", "0,0", "--goal", "4,4", "--cost", tmp_path / "P.h5"),
+                     "its P field is 8x6, the map is 5x5")

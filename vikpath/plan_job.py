@@ -149,10 +149,19 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
         split, index = spec.split, spec.index
         if index is None:
             # a map from a map store: the P field of the same split and index
-            # (what `vikpath probmap STORE.h5` wrote); any other map must say
-            if map_spec.index is None or not map_spec.path.lower().endswith(HDF5_SUFFIXES):
-                raise InputError(f"--cost {cost_spec}: say which P field, e.g. {spec.path}:0")
-            split, index = map_spec.split, map_spec.index
+            # (what `vikpath probmap STORE.h5` wrote); another map takes a
+            # store of one field (what `vikpath probmap MAP` wrote), or must say
+            if map_spec.index is not None and map_spec.path.lower().endswith(HDF5_SUFFIXES):
+                split, index = map_spec.split, map_spec.index
+            else:
+                from .store import PROB_FORMAT, open_store
+
+                with open_store(spec.path, (PROB_FORMAT,)) as store:
+                    fields = [(name, store.names(name).get("P", (0,))[0]) for name in store.splits()]
+                if [count for _, count in fields] != [1]:
+                    raise InputError(f"--cost {cost_spec}: it holds more than one P field; say which, "
+                                     f"e.g. {spec.path}:0")
+                split, index = fields[0][0], 0
         return read_prob_map(spec.path, split or "test", index)
     if suffix in (".npy", ".npz"):
         return read_array(spec, what="P fields", key="P")
@@ -274,6 +283,10 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
         prob_map = cost
     else:
         prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
+        if prob_map.shape != plan_map.occupancy.shape:
+            (h, w), (mh, mw) = prob_map.shape[-2:], plan_map.occupancy.shape
+            raise InputError(f"--cost {cost}: its P field is {w}x{h}, the map is {mw}x{mh} "
+                             "(a P computed for another map?)")
     # every refusal before the notices, so that a bad option is one line
     check_planner_options(plan_map.occupancy.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
                           connectivity=connectivity, max_memory=max_memory)
