@@ -114,7 +114,8 @@ def test_the_command_line_gives_waypoints_and_headings(tmp_path):
     assert sampled_clearance(np.array(answer["waypoints"]), occupancy) * 0.1 >= 0.3 - 1e-9
     csv = runner.invoke(app, ["plan", str(tmp_path / "room.yaml"), "--world", "--cost", "geometric",
                               "--start", "1.5,3.5", "--goal", "4.5,3.5", "--smooth", "--format", "csv"])
-    assert csv.exit_code == 0 and all(len(line.split(",")) == 3 for line in csv.stdout.splitlines()[1:])
+    lines = csv.stdout.splitlines()
+    assert csv.exit_code == 0 and lines[0] == "x,y,yaw" and all(len(line.split(",")) == 3 for line in lines[1:])
 
 
 @pytest.mark.parametrize("name", ["depot", "tb3_sandbox"])

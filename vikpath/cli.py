@@ -257,7 +257,7 @@ def plan(
         typer.echo(jsonout.dumps(report.to_dict()))
     elif result.found:
         if output_format is OutputFormat.csv:
-            typer.echo("x,y")
+            typer.echo(report.csv_header())
         typer.echo("\n".join(report.path_lines()))
     if not result.found:
         if output_format is not OutputFormat.json:

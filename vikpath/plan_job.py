@@ -104,6 +104,10 @@ class PlanReport:
                 answer["waypoints_world"] = self.waypoints_world().tolist()
         return answer
 
+    def csv_header(self) -> str:
+        """The csv header of :meth:`path_lines`."""
+        return "x,y,yaw" if self.waypoints is not None and self.geometry is not None else "x,y"
+
     def path_lines(self) -> list[str]:
         """The path one ``x,y`` a line: cells, or metres with ``--world``;
         with ``--smooth`` the waypoints (``x,y,yaw`` with ``--world``)."""

@@ -200,7 +200,7 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
                     say(f"line {answer.line}: {NO_PATH}")
                 block = [f"# line {answer.line}"]
                 if found and output_format == "csv":
-                    block.append("x,y")
+                    block.append(report.csv_header())
                 block.extend(report.path_lines())
                 pending.append("\n".join(block) + "\n")
             emit()
