@@ -38,3 +38,53 @@ def test_the_planner_sees_the_zeros():
     planner = vikpath.Planner(occupancy)
     assert (planner.prob_map[beyond_reach(occupancy)] == 0).all()
     assert vikpath.Planner(np.zeros((64, 64), dtype=np.uint8)).prob_map.max() == 0.0
+
+
+# --- --clearance: where P reaches 0 ----------------------------------------------------------
+
+from vikpath.costmaps import geometric_prob_map, proximity_target, ring_weights_reaching  # noqa: E402
+from vikpath.errors import InputError  # noqa: E402
+from vikpath.model.inference import resampled_prob_map  # noqa: E402
+
+
+def a_map() -> np.ndarray:
+    occupancy = np.zeros((96, 120), dtype=np.uint8)
+    occupancy[40:50, 20:90] = 1
+    occupancy[5:9, 100:104] = 1
+    return occupancy
+
+
+def test_the_geometric_p_and_r_reach_zero_at_the_clearance():
+    occupancy = a_map()
+    geometric = vikpath.Planner(occupancy, prob_map="geometric", clearance=12.0)
+    np.testing.assert_array_equal(geometric.prob_map, geometric_prob_map(occupancy, radius=12.0))
+    target = vikpath.Planner(occupancy, prob_map="target", clearance=12.0)
+    np.testing.assert_array_equal(target.prob_map, proximity_target(occupancy, ring_weights=ring_weights_reaching(12.0)))
+    assert target.settings["clearance"] == 12.0
+    assert ring_weights_reaching(5.0) == (0.8, 0.6, 0.4, 0.2)
+
+
+def test_the_learned_p_at_scale_one_is_the_direct_one():
+    occupancy = a_map()
+    np.testing.assert_array_equal(resampled_prob_map(load_model(None), occupancy, 1.0),
+                                  predict_prob_maps(load_model(None), occupancy))
+
+
+@pytest.mark.parametrize("clearance", [3.0, 10.0, 15.0])
+def test_the_learned_p_reaches_zero_at_the_clearance(clearance):
+    occupancy = a_map()
+    prob = vikpath.Planner(occupancy, clearance=clearance).prob_map
+    reach = round(OPEN_SPACE_REACH * clearance / 5)
+    far = maximum_filter(occupancy, size=2 * reach + 1, mode="constant") == 0
+    assert far.any() and (prob[far] == 0).all()
+    assert (prob[occupancy == 1] > 0.5).mean() > 0.9
+    near = maximum_filter(occupancy, size=2 * max(1, reach - 2) + 1, mode="constant") == 1
+    assert (prob[near & (occupancy == 0)] > 0).mean() > 0.5  # it does reach out that far
+    assert vikpath.Planner(np.zeros((96, 120), dtype=np.uint8), clearance=clearance).prob_map.max() == 0
+
+
+def test_a_clearance_does_not_apply_to_a_given_p():
+    with pytest.raises(InputError, match="does not apply to a prob_map array"):
+        vikpath.Planner(a_map(), prob_map=np.zeros((96, 120)), clearance=10.0)
+    with pytest.raises(InputError, match="clearance must be in"):
+        vikpath.Planner(a_map(), prob_map="geometric", clearance=0.5)

@@ -122,3 +122,22 @@ def test_the_shared_nav2_maps_keep_a_quarter_metre(shared_data, name):
     assert found
     for result in found:
         assert distance[result.path[:, 1], result.path[:, 0]].min() >= radius_cells
+
+
+def test_clearance_is_metres_on_a_ros_map(tmp_path):
+    from PIL import Image
+
+    image = np.full((40, 60), 254, dtype=np.uint8)
+    image[15:25, 25:30] = 0
+    Image.fromarray(image).save(tmp_path / "room.pgm")
+    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n"
+                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    args = ["plan", str(tmp_path / "room.yaml"), "--world", "--start", "0.3,1.0", "--goal", "2.7,1.0"]
+    for cost in ("geometric", "target", "model"):
+        result = runner.invoke(app, [*args, "--cost", cost, "--clearance", "0.5"])
+        assert result.exit_code == 0, result.output
+        settings = json.loads(result.stdout)["settings"]
+        assert (settings["clearance"], settings["clearance_unit"]) == (0.5, "m")
+        assert settings["clearance_cells"] == pytest.approx(10.0)
+    tiny = runner.invoke(app, [*args, "--cost", "geometric", "--clearance", "0.01"])
+    assert tiny.exit_code == 2 and "less than one cell" in tiny.stderr

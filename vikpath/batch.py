@@ -244,7 +244,8 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
               w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
               connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
               workers: int | None = None, border: str = "free",
-              max_memory: int | None = None, robot_radius: float | None = None) -> list[PlanResult]:
+              max_memory: int | None = None, robot_radius: float | None = None,
+              clearance: float | None = None) -> list[PlanResult]:
     """Plan query i from ``starts[i]`` to ``goals[i]`` for every i, on every core.
 
     ``occupancy``: one (H, W) map (every query on it: it and P are prepared
@@ -256,7 +257,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     ``workers``: threads (default: up to 2 cores; 1 runs in this thread).
     ``max_memory``: bytes for the searches, one per thread (default: what
     is available; see :class:`~vikpath.planner.Planner`); ``robot_radius``
-    as there. The other options are :func:`vikpath.plan`'s.
+    and ``clearance`` as there. The other options are :func:`vikpath.plan`'s.
 
     Returns one :class:`~vikpath.planner.PlanResult` per query, in query
     order, each equal to what :func:`vikpath.plan` gives for it (timings
@@ -284,7 +285,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     if max_memory is not None:
         max_memory = check_int(max_memory, "max_memory", low=1)
     options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory,
-                   robot_radius=robot_radius)
+                   robot_radius=robot_radius, clearance=clearance)
     if len(starts) == 0:
         return []
     source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
@@ -363,8 +364,8 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
     w_h, w_o, w_s = float(options["w_h"]), float(options["w_o"]), float(options["w_s"])
     settings = plan_settings(w_h, w_o, w_s, options["connectivity"], label, border)
     maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
-    if maps.dtype not in KERNEL_DTYPES or options.get("robot_radius"):
-        # (with a robot radius each map's Planner keeps out of the zone around its obstacles)
+    if maps.dtype not in KERNEL_DTYPES or options.get("robot_radius") or options.get("clearance") is not None:
+        # (with a robot radius or a clearance each map's own Planner lays out its grid and P)
         maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
     else:
         maps = np.ascontiguousarray(maps)

@@ -196,6 +196,11 @@ def plan(
                                                       "(on ROS maps also to a cell --unknown makes one) are not "
                                                       "entered. Metres on ROS maps, cells otherwise; the JSON's "
                                                       "metrics.min_clearance says how close the path came."),
+    clearance: Optional[float] = typer.Option(None, "--clearance", metavar="D", parser=REAL,
+                                              help="Where the obstacle term reaches 0: D metres from obstacles "
+                                                   "on ROS maps, cells otherwise (default: the paper's, 5 cells "
+                                                   "for the learned P and R(I), 6 for the geometric P). The "
+                                                   "learned P is inferred on the map resampled to that scale."),
     smooth: bool = typer.Option(False, "--smooth", help="Also give the path as a few straight segments: the JSON "
                                                         "adds waypoints (cells; waypoints_world [x, y, yaw] with "
                                                         "--world) and their length, clearance and turns; csv/text "
@@ -242,7 +247,7 @@ def plan(
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
                                         border=border.value, workers=workers, max_memory=memory_limit,
-                                        robot_radius=robot_radius, smooth=smooth))
+                                        robot_radius=robot_radius, smooth=smooth, clearance=clearance))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -251,7 +256,7 @@ def plan(
                          connectivity=int(connectivity.value), render=render,
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
                          border=border.value, max_memory=memory_limit, robot_radius=robot_radius,
-                         smooth=smooth)
+                         smooth=smooth, clearance=clearance)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(jsonout.dumps(report.to_dict()))

@@ -139,6 +139,23 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
     return table[np.minimum(steps, len(rho) + 1)]
 
 
+#: R(I)'s default rings reach 0 at this many dilation steps (1 - step / 5).
+DEFAULT_TARGET_REACH = len(DEFAULT_RING_WEIGHTS) + 1
+
+
+def ring_weights_reaching(reach: float) -> tuple[float, ...]:
+    """R(I)'s ring weights falling linearly from 1 on obstacles to 0 at
+    ``reach`` dilation steps, as the default rings do at 5
+    (``--clearance``).
+
+    >>> ring_weights_reaching(5.0)
+    (0.8, 0.6, 0.4, 0.2)
+    """
+    if not reach >= 1:
+        raise ValueError(f"reach must be >= 1 cell, got {reach!r}")
+    return tuple(round(1.0 - step / reach, 12) for step in range(1, int(np.ceil(reach))))
+
+
 def _ring_table(ring_weights) -> np.ndarray:
     """R(I)'s value by dilation step (float32): 1 on obstacles, the ring
     weights, then 0 beyond the last ring."""

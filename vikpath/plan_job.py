@@ -80,6 +80,10 @@ class PlanReport:
         if self.unknown is not None:
             answer["settings"] = {**answer["settings"], "unknown": self.unknown}
         plan_map = self.plan_map
+        if plan_map.reach is not None:
+            answer["settings"] = {**answer["settings"], "clearance": plan_map.reach,
+                                  "clearance_unit": plan_map.robot_radius_unit,
+                                  "clearance_cells": plan_map.cells(plan_map.reach)}
         if plan_map.robot_radius is not None:
             answer["settings"] = {**answer["settings"], "robot_radius": plan_map.robot_radius,
                                   "robot_radius_unit": plan_map.robot_radius_unit,
@@ -200,6 +204,7 @@ class PlanMap:
     world: bool = False
     robot_radius: float | None = None  # as given: metres on a ROS map, else cells
     clearance: np.ndarray | None = None  # obstacle distance in cells, with a radius and --world
+    reach: float | None = None  # --clearance as given: where P reaches 0, metres on a ROS map, else cells
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -214,6 +219,12 @@ class PlanMap:
     @property
     def robot_radius_unit(self) -> str:
         return "m" if self.ros_map is not None else "cells"
+
+    def cells(self, distance: float | None) -> float | None:
+        """A distance given on the command line (metres on a ROS map) in cells."""
+        if distance is None:
+            return None
+        return distance / self.resolution if self.ros_map is not None else distance
 
     @property
     def robot_radius_cells(self) -> float | None:
@@ -249,12 +260,14 @@ def check_options(*, cost: str, model: Path | None, unknown: str | None, border:
 
 def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
                   unknown: str | None = None, world: bool = False,
-                  robot_radius: float | None = None) -> PlanMap:
+                  robot_radius: float | None = None, reach: float | None = None) -> PlanMap:
     """Read ``map_spec`` as ``vikpath plan`` does (``unknown`` and ``world``:
     ROS maps only; ``world`` also needs a map with origin yaw 0;
     ``robot_radius``: metres on a ROS map, cells on any other)."""
     if robot_radius is not None and not (math.isfinite(robot_radius) and robot_radius >= 0):
         raise InputError(f"bad --robot-radius {robot_radius!r}: expected a distance >= 0")
+    if reach is not None and not (math.isfinite(reach) and reach > 0):
+        raise InputError(f"bad --clearance {reach!r}: expected a distance > 0")
     if is_ros_map(map_spec):
         ros_map = read_ros(map_spec, invert=invert, threshold=threshold)
         unknown = unknown or "obstacle"
@@ -266,13 +279,23 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
             from .costmaps import obstacle_distance
 
             clearance = obstacle_distance(occupancy)
-        return PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance)
+        plan_map = PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance, reach)
+        return _checked_reach(plan_map)
     # both options describe a ROS map; elsewhere they would be silently ignored
     if world:
         raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
     if unknown is not None:
         raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
-    return PlanMap(load_map(map_spec, invert=invert, threshold=threshold), robot_radius=robot_radius)
+    return _checked_reach(PlanMap(load_map(map_spec, invert=invert, threshold=threshold),
+                                  robot_radius=robot_radius, reach=reach))
+
+
+def _checked_reach(plan_map: PlanMap) -> PlanMap:
+    cells = plan_map.cells(plan_map.reach)
+    if cells is not None and cells < 1:
+        unit = "m" if plan_map.ros_map is not None else "cells"
+        raise InputError(f"--clearance {plan_map.reach:g} {unit} is less than one cell")
+    return plan_map
 
 
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
@@ -299,7 +322,7 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
         announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory,
-                   robot_radius=plan_map.robot_radius_cells)
+                   robot_radius=plan_map.robot_radius_cells, clearance=plan_map.cells(plan_map.reach))
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
@@ -307,7 +330,7 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
                 unknown: str | None = None, world: bool = False, border: str = "free",
                 max_memory: int | None = None, robot_radius: float | None = None,
-                smooth: bool = False) -> PlanReport:
+                smooth: bool = False, clearance: float | None = None) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
@@ -320,10 +343,11 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     centre is closer than this to an obstacle (or, on a ROS map, a cell
     ``unknown`` makes one) are not entered; metres on a ROS map, else cells.
     ``smooth``: add the path's waypoints (:mod:`vikpath.smoothing`).
+    ``clearance``: where P reaches 0 (metres on a ROS map, else cells).
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
-                             robot_radius=robot_radius)
+                             robot_radius=robot_radius, reach=clearance)
     # metres are checked before P is made: a bad point fails at once
     start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .costmaps import check_border, geometric_prob_map, obstacle_distance, proximity_target, with_border
+from .costmaps import (DEFAULT_CLEARANCE_RADIUS, DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, check_border,
+                       geometric_prob_map, obstacle_distance, proximity_target, ring_weights_reaching, with_border)
 from .errors import InputError
 from .memory import check_plan_memory
 from .metrics import PATH_METRICS, exploration_reduction
@@ -238,23 +239,31 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     return x, y
 
 
-def learned_prob_map(occupancy: np.ndarray, model=None, *,
-                     border: str = "free") -> tuple[np.ndarray, str, float]:
+def learned_prob_map(occupancy: np.ndarray, model=None, *, border: str = "free",
+                     clearance: float | None = None) -> tuple[np.ndarray, str, float]:
     """P from a trained Vision Kansformer (``model``: a file, or None for the
     bundled one), with a label naming the model and the inference time in ms.
     With ``border="obstacle"`` the map is padded with
     :data:`LEARNED_BORDER_WIDTH` cells of obstacle first and P cropped back.
+    ``clearance`` (cells): P reaches 0 there, the map resampled so that the
+    model's reach spans it (:func:`vikpath.model.inference.resampled_prob_map`).
     The model is loaded on first use and cached."""
-    from .model.inference import load_model, model_attributes, predict_prob_maps
+    from .model.inference import load_model, model_attributes, predict_prob_maps, resampled_prob_map
 
     network = load_model(model)
     walled = check_border(border)
     began = time.perf_counter()
+
+    def infer(grid):
+        if clearance is None:
+            return predict_prob_maps(network, grid)
+        return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH)
+
     if walled:
-        pad = LEARNED_BORDER_WIDTH
-        prob_map = predict_prob_maps(network, with_border(occupancy, pad))[pad:-pad, pad:-pad]
+        pad = LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
+        prob_map = infer(with_border(occupancy, pad))[pad:-pad, pad:-pad]
     else:
-        prob_map = predict_prob_maps(network, occupancy)
+        prob_map = infer(occupancy)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     info = model_attributes(network)
     name = Path(info.get("model_path", "model")).name
@@ -309,6 +318,13 @@ class Planner:
     the map's own obstacles; the metrics' ``min_clearance`` is then at least
     the radius.
 
+    ``clearance``: the distance in cells at which the P vikpath makes
+    reaches 0 (default: the paper's, 6 cells for the geometric P, R(I)'s 5
+    dilation steps for R(I) and the learned P). The geometric P and R(I)
+    take it directly; the learned P is inferred on the map resampled so that
+    the model's reach spans it, then interpolated back (cheaper on fine
+    maps: a clearance of 15 cells infers on a ninth of the cells).
+
     ``max_memory``: bytes the planner may use (default: what the machine has
     available now). A map whose estimated need is larger
     (:func:`vikpath.memory.plan_bytes`, about 130 bytes a cell 4-connected
@@ -321,10 +337,12 @@ class Planner:
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
                  border: str = "free", max_memory: int | None = None,
-                 robot_radius: float | None = None) -> None:
+                 robot_radius: float | None = None, clearance: float | None = None) -> None:
         raw, checked = _raw_occupancy(occupancy)
         self.robot_radius = 0.0 if robot_radius is None else check_real(
             robot_radius, "robot_radius", low=0.0, high=float(sum(raw.shape)))
+        self.clearance = None if clearance is None else check_real(
+            clearance, "clearance", low=1.0, high=float(max(raw.shape)))
         connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
             raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
             max_memory=max_memory)
@@ -345,15 +363,21 @@ class Planner:
             checked = True
             if prob_map == GEOMETRIC:
                 # not kept: 8 bytes a cell that the metrics do without (the distance property remakes it)
-                prob = geometric_prob_map(raw, distance=obstacle_distance(raw, border=border))
+                prob = geometric_prob_map(raw, distance=obstacle_distance(raw, border=border),
+                                          radius=self.clearance or DEFAULT_CLEARANCE_RADIUS)
                 self.cost_source = prob_map
             elif prob_map == TARGET:
-                prob = proximity_target(raw, border=border).astype(np.float64)
+                rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
+                prob = proximity_target(raw, border=border, ring_weights=rings).astype(np.float64)
                 self.cost_source = prob_map
             else:
-                learned, self.cost_source, self.prob_map_ms = learned_prob_map(raw, model, border=border)
+                learned, self.cost_source, self.prob_map_ms = learned_prob_map(raw, model, border=border,
+                                                                               clearance=self.clearance)
                 prob = validate_prob_map(learned, raw.shape)
         else:
+            if self.clearance is not None:
+                raise InputError("clearance sets where the P vikpath makes reaches 0: it does not apply "
+                                 "to a prob_map array (make that P with the clearance you want)")
             prob = prob_array(prob_map)
             if prob.shape != raw.shape:
                 raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
@@ -396,6 +420,8 @@ class Planner:
                                        turn_aware_heuristic=self.turn_aware_heuristic)
         if self.robot_radius > 0:
             self._settings["robot_radius"] = self.robot_radius
+        if self.clearance is not None:
+            self._settings["clearance"] = self.clearance
         load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
@@ -557,7 +583,7 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
          connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
          border: str = "free", max_memory: int | None = None,
-         robot_radius: float | None = None) -> PlanResult:
+         robot_radius: float | None = None, clearance: float | None = None) -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
     to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
     default P comes from the bundled Vision Kansformer. ``with_metrics=False``
@@ -573,7 +599,8 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     ...
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
-    if model is None and max_memory is None and robot_radius is None and type(prob_map) is np.ndarray:
+    if (model is None and max_memory is None and robot_radius is None and clearance is None
+            and type(prob_map) is np.ndarray):
         # the common case, without a Planner
         result = _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity,
                             with_metrics, border)
@@ -581,7 +608,7 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
             return result
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory,
-                   robot_radius=robot_radius).plan(
+                   robot_radius=robot_radius, clearance=clearance).plan(
         start, goal, with_metrics=with_metrics)
 
 

@@ -284,11 +284,47 @@ def _checked_maps(maps) -> np.ndarray:
 OPEN_SPACE_REACH = 5
 
 
-def zero_in_open_space(prob: np.ndarray, maps: np.ndarray) -> np.ndarray:
-    """``prob`` (H, W) or (N, H, W), set to 0 in place beyond
-    :data:`OPEN_SPACE_REACH` of every obstacle of ``maps``."""
+def resampled_prob_map(model, occupancy: np.ndarray, scale: float) -> np.ndarray:
+    """P of ``occupancy`` (H, W) for a model whose reach (R(I)'s rings and
+    :data:`OPEN_SPACE_REACH`) should span ``scale`` times as many cells:
+    the map is resampled by 1 / ``scale`` (a coarse cell is an obstacle when
+    any fine cell it covers is, so nothing thin is lost), P is inferred
+    there and interpolated back bilinearly to the map's cells. A coarser map
+    is also cheaper: ``scale`` 3 infers on a ninth of the cells."""
+    height, width = occupancy.shape
+    coarse_h, coarse_w = max(1, round(height / scale)), max(1, round(width / scale))
+    rows = np.minimum((np.arange(coarse_h + 1) * height / coarse_h).astype(np.int64), height)
+    cols = np.minimum((np.arange(coarse_w + 1) * width / coarse_w).astype(np.int64), width)
+    if scale >= 1:  # each coarse cell covers one or more fine cells: any obstacle among them
+        coarse = np.maximum.reduceat(np.maximum.reduceat(occupancy, rows[:-1], axis=0), cols[:-1], axis=1)
+    else:  # finer: each coarse cell takes the fine cell it lies in
+        coarse = occupancy[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
+            :, np.minimum(((np.arange(coarse_w) + 0.5) * width / coarse_w).astype(int), width - 1)]
+    prob = predict_prob_maps(model, np.ascontiguousarray(coarse, dtype=np.uint8), reach=OPEN_SPACE_REACH)
+    # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
+    fine = _linear(_linear(prob, height, axis=0), width, axis=1)
+    # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach
+    return zero_in_open_space(fine, occupancy, reach=max(1, round(OPEN_SPACE_REACH * scale)))
+
+
+def _linear(values: np.ndarray, size: int, *, axis: int) -> np.ndarray:
+    """``values`` resampled linearly to ``size`` along ``axis``, sampled at
+    the centres of ``size`` equal cells (edges held)."""
+    n = values.shape[axis]
+    position = np.clip((np.arange(size) + 0.5) * n / size - 0.5, 0.0, n - 1)
+    low = np.floor(position).astype(np.int64)
+    high = np.minimum(low + 1, n - 1)
+    weight = (position - low).astype(np.float32)
+    shape = (-1, 1) if axis == 0 else (1, -1)
+    return (np.take(values, low, axis=axis) * (1 - weight).reshape(shape)
+            + np.take(values, high, axis=axis) * weight.reshape(shape))
+
+
+def zero_in_open_space(prob: np.ndarray, maps: np.ndarray, *, reach: int = OPEN_SPACE_REACH) -> np.ndarray:
+    """``prob`` (H, W) or (N, H, W), set to 0 in place beyond ``reach``
+    (8-connected steps) of every obstacle of ``maps``."""
     for field, occupancy in zip(prob.reshape(-1, *prob.shape[-2:]), maps.reshape(-1, *maps.shape[-2:])):
-        field[~dilate(occupancy, OPEN_SPACE_REACH)] = 0.0
+        field[~dilate(occupancy, reach)] = 0.0
     return prob
 
 
@@ -312,7 +348,7 @@ def _finite(prob: np.ndarray, model) -> np.ndarray:
 
 def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: str | None = None,
                       threads: int | None = None, progress=None, overlap: int | None = None,
-                      margin: int | None = None) -> np.ndarray:
+                      margin: int | None = None, reach: int = OPEN_SPACE_REACH) -> np.ndarray:
     """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
     occupancy, 1 = obstacle. Any H x W: a map larger than the model's
     training size on an axis goes through windows of that size
@@ -347,14 +383,15 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
                                         batch_size=batch_size)
-                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy)
+                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy,
+                                                reach=reach)
                 if progress is not None:
                     progress(index + 1)
         else:
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
                 prob = _finite(normalise(model.scores(chunk), model.config.delta), model)
-                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)])
+                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)], reach=reach)
                 if progress is not None:
                     progress(begin + len(chunk))
     return out[0] if maps.ndim == 2 else out
