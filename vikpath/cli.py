@@ -60,6 +60,22 @@ def REAL(text) -> float:
         raise typer.BadParameter(f"{text!r} is not a finite number in decimal notation, e.g. 0.5") from None
 
 
+def SEED(text) -> int:
+    """A seed: an integer in 0 .. 2^63 - 1 (what numpy's generators take)."""
+    number = INT(text)
+    if not 0 <= number < 2 ** 63:
+        raise typer.BadParameter(f"{text!r} is not a seed: expected an integer >= 0")
+    return number
+
+
+def COUNT(text) -> int:
+    """A count of at least one (epochs, batches)."""
+    number = INT(text)
+    if number < 1:
+        raise typer.BadParameter(f"{text!r}: expected an integer >= 1")
+    return number
+
+
 def INT(text) -> int:
     """An option's integer: plain decimal notation (no ``1_0``, no ``8.0``)."""
     if isinstance(text, int):
@@ -290,7 +306,7 @@ def prepare(
     source: Optional[Path] = typer.Option(None, "--from", help="Where the source data is (a folder, or a file for 'files')."),
     out: Optional[Path] = typer.Option(None, help="Map store to write (default datasets/NAME.h5)."),
     download: bool = typer.Option(False, help="Fetch the public source first (needs internet)."),
-    seed: int = typer.Option(39, parser=INT, help="Seed for every random choice."),
+    seed: int = typer.Option(39, parser=SEED, help="Seed for every random choice."),
     maps: Optional[int] = typer.Option(None, parser=INT, help="Maps after augmentation (paper's value by default)."),
     originals: Optional[int] = typer.Option(None, parser=INT, help="Original maps before augmentation."),
     size: Optional[int] = typer.Option(None, parser=INT, help="Map side in cells (64 by default)."),
@@ -381,7 +397,7 @@ def train(
     out: Path = typer.Option(..., help="Best model file; the latest epoch goes beside it as *.last.pt."),
     preset: str = typer.Option("tiny", help="paper (Section 4.2), tiny (CPU-sized) or general (the bundled "
                                             "model's: tiny with our options below)."),
-    epochs: Optional[int] = typer.Option(None, parser=INT, help="Epochs (default: the preset's)."),
+    epochs: Optional[int] = typer.Option(None, parser=COUNT, help="Epochs (default: the preset's)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
     resume: bool = typer.Option(False, help="Continue from OUT's *.last.pt checkpoint, with its settings "
                                             "(only --epochs can change)."),
@@ -390,7 +406,7 @@ def train(
     teacher: str = typer.Option("auto", help="auto: use ImageNet weights if found; imagenet: require them; none."),
     teacher_weights: Optional[Path] = typer.Option(None, help="torchvision vit_b_16-c867db91.pth."),
     vgg_weights: Optional[Path] = typer.Option(None, help="torchvision vgg16-397923af.pth."),
-    seed: int = typer.Option(39, parser=INT, help="Seed for initialisation, shuffling and masks."),
+    seed: int = typer.Option(39, parser=SEED, help="Seed for initialisation, shuffling and masks."),
     threads: int = typer.Option(0, parser=INT, help="CPU threads for torch (0: torch's default)."),
     max_minutes: float = typer.Option(0.0, parser=REAL, help="Stop after the last epoch that fits this budget (0: none)."),
     maps_per_epoch: Optional[int] = typer.Option(None, parser=INT, help="Train maps per epoch, a fresh random subset "
@@ -452,7 +468,7 @@ def probmap(
     out: Path = typer.Option(..., help="P store to write (.h5)."),
     model: Optional[Path] = typer.Option(None, help="Model file (default: the bundled model)."),
     device: str = typer.Option("auto", help="auto, cpu or cuda."),
-    batch_size: int = typer.Option(64, parser=INT, help="Maps per forward pass."),
+    batch_size: int = typer.Option(64, parser=COUNT, help="Maps per forward pass."),
     threads: int = typer.Option(0, parser=INT, help="CPU threads for the torch engine (0: torch's default); "
                                         "the numpy engine uses every core."),
     split: Optional[list[str]] = typer.Option(None, help="Only these splits of a store (repeatable)."),
@@ -529,8 +545,8 @@ def reconstruction(
     models: list[Path] = typer.Argument(..., metavar="MODEL.pt...", help="Trained model files to compare."),
     split: str = typer.Option("val", help="Split to score (val: maps no model trained on)."),
     limit: int = typer.Option(0, parser=INT, help="Only the first N maps of the split (0: all)."),
-    seed: int = typer.Option(39, parser=INT, help="Seed of the masks of the masked protocol."),
-    batch_size: int = typer.Option(128, parser=INT, help="Maps per forward pass."),
+    seed: int = typer.Option(39, parser=SEED, help="Seed of the masks of the masked protocol."),
+    batch_size: int = typer.Option(128, parser=COUNT, help="Maps per forward pass."),
     threads: int = typer.Option(0, parser=INT, help="CPU threads for torch (0: torch's default)."),
     device: str = typer.Option("cpu", help="cpu or cuda."),
     markdown: Optional[Path] = typer.Option(None, help="The table as Markdown."),
@@ -555,8 +571,8 @@ def train_baseline(
     out: Path = typer.Option(..., help="Weights file to write (.pt)."),
     split: str = typer.Option("train", help="Split to train on."),
     tasks: int = typer.Option(1000, parser=INT, help="Tasks drawn (seeded) from the split."),
-    epochs: Optional[int] = typer.Option(None, parser=INT, help="Epochs (per round for sail); default: the trainer's."),
-    seed: int = typer.Option(39, parser=INT, help="Seed for sampling and initialisation."),
+    epochs: Optional[int] = typer.Option(None, parser=COUNT, help="Epochs (per round for sail); default: the trainer's."),
+    seed: int = typer.Option(39, parser=SEED, help="Seed for sampling and initialisation."),
 ) -> None:
     """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md)."""
     from .baselines.train_command import train_baseline_command

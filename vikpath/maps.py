@@ -22,6 +22,7 @@ from __future__ import annotations
 import io
 import re
 import sys
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,9 +56,15 @@ class MapSpec:
         if not match or match["index"] is None:
             return cls(spec)
         path, selector = match["path"], match["index"]
-        split = default_split if path.lower().endswith(HDF5_SUFFIXES) else None
+        store = path.lower().endswith(HDF5_SUFFIXES)
+        split = default_split if store else None
         if "/" in selector:
             split, selector = selector.split("/", 1)
+            if not store:
+                raise InputError(f"{shown(spec, 80)}: a split names part of a map store (.h5); "
+                                 f"a .npy/.npz stack takes {path}:INDEX")
+            if not split:
+                raise InputError(f"{shown(spec, 80)}: the split before '/' is empty (train, val or test)")
         try:
             index = parse_int(selector, "index")
         except InputError:
@@ -139,7 +146,16 @@ def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> 
             if chosen is None:
                 raise InputError(f"{spec.path} holds {len(keys)} arrays ({', '.join(keys[:6])}); "
                                  f"name the one to use {key!r} or keep one array")
-            array = loaded[chosen]
+            try:
+                array = loaded[chosen]
+            except MemoryError:
+                raise InputError(f"cannot read {spec.path}: its array {chosen!r} is larger than the memory "
+                                 "available") from None
+            except (OSError, ValueError, EOFError, TypeError, zipfile.BadZipFile) as error:
+                raise InputError(f"cannot read {spec.path}: its array {chosen!r} is damaged "
+                                 f"({' '.join(str(error).split())})") from None
+            if not isinstance(array, np.ndarray):
+                raise InputError(f"{spec.path}: {chosen!r} is not a numpy array")
     else:
         array = loaded
     if array.ndim == 3:

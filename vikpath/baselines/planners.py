@@ -162,6 +162,11 @@ class ApfAStar(Baseline):
     defaults = {"d0": 3.0, "eta": 4.0}
     description = "A*, step cost 1 + U_rep(d) (repulsive potential), Manhattan heuristic"
 
+    def __init__(self, **overrides) -> None:
+        super().__init__(**overrides)
+        if not self.params["d0"] > 0:
+            raise InputError(f"apf-astar.d0 (the influence distance) must be > 0, got {self.params['d0']!r}")
+
     def prepare(self, context):
         potential = repulsive_potential(context.distance, influence_distance=self.params["d0"],
                                         gain=self.params["eta"])

@@ -21,6 +21,8 @@ def train_baseline_command(kind: str, data, out, *, split: str = "train", n_task
     if n_tasks < 1:
         raise InputError(f"--tasks must be >= 1, got {n_tasks}")
     check_writable(out)
+    if epochs is not None and epochs < 1:
+        raise InputError(f"--epochs must be >= 1, got {epochs}")
     maps, tasks = load_split_tasks(data, split)
     rng = np.random.default_rng(seed)
     chosen = np.sort(rng.choice(len(tasks), min(n_tasks, len(tasks)), replace=False))

@@ -116,6 +116,10 @@ def prepare(name: str, source: Path | None, out: Path, options: PrepareOptions, 
             for extra, by_split in originals.extras.items():
                 splits[split][extra] = np.repeat(by_split[split], len(chosen), axis=0)
             summary[split] = {"maps": int(len(maps)), "tasks": int(len(tasks))}
+        if options.tasks_per_map > 0 and summary and not any(info["tasks"] for info in summary.values()):
+            raise InputError(f"no start-goal task could be drawn on any map (--min-distance "
+                             f"{options.min_distance}, --min-fraction {options.min_fraction:g}; maps with no "
+                             "free cells, or too small?); --tasks-per-map 0 writes maps without tasks")
         attrs = {
             "dataset": name,
             "source": originals.source,
@@ -137,11 +141,37 @@ def prepare(name: str, source: Path | None, out: Path, options: PrepareOptions, 
     return summary
 
 
+#: The largest map side and task count per map ``prepare`` makes: beyond
+#: them a store is not something anyone trains or evaluates on.
+MAX_SIZE = 4096
+MAX_TASKS_PER_MAP = 10_000
+
+
 def _check_options(options: PrepareOptions) -> None:
     for label, value in (("--maps", options.maps), ("--originals", options.originals),
                          ("--size", options.size)):
         if value is not None and value < 1:
             raise InputError(f"{label} must be >= 1, got {value}")
+    if options.size is not None and options.size > MAX_SIZE:
+        raise InputError(f"--size must be at most {MAX_SIZE}, got {options.size}")
+    if options.size is not None and options.maps is not None:
+        from ..memory import available_bytes, format_size
+
+        need, available = options.maps * options.size ** 2 * 3, available_bytes()
+        if available is not None and need > available:
+            raise InputError(f"--maps {options.maps} of {options.size}x{options.size} need about "
+                             f"{format_size(need)}; {format_size(available)} is available")
+    if not 0 <= options.tasks_per_map <= MAX_TASKS_PER_MAP:
+        raise InputError(f"--tasks-per-map must be in 0..{MAX_TASKS_PER_MAP}, got {options.tasks_per_map}")
+    if options.translation_step < 1:
+        raise InputError(f"--translation-step must be >= 1, got {options.translation_step}")
+    if options.min_distance < 0:
+        raise InputError(f"--min-distance must be >= 0, got {options.min_distance}")
+    for label, value in (("--min-fraction", options.min_fraction), ("--min-connected", options.min_connected)):
+        if not 0 <= value <= 1:
+            raise InputError(f"{label} must be in [0, 1], got {value}")
+    if not 0 <= options.seed < 2 ** 63:
+        raise InputError(f"--seed must be an integer >= 0, got {options.seed}")
     if options.split_fractions is not None:
         fractions = options.split_fractions
         if len(fractions) != 3 or min(fractions) < 0 or not np.isclose(sum(fractions), 1.0):
@@ -532,6 +562,8 @@ def build_files(source, options: PrepareOptions, bars) -> Originals:
                         raise InputError(f"{scen}: its tasks are for {name}, which is not among the .map files")
                     number = index_of[Path(name).name]
                     found.append(scenario_tasks(group, maps[number], number, scen))
+            if not found:
+                raise InputError(f"{source}: its .scen files hold no tasks")
             tasks = np.concatenate(found)
         description = f"MovingAI maps from {source}" + (" with .scen tasks" if scen_files else "")
     elif source.suffix.lower() in ROS_SUFFIXES or (source.is_dir() and ros_map_files(source, required=False)):

@@ -30,6 +30,10 @@ def read_npy_stack(path: str | Path) -> np.ndarray:
         stack = stack[:, 0]
     if stack.ndim != 3:
         raise InputError(f"{path}: expected maps (N, H, W), got shape {stack.shape}")
+    if 0 in stack.shape:
+        raise InputError(f"{path}: the stack is empty (shape {stack.shape})")
+    if stack.dtype.kind not in "biuf":
+        raise InputError(f"{path}: expected maps of 0/1 numbers, got dtype {stack.dtype}")
     if not np.isin(stack, (0, 1)).all():
         raise InputError(f"{path}: values other than 0 and 1 (1 = obstacle, 0 = free)")
     return stack.astype(np.uint8)

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
+from ..values import parse_int, parse_real
 from ..maps import read_movingai_map
 from .components import label_free_regions
 
@@ -47,9 +48,9 @@ def read_movingai_scen(path: str | Path) -> list[Scenario]:
             raise InputError(f"{path}:{number}: expected 9 fields (bucket, map, width, height, "
                              f"start x, start y, goal x, goal y, length), got {len(fields)}")
         try:
-            width, height, sx, sy, gx, gy = (int(value) for value in fields[2:8])
-            length = float(fields[8])
-        except ValueError:
+            width, height, sx, sy, gx, gy = (parse_int(value, "value") for value in fields[2:8])
+            length = parse_real(fields[8], "length")
+        except InputError:
             raise InputError(f"{path}:{number}: width, height and coordinates must be integers "
                              f"and the length a number: {line.strip()!r}") from None
         for label, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):

@@ -21,6 +21,8 @@ kept in :data:`PAPER_TABLE4` for comparison.
 
 from __future__ import annotations
 
+import os
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,7 +30,7 @@ import numpy as np
 
 from .. import __version__, jsonout
 from ..errors import InputError
-from ..store import atomic_path, file_sha256, read_maps
+from ..store import atomic_path, check_writable, file_sha256, read_maps
 
 #: The paper's Table 4 (MSE, PSNR dB, SSIM), by data set and backbone.
 PAPER_TABLE4 = {
@@ -165,6 +167,16 @@ def reconstruction_command(data, model_paths: list, *, split: str, limit: int, s
     """What ``vikpath reconstruction`` does with its options: score, write the
     requested files, print the table. The CLI only parses."""
     check_paper(paper)  # before the slow part
+    from ..model.inference import resolve_device
+
+    device = resolve_device(device)
+    if not 0 <= threads <= (os.cpu_count() or 1) * 4:
+        raise InputError(f"--threads must be in 0..{(os.cpu_count() or 1) * 4} (0: torch's default), got {threads}")
+    if batch_size < 1 or limit < 0:
+        raise InputError(f"--batch-size must be >= 1 and --limit >= 0, got {batch_size} and {limit}")
+    for target in (markdown, json_path):
+        if target is not None:
+            check_writable(target)
     if threads:
         import torch
 
