@@ -82,11 +82,11 @@ class PlanReport:
         plan_map = self.plan_map
         if plan_map.reach is not None:
             answer["settings"] = {**answer["settings"], "clearance": plan_map.reach,
-                                  "clearance_unit": plan_map.robot_radius_unit,
+                                  "clearance_unit": plan_map.distance_unit,
                                   "clearance_cells": plan_map.cells(plan_map.reach)}
         if plan_map.robot_radius is not None:
             answer["settings"] = {**answer["settings"], "robot_radius": plan_map.robot_radius,
-                                  "robot_radius_unit": plan_map.robot_radius_unit,
+                                  "robot_radius_unit": plan_map.distance_unit,
                                   "robot_radius_cells": plan_map.robot_radius_cells}
         resolution = plan_map.resolution
         metrics = dict(answer.get("metrics", {}))
@@ -217,7 +217,8 @@ class PlanMap:
         return self.ros_map.metadata.resolution if self.ros_map is not None else None
 
     @property
-    def robot_radius_unit(self) -> str:
+    def distance_unit(self) -> str:
+        """The unit of distances given on the command line: metres on a ROS map, else cells."""
         return "m" if self.ros_map is not None else "cells"
 
     def cells(self, distance: float | None) -> float | None:
