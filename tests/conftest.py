@@ -63,3 +63,15 @@ def model_file(tmp_path):
     else:
         shutil.copyfile(MICRO_MODEL, path)
     return path
+
+
+def write_ros_map(folder: Path, image, *, resolution: float, origin=(0.0, 0.0)) -> Path:
+    """A ROS map (``room.yaml`` + ``room.pgm``) of ``image`` (uint8 grey:
+    254 free, 0 occupied, 205 unknown) in ``folder``; its YAML's path."""
+    from PIL import Image
+
+    Image.fromarray(image).save(folder / "room.pgm")
+    (folder / "room.yaml").write_text(f"image: room.pgm\nresolution: {resolution}\n"
+                                      f"origin: [{origin[0]}, {origin[1]}, 0.0]\n"
+                                      "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    return folder / "room.yaml"

@@ -14,6 +14,8 @@ from vikpath.cli import app
 from vikpath.costmaps import geometric_prob_map
 from vikpath.errors import InputError
 
+from conftest import write_ros_map
+
 runner = CliRunner()
 
 
@@ -76,14 +78,10 @@ def test_stacks_keep_the_radius_too():
 
 
 def test_metres_on_a_ros_map_and_cells_elsewhere(tmp_path):
-    from PIL import Image
-
     image = np.full((30, 40), 254, dtype=np.uint8)
     image[10:20, 18:22] = 0  # a pillar
     image[0:3, 30:33] = 205  # unknown: an obstacle by default
-    Image.fromarray(image).save(tmp_path / "room.pgm")
-    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n"
-                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    write_ros_map(tmp_path, image, resolution=0.1)
     result = runner.invoke(app, ["plan", str(tmp_path / "room.yaml"), "--world", "--cost", "geometric",
                                  "--start", "0.5,1.5", "--goal", "3.5,1.5", "--robot-radius", "0.3"])
     assert result.exit_code == 0, result.output
@@ -125,14 +123,9 @@ def test_the_shared_nav2_maps_keep_a_quarter_metre(shared_data, name):
 
 
 def test_clearance_is_metres_on_a_ros_map(tmp_path):
-    from PIL import Image
-
     image = np.full((40, 60), 254, dtype=np.uint8)
     image[15:25, 25:30] = 0
-    Image.fromarray(image).save(tmp_path / "room.pgm")
-    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n"
-                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
-    args = ["plan", str(tmp_path / "room.yaml"), "--world", "--start", "0.3,1.0", "--goal", "2.7,1.0"]
+    args = ["plan", str(write_ros_map(tmp_path, image, resolution=0.05)), "--world", "--start", "0.3,1.0", "--goal", "2.7,1.0"]
     for cost in ("geometric", "target", "model"):
         result = runner.invoke(app, [*args, "--cost", cost, "--clearance", "0.5"])
         assert result.exit_code == 0, result.output

@@ -15,6 +15,8 @@ from vikpath.cli import app
 from vikpath.costmaps import obstacle_distance
 from vikpath.smoothing import segment_clearance, smooth_path
 
+from conftest import write_ros_map
+
 runner = CliRunner()
 
 
@@ -92,13 +94,9 @@ def test_the_border_counts_when_it_is_a_wall():
 
 
 def test_the_command_line_gives_waypoints_and_headings(tmp_path):
-    from PIL import Image
-
     image = np.full((30, 40), 254, dtype=np.uint8)
     image[8:22, 18:22] = 0
-    Image.fromarray(image).save(tmp_path / "room.pgm")
-    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.1\norigin: [1.0, 2.0, 0.0]\n"
-                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    write_ros_map(tmp_path, image, resolution=0.1, origin=(1.0, 2.0))
     result = runner.invoke(app, ["plan", str(tmp_path / "room.yaml"), "--world", "--cost", "geometric",
                                  "--start", "1.5,3.5", "--goal", "4.5,3.5", "--robot-radius", "0.3", "--smooth"])
     assert result.exit_code == 0, result.output

@@ -50,14 +50,19 @@ class OneLineErrors(TyperGroup):
         sys.exit(status if isinstance(status, int) else 0)
 
 
-def REAL(text) -> float:
-    """An option's number: finite, plain decimal notation (no ``1_0``, ``inf`` or ``nan``)."""
-    if isinstance(text, float):
+def _strict(parse, text, kind: type, expected: str):
+    """``text`` through ``parse`` (:mod:`vikpath.values`), a click error saying ``expected`` otherwise."""
+    if isinstance(text, kind):  # a default, already a number
         return text
     try:
-        return parse_real(text, "value")
+        return parse(text, "value")
     except InputError:
-        raise typer.BadParameter(f"{text!r} is not a finite number in decimal notation, e.g. 0.5") from None
+        raise typer.BadParameter(f"{text!r} is not {expected}") from None
+
+
+def REAL(text) -> float:
+    """An option's number: finite, plain decimal notation (no ``1_0``, ``inf`` or ``nan``)."""
+    return _strict(parse_real, text, float, "a finite number in decimal notation, e.g. 0.5")
 
 
 def SEED(text) -> int:
@@ -78,12 +83,8 @@ def COUNT(text) -> int:
 
 def INT(text) -> int:
     """An option's integer: plain decimal notation (no ``1_0``, no ``8.0``)."""
-    if isinstance(text, int):
-        return text
-    try:
-        return parse_int(text, "value")
-    except InputError:
-        raise typer.BadParameter(f"{text!r} is not an integer, e.g. 3") from None
+    return _strict(parse_int, text, int, "an integer, e.g. 3")
+
 
 app = typer.Typer(
     cls=OneLineErrors,

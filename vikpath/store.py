@@ -99,19 +99,25 @@ def _check_replaceable(target: Path) -> None:
         raise InputError(f"cannot write {target}: it exists and is not a regular file")
 
 
+def _temp_beside(target: Path) -> str:
+    """A new empty temporary file beside ``target`` (its folder made), named
+    as :data:`_TEMP_PATTERN` says; an error names ``target``."""
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
+                                   dir=target.parent)
+        os.close(fd)
+    except OSError as error:
+        raise _write_error(target, error) from None
+    return tmp
+
+
 def check_writable(target: str | os.PathLike) -> None:
     """Refuse at once an output that could not be written at the end of a
     long run: its folder is not writable, or it is a folder or a device."""
     target = Path(target)
     _check_replaceable(target)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
-                                     dir=target.parent)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as error:
-        raise _write_error(target, error) from None
+    os.unlink(_temp_beside(target))
 
 
 @contextmanager
@@ -123,13 +129,7 @@ def atomic_path(target: str | os.PathLike):
     target = Path(target)
     _check_replaceable(target)
     remove_stale_temps(target)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.vikpath-{os.getpid()}-", suffix=".tmp",
-                                   dir=target.parent)
-        os.close(fd)
-    except OSError as error:
-        raise _write_error(target, error) from None
+    tmp = _temp_beside(target)
     try:
         yield Path(tmp)
         # mkstemp makes the file private (0600); give it the usual permissions
