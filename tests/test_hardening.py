@@ -420,7 +420,7 @@ def test_a_p_store_is_not_matched_to_a_map_of_an_npy_stack(tmp_path):
     np.save(tmp_path / "stack.npy", np.zeros((3, 16, 16), np.uint8))
     result = runner.invoke(app, ["plan", f"{tmp_path / 'stack.npy'}:2", "--start", "0,0", "--goal", "5,5",
                                  "--cost", str(tmp_path / "P.h5")])
-    assert_one_line_refusal(result, "it holds more than one P field; say which")
+    assert_one_line_refusal(result, "it holds 4 P fields, not one; say which")
 
 
 def test_damaged_model_files_load_right_or_are_refused(tmp_path):

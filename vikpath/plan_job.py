@@ -166,8 +166,9 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
 
                 with open_store(spec.path, (PROB_FORMAT,)) as store:
                     fields = [(name, store.names(name).get("P", (0,))[0]) for name in store.splits()]
-                if [count for _, count in fields] != [1]:
-                    raise InputError(f"--cost {cost_spec}: it holds more than one P field; say which, "
+                counts = [count for _, count in fields]
+                if counts != [1]:
+                    raise InputError(f"--cost {cost_spec}: it holds {sum(counts)} P fields, not one; say which, "
                                      f"e.g. {spec.path}:0")
                 split, index = fields[0][0], 0
         return read_prob_map(spec.path, split or "test", index)
