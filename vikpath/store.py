@@ -210,27 +210,30 @@ class StoreReader:
                     raise InputError(f"{self.path}: {split!r} is not a group of datasets")
             return found
 
+    def _group(self, split: str):
+        """The h5py group of ``split`` (call inside :func:`_guarded`)."""
+        import h5py
+
+        group = self.handle.get(split)
+        if group is None:
+            raise InputError(f"{self.path} has no split {split!r} (it has: {', '.join(self.splits()) or 'none'})")
+        if not isinstance(group, h5py.Group):
+            raise InputError(f"{self.path}: {split!r} is not a group of datasets")
+        return group
+
     def names(self, split: str) -> dict[str, tuple]:
         """The datasets of ``split`` and their shapes."""
         import h5py
 
         with _guarded(self.path, f"split {split!r}"):
-            group = self.handle.get(split)
-            if not isinstance(group, h5py.Group):
-                raise InputError(f"{self.path} has no split {split!r} (it has: {', '.join(self.splits()) or 'none'})")
-            return {name: item.shape for name, item in group.items() if isinstance(item, h5py.Dataset)}
+            return {name: item.shape for name, item in self._group(split).items() if isinstance(item, h5py.Dataset)}
 
     def dataset(self, split: str, name: str):
         """The h5py dataset ``split/name``, checked for kind, shape and dtype."""
         import h5py
 
         with _guarded(self.path, f"{split}/{name}"):
-            group = self.handle.get(split)
-            if group is None:
-                raise InputError(f"{self.path} has no split {split!r} (it has: {', '.join(self.splits()) or 'none'})")
-            if not isinstance(group, h5py.Group):
-                raise InputError(f"{self.path}: {split!r} is not a group of datasets")
-            data = group.get(name)
+            data = self._group(split).get(name)
             if data is None:
                 raise InputError(f"{self.path}: split {split!r} has no {name!r} dataset")
             if not isinstance(data, h5py.Dataset):

@@ -300,7 +300,7 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float) -> np.ndarray
     else:  # finer: each coarse cell takes the fine cell it lies in
         coarse = occupancy[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
             :, np.minimum(((np.arange(coarse_w) + 0.5) * width / coarse_w).astype(int), width - 1)]
-    prob = predict_prob_maps(model, np.ascontiguousarray(coarse, dtype=np.uint8), reach=OPEN_SPACE_REACH)
+    prob = predict_prob_maps(model, np.ascontiguousarray(coarse, dtype=np.uint8))
     # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
     fine = _linear(_linear(prob, height, axis=0), width, axis=1)
     # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach
@@ -348,7 +348,7 @@ def _finite(prob: np.ndarray, model) -> np.ndarray:
 
 def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: str | None = None,
                       threads: int | None = None, progress=None, overlap: int | None = None,
-                      margin: int | None = None, reach: int = OPEN_SPACE_REACH) -> np.ndarray:
+                      margin: int | None = None) -> np.ndarray:
     """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
     occupancy, 1 = obstacle. Any H x W: a map larger than the model's
     training size on an axis goes through windows of that size
@@ -383,15 +383,14 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
                                         batch_size=batch_size)
-                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy,
-                                                reach=reach)
+                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy)
                 if progress is not None:
                     progress(index + 1)
         else:
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
                 prob = _finite(normalise(model.scores(chunk), model.config.delta), model)
-                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)], reach=reach)
+                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)])
                 if progress is not None:
                     progress(begin + len(chunk))
     return out[0] if maps.ndim == 2 else out
