@@ -40,7 +40,7 @@ from .memory import check_plan_memory
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
-                      plan_settings, prob_array)
+                      plan_settings, prob_array, prob_source)
 from .query_kernel import NO_VALUES, plan_query
 from .search.astar import search_query, state_slots
 from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
@@ -288,8 +288,8 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
                    robot_radius=robot_radius, clearance=clearance)
     if len(starts) == 0:
         return []
-    source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
-    check_plan_memory(*occupancy.shape[-2:], connectivity=connectivity, directional=w_s > 0.0, cost=source,
+    check_plan_memory(*occupancy.shape[-2:], connectivity=connectivity, directional=w_s > 0.0,
+                      cost=prob_source(prob_map),
                       with_metrics=with_metrics, max_memory=max_memory, copies=min(workers, len(starts)))
     if not stack:
         planner = Planner(occupancy, prob_map=prob_map, model=model, **options)

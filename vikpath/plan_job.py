@@ -38,14 +38,17 @@ class PlanReport:
     waypoints: Waypoints | None = None
 
     @classmethod
-    def of(cls, result: PlanResult, plan_map: "PlanMap", *, smooth: bool = False,
-           border: str = "free") -> "PlanReport":
+    def of(cls, result: PlanResult, plan_map: "PlanMap", planner: Planner | None = None, *,
+           smooth: bool = False) -> "PlanReport":
         """The report of ``result``, with its smoothed waypoints when asked
-        and a path was found (:mod:`vikpath.smoothing`)."""
+        and a path was found (:mod:`vikpath.smoothing`, on ``planner``'s
+        border and obstacle distance, made once for every query)."""
         waypoints = None
         if smooth and result.found:
+            # (with a walled border the smoothing measures on the map inside its wall: its own distance)
+            distance = planner.distance if planner.border == "free" else None
             waypoints = smooth_path(result.path, plan_map.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
-                                    border=border)
+                                    border=planner.border, distance=distance)
         return cls(result, plan_map, waypoints)
 
     @property
@@ -231,9 +234,7 @@ class PlanMap:
     @property
     def robot_radius_cells(self) -> float | None:
         """The robot radius the planner takes, in cells."""
-        if self.robot_radius is None:
-            return None
-        return self.robot_radius / self.resolution if self.ros_map is not None else self.robot_radius
+        return self.cells(self.robot_radius)
 
     def cell(self, name: str, point) -> tuple[int, int]:
         """A query point as a cell: ``world`` turns metres into the free cell
@@ -295,8 +296,7 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
 def _checked_reach(plan_map: PlanMap) -> PlanMap:
     cells = plan_map.cells(plan_map.reach)
     if cells is not None and cells < 1:
-        unit = "m" if plan_map.ros_map is not None else "cells"
-        raise InputError(f"--clearance {plan_map.reach:g} {unit} is less than one cell")
+        raise InputError(f"--clearance {plan_map.reach:g} {plan_map.distance_unit} is less than one cell")
     return plan_map
 
 
@@ -359,4 +359,4 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
         from .render import render_path, save_png
 
         save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal), render)
-    return PlanReport.of(result, plan_map, smooth=smooth, border=border)
+    return PlanReport.of(result, plan_map, planner, smooth=smooth)

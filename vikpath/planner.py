@@ -362,9 +362,10 @@ class Planner:
             raw = validate_occupancy(raw) if not checked else raw  # P is made from it
             checked = True
             if prob_map == GEOMETRIC:
-                # not kept: 8 bytes a cell that the metrics do without (the distance property remakes it)
-                prob = geometric_prob_map(raw, distance=obstacle_distance(raw, border=border),
-                                          radius=self.clearance or DEFAULT_CLEARANCE_RADIUS)
+                distance = obstacle_distance(raw, border=border)
+                prob = geometric_prob_map(raw, distance=distance, radius=self.clearance or DEFAULT_CLEARANCE_RADIUS)
+                if self.robot_radius > 0:  # the zone needs it too; otherwise not kept, 8 bytes a cell
+                    self._distance = distance
                 self.cost_source = prob_map
             elif prob_map == TARGET:
                 rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
@@ -393,12 +394,9 @@ class Planner:
         height, width = self.occupancy.shape
         self._height, self._width = height, width
         self._obstacle_passable = passable  # the map's own obstacles: the metrics' clearance
-        self._clearance = None
-        if self.robot_radius > 0:
-            # kept for the start and goal messages
-            self._clearance = obstacle_distance(self.occupancy, border=border)
+        if self.robot_radius > 0:  # self.distance is kept for the start and goal messages
             passable = passable.copy()
-            passable.reshape(height + 2, width + 2)[1:-1, 1:-1][self._clearance < self.robot_radius] = 0
+            passable.reshape(height + 2, width + 2)[1:-1, 1:-1][self.distance < self.robot_radius] = 0
         self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
         grid = self._grid
         directional = self.w_s > 0.0
@@ -481,7 +479,7 @@ class Planner:
             cell = (plain[1] + 1) * stride + plain[0] + 1
             if not passable[cell]:  # free, but too close for the robot
                 x, y = plain
-                raise InputError(f"{name} ({x}, {y}) is {self._clearance[y, x]:.3g} cells from the nearest "
+                raise InputError(f"{name} ({x}, {y}) is {self.distance[y, x]:.3g} cells from the nearest "
                                  f"obstacle, closer than the robot radius {self.robot_radius:g}")
             return cell
         return (plain[1] + 1) * stride + plain[0] + 1
@@ -512,10 +510,14 @@ def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_
     command line calls it before its notices, so a refusal is its one line."""
     connectivity = check_connectivity(connectivity)
     weights = tuple(check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
-    source = "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
-    check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=source,
+    check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=prob_source(prob_map),
                       max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
     return (connectivity, *weights)
+
+
+def prob_source(prob_map) -> str:
+    """What makes P for a ``prob_map`` option, as :func:`vikpath.memory.plan_bytes` counts it."""
+    return "model" if prob_map is None else prob_map if isinstance(prob_map, str) else "prob_map"
 
 
 def plan_settings(w_h: float, w_o: float, w_s: float, connectivity: int, cost: str, border: str, *,

@@ -154,7 +154,7 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
             if error is not None:
                 group.append(QueryAnswer(line, error=error))
             else:
-                group.append(QueryAnswer(line, PlanReport.of(result, plan_map, smooth=smooth, border=planner.border)))
+                group.append(QueryAnswer(line, PlanReport.of(result, plan_map, planner, smooth=smooth)))
         if group:
             yield group
 

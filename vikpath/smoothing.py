@@ -153,8 +153,9 @@ def smooth_path(path: np.ndarray, occupancy: np.ndarray, *, robot_radius: float 
                 border: str = "free", distance: np.ndarray | None = None) -> Waypoints:
     """The waypoints of grid ``path`` ((N, 2) int ``(x, y)``, start to goal)
     on ``occupancy`` (1 = obstacle): see the module doc. ``distance``: the
-    map's :func:`~vikpath.costmaps.obstacle_distance` (with the same
-    ``border``), when the caller has it."""
+    map's :func:`~vikpath.costmaps.obstacle_distance`, when the caller has
+    it (used with ``border="free"``; a walled map is measured inside its
+    wall, on a distance made here)."""
     path = np.ascontiguousarray(path, dtype=np.int64)
     walled = border == "obstacle"
     grid = with_border(occupancy, 1) if walled else np.ascontiguousarray(occupancy, dtype=np.uint8)
