@@ -43,7 +43,7 @@ MAX_DIGITS = 18
 #: The longest number in text: more is not a number anyone meant.
 MAX_NUMBER_CHARS = 64
 
-_INTEGER = re.compile(r"[+-]?[0-9]{1,%d}" % MAX_DIGITS)
+_DIGITS = re.compile(r"[+-]?[0-9]+")
 _REAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,4})?")
 
 
@@ -64,13 +64,24 @@ def _in_range(number, what: str, low, high, given) -> None:
         raise InputError(f"{what} must be {_range_text(low, high)}, got {given}")
 
 
+_TOO_LONG = f"more than {MAX_DIGITS} digits"
+
+
+def _integer_fault(body: str) -> str | None:
+    """What keeps ``body`` from being an integer vikpath takes, or None."""
+    if not _DIGITS.fullmatch(body):
+        return "expected an integer, e.g. 3"
+    if len(body.lstrip("+-")) > MAX_DIGITS:
+        return _TOO_LONG
+    return None
+
+
 def parse_int(text: str, what: str, *, low: int | None = None, high: int | None = None) -> int:
     """An integer from ``text`` (surrounding blanks allowed), or :class:`InputError`."""
     body = text.strip()
-    if not _INTEGER.fullmatch(body):
-        if _INTEGER.fullmatch(body.lstrip("+-0")[:MAX_DIGITS]):
-            raise InputError(f"bad {what} {shown(text)}: more than {MAX_DIGITS} digits")
-        raise InputError(f"bad {what} {shown(text)}: expected an integer, e.g. 3")
+    fault = _integer_fault(body)
+    if fault is not None:
+        raise InputError(f"bad {what} {shown(text)}: {fault}")
     number = int(body)
     _in_range(number, what, low, high, body)
     return number
@@ -97,9 +108,9 @@ def parse_pair(text: str, what: str, *, integers: bool, example: str) -> tuple:
     parse = parse_int if integers else parse_real
     try:
         return tuple(parse(part, what) for part in parts)
-    except InputError as error:
-        reason = "a coordinate has" + str(error).rsplit(":", 1)[1] if "digits" in str(error) else \
-            f"expected X,Y with two {kind}, e.g. {example}"
+    except InputError:
+        too_long = integers and any(_integer_fault(part.strip()) == _TOO_LONG for part in parts)
+        reason = f"a coordinate has {_TOO_LONG}" if too_long else f"expected X,Y with two {kind}, e.g. {example}"
         raise InputError(f"bad {what} {shown(text)}: {reason}") from None
 
 
