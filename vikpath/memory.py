@@ -116,15 +116,22 @@ def format_size(size: float) -> str:
 PROB_MAP_CELL_BYTES = 1 + 4 + 16 + 4
 
 
-def check_prob_map_memory(n_cells: int, *, max_memory: int | None = None) -> int:
-    """Refuse, with the estimate, learned P for ``n_cells`` cells (all maps of
-    a ``vikpath probmap`` run, held until the store is written) that cannot fit."""
-    need = n_cells * PROB_MAP_CELL_BYTES
+def _refuse_above(need: int, max_memory: int | None, message: str) -> int:
+    """``need``, or an :class:`InputError` when it is more than ``max_memory``
+    (default: what is available now): ``message`` with ``{need}`` filled in,
+    then the limit."""
     limit = max_memory if max_memory is not None else available_bytes()
     if limit is not None and need > limit:
-        raise InputError(f"P for {n_cells:,} cells needs about {format_size(need)}; "
-                         f"{format_size(limit)} is available")
+        budget = (f"the limit is {format_size(limit)} (--max-memory)" if max_memory is not None
+                  else f"{format_size(limit)} is available")
+        raise InputError(f"{message.format(need=format_size(need))}; {budget}")
     return need
+
+
+def check_prob_map_memory(n_cells: int) -> int:
+    """Refuse, with the estimate, learned P for ``n_cells`` cells (all maps of
+    a ``vikpath probmap`` run, held until the store is written) that cannot fit."""
+    return _refuse_above(n_cells * PROB_MAP_CELL_BYTES, None, f"P for {n_cells:,} cells needs about {{need}}")
 
 
 def check_plan_memory(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
@@ -141,9 +148,4 @@ def check_plan_memory(height: int, width: int, *, connectivity: int, directional
     need = plan_bytes(height, width, connectivity=connectivity, directional=directional, cost=cost,
                       with_metrics=with_metrics)
     need += (copies - 1) * int(states * (STATE_BYTES + OPEN_LIST_BYTES))
-    limit = max_memory if max_memory is not None else available_bytes()
-    if limit is not None and need > limit:
-        budget = (f"the limit is {format_size(limit)} (--max-memory)" if max_memory is not None
-                  else f"{format_size(limit)} is available")
-        raise InputError(f"a {width}x{height} map needs about {format_size(need)} to plan ({layout}); {budget}")
-    return need
+    return _refuse_above(need, max_memory, f"a {width}x{height} map needs about {{need}} to plan ({layout})")
