@@ -127,7 +127,7 @@ def prob_map(model, occupancy: np.ndarray, setting: Setting) -> np.ndarray:
     if setting.blend == "raw":
         score_windows = model.scores
     else:  # "norm": each window's A to [0, 1] before the blend
-        def score_windows(stack):
+        def score_windows(stack, visible):
             return normalise(model.scores(stack), delta)
     scores = blended_scores(score_windows, occupancy, WINDOW, overlap=setting.overlap, margin=setting.margin)
     return normalise(scores, delta)

@@ -158,6 +158,48 @@ def test_numpy_engine_equals_torch_with_our_mask_channel_and_head_skip(tmp_path,
     assert np.abs(inference.predict_prob_maps(fast, maps) - inference.predict_prob_maps(reference, maps)).max() < PARITY
 
 
+@pytest.mark.parametrize("head_skip", [False, True])
+@pytest.mark.parametrize("shape", [(16, 16), (13, 21), (40, 23)])
+def test_numpy_engine_equals_torch_told_a_mask(tmp_path, head_skip, shape):
+    """A visibility mask per map (hidden cells in Î and in the mask channel,
+    the head skip's second plane), windows included (40 x 23 > 16): both
+    engines agree, on the scores and on P, and the mask changes P (so a
+    numpy engine that dropped it could not pass)."""
+    network = _network(ModelConfig(mask_channel=True, head_skip=head_skip, **MICRO), seed=11 + shape[0])
+    with torch.no_grad():
+        network.encoder.patch_embed.weight.mul_(3.0)
+        network.head.convs[0].weight.mul_(3.0)
+    path = _saved(tmp_path, network, "m.pt")
+    rng = np.random.default_rng(shape[0])
+    maps = (rng.random((3,) + shape) < 0.3).astype(np.uint8)
+    visible = (rng.random((3,) + shape) < 0.7).astype(np.uint8)
+    visible[1] = 1  # one map of the batch fully observed
+    fast, reference = inference.load_model(path), inference.load_model(path, engine="torch")
+    if max(shape) <= 16:
+        hidden_free = (maps * visible).astype(np.float32)
+        np.testing.assert_allclose(fast.scores(hidden_free, visible.astype(np.float32)),
+                                   reference.scores(hidden_free, visible.astype(np.float32)), atol=1e-5)
+    told = inference.predict_prob_maps(fast, maps, visible=visible)
+    assert np.abs(told - inference.predict_prob_maps(reference, maps, visible=visible)).max() < PARITY
+    unmasked = inference.predict_prob_maps(fast, maps * visible)
+    assert np.abs(told[0] - unmasked[0]).max() > 1e-3
+    np.testing.assert_array_equal(told[1], unmasked[1])  # all observed: the P of no mask
+
+
+def test_the_bundled_model_told_a_mask_agrees_with_torch():
+    from vikpath.model.masking import group_mask
+
+    rng = np.random.default_rng(22)
+    maps = (rng.random((8, 64, 64)) < 0.2).astype(np.uint8)
+    visible = np.stack([group_mask(64, 64, rng, ratio=(0.25, 0.3)) for _ in maps])
+    fast, reference = inference.load_model(None), inference.load_model(None, engine="torch")
+    assert np.abs(inference.predict_prob_maps(fast, maps, visible=visible)
+                  - inference.predict_prob_maps(reference, maps, visible=visible)).max() < PARITY
+    big, big_visible = maps[0].repeat(2, 0)[:, :100], np.tile(visible[0], (2, 2))[:, :100]  # windowed
+    assert np.abs(inference.predict_prob_maps(fast, big, visible=big_visible)
+                  - inference.predict_prob_maps(reference, big, visible=big_visible)).max() < PARITY
+
+
 def test_a_mask_channel_model_sees_the_mask():
     """Masked cells read free in Î, but with the mask channel the network
     can tell them from free ones; without it, it cannot."""

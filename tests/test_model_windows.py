@@ -42,7 +42,7 @@ def test_windows_cover_every_cell_with_positive_weight_and_skip_inner_margins(wi
 def test_identity_scores_come_back_exactly():
     """Bookkeeping: with A = the map itself, the blend is the map."""
     occupancy = (np.random.default_rng(0).random((150, 203)) < 0.3).astype(np.uint8)
-    blended = blended_scores(lambda stack: stack, occupancy, 64, overlap=16, margin=4)
+    blended = blended_scores(lambda stack, visible: stack, occupancy, 64, overlap=16, margin=4)
     np.testing.assert_allclose(blended, occupancy, atol=1e-6)
 
 
@@ -52,7 +52,7 @@ def test_a_local_score_is_exact_when_the_margin_covers_its_reach(margin, exact):
     edge; a margin of 2 keeps those cells out of the blend, so the windowed
     result equals the whole-map one, and without the margin it does not
     (which shows the test can find a seam)."""
-    def box(stack):
+    def box(stack, visible=None):
         return np.stack([ndimage.uniform_filter(m.astype(np.float64), 5, mode="constant") for m in stack])
 
     occupancy = (np.random.default_rng(1).random((170, 140)) < 0.3).astype(np.uint8)
@@ -108,6 +108,6 @@ def test_no_seams_where_windows_meet_with_the_bundled_model():
 
 def test_bad_window_settings_are_input_errors():
     with pytest.raises(InputError, match="margin"):
-        blended_scores(lambda s: s, np.zeros((100, 100), np.uint8), 64, overlap=8, margin=4)
+        blended_scores(lambda s, v: s, np.zeros((100, 100), np.uint8), 64, overlap=8, margin=4)
     with pytest.raises(InputError, match="overlap"):
-        blended_scores(lambda s: s, np.zeros((100, 100), np.uint8), 64, overlap=64, margin=4)
+        blended_scores(lambda s, v: s, np.zeros((100, 100), np.uint8), 64, overlap=64, margin=4)

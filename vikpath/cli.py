@@ -100,7 +100,8 @@ EXIT_BAD_INPUT = 2
 # check them against vikpath.baselines.planners.PLANNERS and
 # vikpath.evaluate.paper.ALL_TABLES.
 PLANNER_NAMES = ("astar", "wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath",
-                 "vikpath-target", "vikpath-no-proximity", "vikpath-no-smoothing", "improved-astar")
+                 "vikpath-target", "vikpath-geometric", "vikpath-blind", "vikpath-no-proximity",
+                 "vikpath-no-smoothing", "improved-astar")
 PAPER_TABLES = ("MP", "BF", "TMP", "TMP->City", "TMP->Game", "MP-ablation", "BF-ablation", "TMP-ablation")
 
 
@@ -196,10 +197,17 @@ def plan(
     render: Optional[Path] = typer.Option(None, help="Write a picture of the path to this PNG."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
-    unknown: Optional[str] = typer.Option(None, metavar="obstacle|free",
+    unknown: Optional[str] = typer.Option(None, metavar="obstacle|free|infer",
                                           help="ROS maps: what cells not known to be free (unknown, or "
                                                "scale/raw values between free and occupied) are. Default "
-                                               "obstacle, the safe choice: the path stays in mapped free space."),
+                                               "obstacle, the safe choice: the path stays in mapped free space. "
+                                               "infer: the learned P infers them; the path may enter them, "
+                                               "except where P makes them obstacles (docs/observed.md)."),
+    visible: Optional[str] = typer.Option(None, "--visible", metavar="MASK",
+                                          help="A partly observed map (not ROS): MASK (an image, light = "
+                                               "observed, dark = unknown, or a .npy of 1 = observed, 0 = "
+                                               "unknown) of the map's size; the learned P infers the unknown "
+                                               "cells, as --unknown infer."),
     world: bool = typer.Option(False, "--world", help="ROS maps: --start/--goal are metres in the map frame; "
                                                       "the JSON adds path_world (the path in metres, "
                                                       "cell centres), csv/text print metres."),
@@ -264,7 +272,8 @@ def plan(
                                         connectivity=int(connectivity.value), invert=invert,
                                         threshold=threshold, unknown=unknown, world=world,
                                         border=border.value, workers=workers, max_memory=memory_limit,
-                                        robot_radius=robot_radius, smooth=smooth, clearance=clearance))
+                                        robot_radius=robot_radius, smooth=smooth, clearance=clearance,
+                                        visible=visible))
     from .plan_job import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy
@@ -273,7 +282,7 @@ def plan(
                          connectivity=int(connectivity.value), render=render,
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
                          border=border.value, max_memory=memory_limit, robot_radius=robot_radius,
-                         smooth=smooth, clearance=clearance)
+                         smooth=smooth, clearance=clearance, visible=visible)
     result = report.result
     if output_format is OutputFormat.json:
         typer.echo(jsonout.dumps(report.to_dict()))
@@ -380,6 +389,23 @@ def _int_list(option: str, text: str | None) -> tuple | None:
     return values
 
 
+def _real_pair(option: str, text: str | None) -> tuple | None:
+    """``0.2,0.4`` -> (0.2, 0.4); None stays None (the ranges are checked with the settings)."""
+    if text is None:
+        return None
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise InputError(f"{option} must be two numbers separated by a comma, e.g. 0.2,0.4, got {text!r}")
+    return tuple(parse_real(part, option) for part in parts)
+
+
+def _share_range(option: str, text: str | None) -> tuple | None:
+    """``0.3`` -> (0.3, 0.3), ``0.25,0.3`` -> (0.25, 0.3); None stays None."""
+    if text is None:
+        return None
+    return _real_pair(option, text) if "," in text else (parse_real(text, option),) * 2
+
+
 def _model_progress(*fields: str):
     """A rich progress bar for the model commands (loss / throughput / ETA)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -423,6 +449,11 @@ def train(
                                              help="Ours: the head's convolutions also see the input."),
     conv_channels: Optional[str] = typer.Option(None, help="The head's convolution widths, e.g. 16,16,8,3 "
                                                            "(the last is C, averaged into A)."),
+    init: Optional[Path] = typer.Option(None, help="Fine-tune this model file: its network and weights, "
+                                                   "the preset's training settings, a fresh schedule."),
+    mask_ratio: Optional[str] = typer.Option(None, help="LOW,HIGH: the share of each map's cells hidden, drawn "
+                                                        "per map (default: the preset's, 0.15,0.20)."),
+    lr: Optional[float] = typer.Option(None, parser=REAL, help="Peak learning rate (default: the preset's)."),
 ) -> None:
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from dataclasses import replace
@@ -443,7 +474,8 @@ def train(
     if maps_per_epoch is not None and maps_per_epoch < 0:
         raise InputError(f"--maps-per-epoch must be >= 0, got {maps_per_epoch}")
     train_changes = {"visible_weight": visible_weight, "unmasked_fraction": unmasked_fraction,
-                     "select_by": select_by, "maps_per_epoch": maps_per_epoch}
+                     "select_by": select_by, "maps_per_epoch": maps_per_epoch, "lr": lr,
+                     "mask_ratio": _real_pair("--mask-ratio", mask_ratio)}
     model_changes = {"mask_channel": mask_channel, "head_skip": head_skip,
                      "conv_channels": _int_list("--conv-channels", conv_channels)}
     chosen = replace(chosen, model=replace(chosen.model, **{k: v for k, v in model_changes.items() if v is not None}),
@@ -453,7 +485,7 @@ def train(
             result = run_training(list(data), out, chosen, preset_name=preset, device=device, resume=resume,
                                   teacher=teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights,
                                   progress=progress, log=progress.console.print, max_minutes=max_minutes,
-                                  epochs=epochs)
+                                  epochs=epochs, init=init)
         except TrainingStopped as error:
             typer.echo(f"vikpath: {error}", err=True)
             raise typer.Exit(1)
@@ -476,6 +508,12 @@ def probmap(
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
     threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
     compress: bool = typer.Option(False, help="gzip the P store (a third smaller, about 0.5 ms more per 64x64 map)."),
+    unknown: Optional[str] = typer.Option(None, metavar="obstacle|free|infer",
+                                          help="One ROS map: what its unknown cells are (infer: the model "
+                                               "infers them, as plan --unknown infer)."),
+    visible: Optional[str] = typer.Option(None, "--visible", metavar="MASK",
+                                          help="One map (not ROS): the cells observed (as plan --visible); "
+                                               "the model infers the others."),
 ) -> None:
     """Compute obstacle probability maps P with a trained model."""
     from .startup import skip_numba_blas_probe
@@ -488,7 +526,7 @@ def probmap(
         counts = compute_prob_store(source, out, model_path=model, device=resolve_device(device),
                                     batch_size=batch_size, threads=threads or None, splits=split,
                                     invert=invert, threshold=threshold, compress=compress,
-                                    progress=progress)
+                                    progress=progress, unknown=unknown, visible=visible)
     typer.echo(f"wrote {out}: " + ", ".join(f"{split} {n} maps" for split, n in counts.items()))
 
 
@@ -502,7 +540,7 @@ def evaluate(
                                                      "'geometric' for the geometric P as a labelled stand-in."),
     model: Optional[str] = typer.Option(None, help="Vision Kansformer MODEL.pt (or 'bundled') to compute P."),
     planners: str = typer.Option("all", help="Comma list of planners (" + ", ".join(PLANNER_NAMES) + "), "
-                                             "or a group: all, table1, ablation, non-learned."),
+                                             "or a group: all, table1, ablation, non-learned, hidden."),
     assignments: list[str] = typer.Option([], "--set", metavar="PLANNER.PARAM=VALUE",
                                           help="Override a planner parameter, e.g. wastar.w=2 (repeatable)."),
     out: Optional[Path] = typer.Option(None, help="Per-query rows as CSV (with the settings on line 1)."),
@@ -525,6 +563,11 @@ def evaluate(
     border: Border = typer.Option(Border.free, help="What lies outside the maps: 'free' (the paper's "
                                                     "convention) or 'obstacle' (obstacle distance, metrics, "
                                                     "geometric P, R(I), a P the model computes)."),
+    hide: Optional[str] = typer.Option(None, metavar="RATIO|LOW,HIGH",
+                                       help="Partly observed maps: hide this share of each map's cells "
+                                            "(seeded group masks, start and goal kept); plan on what is "
+                                            "observed, score on the whole map (docs/observed.md)."),
+    seed: int = typer.Option(39, parser=SEED, help="Seed of the --hide masks."),
 ) -> None:
     """Compare planners on a map store, as the paper's tables (docs/results.md)."""
     from .startup import skip_numba_blas_probe
@@ -536,7 +579,8 @@ def evaluate(
                  assignments=assignments, out=out, json_path=json_path, markdown=markdown,
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo,
-                 figures=figures, figure_count=figure_count, border=border.value)
+                 figures=figures, figure_count=figure_count, border=border.value,
+                 hide=_share_range("--hide", hide), seed=seed)
 
 
 @app.command()

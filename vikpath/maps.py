@@ -101,6 +101,26 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128,
     return _checked(occupancy, spec)
 
 
+def read_visible(spec: str, shape: tuple[int, int]) -> np.ndarray:
+    """The visibility mask ``spec`` names (``--visible``), uint8 of ``shape``,
+    1 = observed, 0 = unknown: an image, whose light pixels (grey >= 128)
+    are observed and dark ones unknown, or a ``.npy``/``.npz`` array of 0/1
+    (``FILE.npy:INDEX`` for one mask of a stack)."""
+    from .observed import check_visible
+
+    parsed = MapSpec.parse(spec)
+    suffix = Path(parsed.path).suffix.lower()
+    if not Path(parsed.path).is_file():
+        raise InputError(f"--visible: no such file: {parsed.path}")
+    if suffix in (".npy", ".npz"):
+        mask = read_array(parsed, what="masks", key="visible")
+    elif suffix in HDF5_SUFFIXES + ROS_SUFFIXES + (".map",):
+        raise InputError(f"--visible {spec}: expected an image or a .npy/.npz array of 0/1 (1 = observed)")
+    else:
+        mask = 1 - read_image(parsed.path)  # light pixels observed
+    return check_visible(mask, shape, name=f"--visible {spec}")
+
+
 def read_ros(path: str, *, invert: bool = False, threshold: int = 128):
     """The :class:`vikpath.rosmap.RosMap` at ``path``; the image options are
     refused, because the map's YAML (``negate``, the thresholds) decides."""

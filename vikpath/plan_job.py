@@ -16,7 +16,7 @@ import numpy as np
 
 from .costmaps import BORDERS
 from .errors import InputError
-from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros
+from .maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros, read_visible
 from .planner import GEOMETRIC, TARGET, Planner, PlanResult, check_planner_options
 from .rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
 from .smoothing import Waypoints, smooth_path
@@ -83,6 +83,8 @@ class PlanReport:
         if self.unknown is not None:
             answer["settings"] = {**answer["settings"], "unknown": self.unknown}
         plan_map = self.plan_map
+        if plan_map.visible_source is not None:
+            answer["settings"] = {**answer["settings"], "visible": plan_map.visible_source}
         if plan_map.reach is not None:
             answer["settings"] = {**answer["settings"], "clearance": plan_map.reach,
                                   "clearance_unit": plan_map.distance_unit,
@@ -209,6 +211,8 @@ class PlanMap:
     robot_radius: float | None = None  # as given: metres on a ROS map, else cells
     clearance: np.ndarray | None = None  # obstacle distance in cells, with a radius and --world
     reach: float | None = None  # --clearance as given: where P reaches 0, metres on a ROS map, else cells
+    visible: np.ndarray | None = None  # 1 = observed (--unknown infer, --visible); None: all observed
+    visible_source: str | None = None  # the --visible file, as given
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -246,8 +250,9 @@ class PlanMap:
         col, row = _world_cell(name, point, self.ros_map, self.occupancy)
         if self.clearance is not None and self.clearance[row, col] < self.robot_radius_cells:
             x, y = point
+            nearest = "obstacle or unknown cell" if self.unknown == "obstacle" else "obstacle"
             raise InputError(f"{name} {x:g},{y:g} m is {self.clearance[row, col] * self.resolution:.3g} m from "
-                             f"the nearest obstacle or unknown cell, closer than --robot-radius {self.robot_radius:g} m")
+                             f"the nearest {nearest}, closer than --robot-radius {self.robot_radius:g} m")
         return col, row
 
 
@@ -258,15 +263,18 @@ def check_options(*, cost: str, model: Path | None, unknown: str | None, border:
     if model is not None and cost != "model":
         raise InputError(f"--model needs --cost model (got --cost {cost})")
     if unknown is not None and unknown not in UNKNOWN_POLICIES:
-        raise InputError(f"bad --unknown {unknown!r}: expected obstacle or free")
+        raise InputError(f"bad --unknown {unknown!r}: expected obstacle, free or infer")
 
 
 def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
                   unknown: str | None = None, world: bool = False,
-                  robot_radius: float | None = None, reach: float | None = None) -> PlanMap:
+                  robot_radius: float | None = None, reach: float | None = None,
+                  visible: str | None = None) -> PlanMap:
     """Read ``map_spec`` as ``vikpath plan`` does (``unknown`` and ``world``:
     ROS maps only; ``world`` also needs a map with origin yaw 0;
-    ``robot_radius``: metres on a ROS map, cells on any other)."""
+    ``robot_radius``: metres on a ROS map, cells on any other). A partly
+    observed map: ``unknown="infer"`` on a ROS map, ``visible`` (a mask
+    file, :func:`vikpath.maps.read_visible`) on any other."""
     if robot_radius is not None and not (math.isfinite(robot_radius) and robot_radius >= 0):
         raise InputError(f"bad --robot-radius {robot_radius!r}: expected a distance >= 0")
     if reach is not None and not (math.isfinite(reach) and reach > 0):
@@ -276,21 +284,29 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
         unknown = unknown or "obstacle"
         if world:
             world_to_cell(ros_map.geometry, 0.0, 0.0)  # refuses a turned map at once
+        if visible is not None:
+            raise InputError(f"{map_spec}: a ROS map says which cells are unknown itself: use --unknown infer, "
+                             "not --visible")
         occupancy = ros_map.occupancy(unknown)
         clearance = None
         if world and robot_radius:
             from .costmaps import obstacle_distance
 
             clearance = obstacle_distance(occupancy)
-        plan_map = PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance, reach)
+        observed = ros_map.observed() if unknown == "infer" else None
+        plan_map = PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance, reach, observed)
         return _checked_reach(plan_map)
     # both options describe a ROS map; elsewhere they would be silently ignored
     if world:
         raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
     if unknown is not None:
-        raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}")
-    return _checked_reach(PlanMap(load_map(map_spec, invert=invert, threshold=threshold),
-                                  robot_radius=robot_radius, reach=reach))
+        raise InputError(f"--unknown applies to ROS maps (MAP.yaml) only, not {map_spec}"
+                         + (" (for another map, --visible MASK says which cells are unknown)"
+                            if unknown == "infer" else ""))
+    occupancy = load_map(map_spec, invert=invert, threshold=threshold)
+    mask = None if visible is None else read_visible(visible, occupancy.shape)
+    return _checked_reach(PlanMap(occupancy, robot_radius=robot_radius, reach=reach, visible=mask,
+                                  visible_source=visible))
 
 
 def _checked_reach(plan_map: PlanMap) -> PlanMap:
@@ -324,7 +340,8 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
         announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory,
-                   robot_radius=plan_map.robot_radius_cells, clearance=plan_map.cells(plan_map.reach))
+                   robot_radius=plan_map.robot_radius_cells, clearance=plan_map.cells(plan_map.reach),
+                   visible=plan_map.visible)
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
@@ -332,7 +349,8 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
                 render: Path | None = None, invert: bool = False, threshold: int = 128,
                 unknown: str | None = None, world: bool = False, border: str = "free",
                 max_memory: int | None = None, robot_radius: float | None = None,
-                smooth: bool = False, clearance: float | None = None) -> PlanReport:
+                smooth: bool = False, clearance: float | None = None,
+                visible: str | None = None) -> PlanReport:
     """Load ``map_spec``, plan from ``start`` to ``goal``, optionally render.
 
     ``cost``: ``model`` (P from ``model``, or the bundled model), ``geometric``,
@@ -346,10 +364,12 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     ``unknown`` makes one) are not entered; metres on a ROS map, else cells.
     ``smooth``: add the path's waypoints (:mod:`vikpath.smoothing`).
     ``clearance``: where P reaches 0 (metres on a ROS map, else cells).
+    ``visible``: a mask file of the cells observed (not for ROS maps, whose
+    unknown cells ``unknown="infer"`` hands to the model).
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
-                             robot_radius=robot_radius, reach=clearance)
+                             robot_radius=robot_radius, reach=clearance, visible=visible)
     # metres are checked before P is made: a bad point fails at once
     start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
@@ -358,5 +378,6 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     if render is not None:
         from .render import render_path, save_png
 
-        save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal), render)
+        save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal,
+                             visible=plan_map.visible, inferred=planner.inferred), render)
     return PlanReport.of(result, plan_map, planner, smooth=smooth)

@@ -32,6 +32,7 @@ from .costmaps import (DEFAULT_CLEARANCE_RADIUS, DEFAULT_RING_WEIGHTS, DEFAULT_T
 from .errors import InputError
 from .memory import check_plan_memory
 from .metrics import PATH_METRICS, exploration_reduction
+from .observed import check_visible, inferred_obstacles, obstacle_threshold
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .values import check_int, check_real, whole_number
 from .query_kernel import plan_query
@@ -223,6 +224,18 @@ def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:
     return np.ascontiguousarray(array)
 
 
+def _check_inferred(name: str, point, inferred: np.ndarray, prob: np.ndarray) -> None:
+    """:class:`InputError` when ``point`` is an unknown cell P makes an obstacle."""
+    try:
+        x, y = (whole_number(value) for value in point)
+    except (TypeError, ValueError):
+        return  # _check_point names it
+    if x is not None and y is not None and 0 <= y < inferred.shape[0] and 0 <= x < inferred.shape[1] \
+            and inferred[y, x]:
+        raise InputError(f"{name} ({x}, {y}) is an unknown cell that P makes an obstacle "
+                         f"(P {prob[y, x]:.3f}); give a point P leaves free, or a map that observes it")
+
+
 def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     try:
         x, y = (whole_number(value) for value in point)
@@ -240,30 +253,33 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
 
 
 def learned_prob_map(occupancy: np.ndarray, model=None, *, border: str = "free",
-                     clearance: float | None = None) -> tuple[np.ndarray, str, float]:
+                     clearance: float | None = None, visible: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, str, float]:
     """P from a trained Vision Kansformer (``model``: a file, or None for the
     bundled one), with a label naming the model and the inference time in ms.
     With ``border="obstacle"`` the map is padded with
     :data:`LEARNED_BORDER_WIDTH` cells of obstacle first and P cropped back.
     ``clearance`` (cells): P reaches 0 there, the map resampled so that the
     model's reach spans it (:func:`vikpath.model.inference.resampled_prob_map`).
-    The model is loaded on first use and cached."""
+    ``visible``: the map's visibility mask (:mod:`vikpath.observed`); the
+    border ring counts as observed. The model is loaded on first use and cached."""
     from .model.inference import load_model, model_attributes, predict_prob_maps, resampled_prob_map
 
     network = load_model(model)
     walled = check_border(border)
     began = time.perf_counter()
 
-    def infer(grid):
+    def infer(grid, mask):
         if clearance is None:
-            return predict_prob_maps(network, grid)
-        return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH)
+            return predict_prob_maps(network, grid, visible=mask)
+        return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH, visible=mask)
 
     if walled:
         pad = LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
-        prob_map = infer(with_border(occupancy, pad))[pad:-pad, pad:-pad]
+        mask = None if visible is None else np.pad(visible, pad, constant_values=1)
+        prob_map = infer(with_border(occupancy, pad), mask)[pad:-pad, pad:-pad]
     else:
-        prob_map = infer(occupancy)
+        prob_map = infer(occupancy, visible)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     info = model_attributes(network)
     name = Path(info.get("model_path", "model")).name
@@ -325,6 +341,15 @@ class Planner:
     the model's reach spans it, then interpolated back (cheaper on fine
     maps: a clearance of 15 cells infers on a ninth of the cells).
 
+    ``visible``: for a partly observed map, its visibility mask (the map's
+    shape, 1 = observed, 0 = unknown; default: all observed). What the
+    occupancy says of an unknown cell is ignored. The learned P is inferred
+    there (told which cells are unknown) and the search may enter an
+    unknown cell unless P makes it an inferred obstacle; the geometric P and
+    R(I) are of the observed map. :mod:`vikpath.observed` has the rules;
+    ``settings["observed"]`` counts the unknown cells and the inferred
+    obstacles, and :attr:`inferred` holds the latter.
+
     ``max_memory``: bytes the planner may use (default: what the machine has
     available now). A map whose estimated need is larger
     (:func:`vikpath.memory.plan_bytes`, about 130 bytes a cell 4-connected
@@ -337,8 +362,16 @@ class Planner:
                  connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
                  border: str = "free", max_memory: int | None = None,
-                 robot_radius: float | None = None, clearance: float | None = None) -> None:
+                 robot_radius: float | None = None, clearance: float | None = None,
+                 visible=None) -> None:
         raw, checked = _raw_occupancy(occupancy)
+        if visible is not None:
+            visible = check_visible(visible, raw.shape)
+            if visible.all():
+                visible = None  # nothing unknown: the plain map
+            else:
+                raw = (validate_occupancy(raw) if not checked else raw) * visible  # unknown cells read free
+                checked = True
         self.robot_radius = 0.0 if robot_radius is None else check_real(
             robot_radius, "robot_radius", low=0.0, high=float(sum(raw.shape)))
         self.clearance = None if clearance is None else check_real(
@@ -372,8 +405,8 @@ class Planner:
                 prob = proximity_target(raw, border=border, ring_weights=rings).astype(np.float64)
                 self.cost_source = prob_map
             else:
-                learned, self.cost_source, self.prob_map_ms = learned_prob_map(raw, model, border=border,
-                                                                               clearance=self.clearance)
+                learned, self.cost_source, self.prob_map_ms = learned_prob_map(
+                    raw, model, border=border, clearance=self.clearance, visible=visible)
                 prob = validate_prob_map(learned, raw.shape)
         else:
             if self.clearance is not None:
@@ -383,6 +416,19 @@ class Planner:
             if prob.shape != raw.shape:
                 raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
             self.cost_source = "prob_map"
+        #: the unknown cells P makes obstacles (bool, the map's shape), or None
+        self.inferred = None
+        if visible is not None:
+            if prob_map is None or not isinstance(prob_map, str):  # a P that infers: the model's or given
+                rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
+                threshold = obstacle_threshold(rings)
+                self.inferred = inferred_obstacles(prob, visible, threshold)  # a bad P is refused below
+                raw = np.maximum(raw, self.inferred.view(np.uint8))
+            else:
+                threshold = None
+            observed_settings = {"unknown_cells": int(visible.size - np.count_nonzero(visible)),
+                                 "inferred_obstacles": 0 if self.inferred is None else int(self.inferred.sum()),
+                                 "obstacle_threshold": threshold}
         bad, bad_prob, passable, enter_cost = prepare_checked(raw, prob, self.w_o)
         if bad:
             validate_occupancy(raw)  # raises, naming the first bad value
@@ -420,6 +466,8 @@ class Planner:
             self._settings["robot_radius"] = self.robot_radius
         if self.clearance is not None:
             self._settings["clearance"] = self.clearance
+        if visible is not None:
+            self._settings["observed"] = observed_settings
         load_kernels()  # keep numba's one-off loading out of the first latency
 
     @property
@@ -475,6 +523,8 @@ class Planner:
         :class:`InputError` naming what is wrong with it."""
         plain = _plain_point(point, self._height, self._width)
         if plain is None or not passable[(plain[1] + 1) * stride + plain[0] + 1]:
+            if self.inferred is not None:
+                _check_inferred(name, point, self.inferred, self.prob_map)
             plain = _check_point(name, point, self.occupancy)  # raises, or a point of another type
             cell = (plain[1] + 1) * stride + plain[0] + 1
             if not passable[cell]:  # free, but too close for the robot
@@ -585,7 +635,8 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
          w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
          connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
          border: str = "free", max_memory: int | None = None,
-         robot_radius: float | None = None, clearance: float | None = None) -> PlanResult:
+         robot_radius: float | None = None, clearance: float | None = None,
+         visible=None) -> PlanResult:
     """Plan a safe, smooth path on ``occupancy`` (1 = obstacle) from ``start``
     to ``goal``, both ``(x, y)``. See :class:`Planner` for the options; by
     default P comes from the bundled Vision Kansformer. ``with_metrics=False``
@@ -602,7 +653,7 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
     vikpath.errors.InputError: start (2, 0) is on an obstacle
     """
     if (model is None and max_memory is None and robot_radius is None and clearance is None
-            and type(prob_map) is np.ndarray):
+            and visible is None and type(prob_map) is np.ndarray):
         # the common case, without a Planner
         result = _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity,
                             with_metrics, border)
@@ -610,7 +661,7 @@ def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFA
             return result
     return Planner(occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory,
-                   robot_radius=robot_radius, clearance=clearance).plan(
+                   robot_radius=robot_radius, clearance=clearance, visible=visible).plan(
         start, goal, with_metrics=with_metrics)
 
 

@@ -230,7 +230,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
                    world: bool = False, border: str = "free", workers: int | None = None,
                    max_memory: int | None = None, robot_radius: float | None = None, smooth: bool = False,
-                   clearance: float | None = None,
+                   clearance: float | None = None, visible: str | None = None,
                    out: TextIO | None = None, err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
     every query line of ``queries`` on ``workers`` threads (default: up to 2
@@ -246,7 +246,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
         raise InputError(f"bad --workers {workers}: expected a number of threads >= 1")
     with open_queries(queries) as source:
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
-                                 robot_radius=robot_radius, reach=clearance)
+                                 robot_radius=robot_radius, reach=clearance, visible=visible)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border, max_memory=max_memory)
         answers = answer_queries(plan_map, planner, read_batches(source), workers=workers, smooth=smooth)

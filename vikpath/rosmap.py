@@ -37,7 +37,7 @@ from .values import parse_real, shown
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 
 MODES = ("trinary", "scale", "raw")
-UNKNOWN_POLICIES = ("obstacle", "free")
+UNKNOWN_POLICIES = ("obstacle", "free", "infer")
 REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 KEYS = REQUIRED_KEYS + ("mode",)
 
@@ -304,12 +304,19 @@ class RosMap:
         """vikpath's occupancy (uint8, 1 = obstacle): Nav2's 100 is an obstacle,
         0 free, and every other cell (unknown, or a scale/raw value between
         free and occupied: not known to be free) is what ``unknown`` says,
-        ``"obstacle"`` (the default: the safe choice) or ``"free"``."""
+        ``"obstacle"`` (the default: the safe choice), ``"free"``, or
+        ``"infer"``: free here, and hidden from the model, which infers them
+        (:meth:`observed` is the mask; :mod:`vikpath.observed`)."""
         if unknown not in UNKNOWN_POLICIES:
-            raise InputError(f"bad --unknown {unknown!r}: expected obstacle or free")
+            raise InputError(f"bad --unknown {unknown!r}: expected obstacle, free or infer")
         if unknown == "obstacle":
             return (self.values != FREE).astype(np.uint8)
         return (self.values == OCCUPIED).astype(np.uint8)
+
+    def observed(self) -> np.ndarray:
+        """The visibility mask (uint8, 1 = observed): the cells known to be
+        free or occupied; every other cell is unknown."""
+        return ((self.values == FREE) | (self.values == OCCUPIED)).astype(np.uint8)
 
 
 def read_ros_map(yaml_path: str | Path) -> RosMap:

@@ -34,8 +34,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..costmaps import geometric_prob_map, proximity_target
+from ..costmaps import geometric_prob_map, obstacle_distance, proximity_target
 from ..errors import InputError
+from ..observed import inferred_obstacles, obstacle_threshold
 from ..planner import MAX_WEIGHT
 from ..search.astar import search
 from ..search.fdw import dynamic_weighted_search
@@ -55,6 +56,12 @@ class MapContext:
     distance: np.ndarray  # (H, W) Euclidean distance to the nearest obstacle
     learned_p: np.ndarray | None = None
     border: str = "free"  # what lies outside the map; ``distance`` was made with it
+    #: on a partly observed map (``vikpath eval --hide``): 1 = observed; then
+    #: ``occupancy`` is the observed map (unknown cells free), ``learned_p``
+    #: the model's P told which cells are unknown and ``blind_p`` its P of
+    #: the observed map, not told
+    visible: np.ndarray | None = None
+    blind_p: np.ndarray | None = None
     _geometric_p: np.ndarray | None = field(default=None, repr=False)
     _target_p: np.ndarray | None = field(default=None, repr=False)
 
@@ -230,7 +237,11 @@ class FdwAStar(Baseline):
 
 class VikPath(Baseline):
     """The paper's planner (Section 3.3) with P from ``p``: "learned",
-    "geometric" or "target" (R(I), the P the model is trained to imitate).
+    "geometric" or "target" (R(I), the P the model is trained to imitate),
+    or "blind": on a partly observed map, the learned P of the observed map
+    with the model not told which cells are unknown (elsewhere the learned
+    P). On a partly observed map the learned P makes the unknown cells it
+    is sure of obstacles, as ``vikpath plan`` does (:mod:`vikpath.observed`).
     ``robot_radius`` (cells, default 0): cells closer than that to an
     obstacle are not entered, as ``vikpath plan --robot-radius`` does; a
     task whose start or goal lies among them counts as not found."""
@@ -242,26 +253,43 @@ class VikPath(Baseline):
 
     def __init__(self, **overrides) -> None:
         super().__init__(**overrides)
-        if self.params["p"] not in ("learned", "geometric", "target"):
-            raise InputError(f"{self.name}.p must be 'learned', 'geometric' or 'target', got {self.params['p']!r}")
-        self.needs_learned_p = self.params["p"] == "learned" and self.params["w_o"] > 0
+        if self.params["p"] not in ("learned", "geometric", "target", "blind"):
+            raise InputError(f"{self.name}.p must be 'learned', 'geometric', 'target' or 'blind', "
+                             f"got {self.params['p']!r}")
+        self.needs_learned_p = self.params["p"] in ("learned", "blind") and self.params["w_o"] > 0
 
     def prepare(self, context):
+        occupancy, distance = context.occupancy, context.distance
         if self.params["p"] == "geometric":
             prob_map = context.geometric_p
         elif self.params["p"] == "target":
             prob_map = context.target_p
+        elif self.params["p"] == "blind" and context.blind_p is not None:
+            prob_map = context.blind_p
         elif context.learned_p is not None:
             prob_map = context.learned_p
+            if context.visible is not None and self.params["p"] == "learned":
+                inferred = inferred_obstacles(prob_map, context.visible, obstacle_threshold())
+                if inferred.any():
+                    occupancy = np.maximum(occupancy, inferred.view(np.uint8))
+                    distance = obstacle_distance(occupancy, border=context.border)
         elif self.params["w_o"] == 0:
             prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
         else:
             raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
         radius = self.params["robot_radius"]
         if radius <= 0:
-            grid = prepare_grid(context.occupancy, self.params["w_o"] * prob_map)
-            return _cell_search(grid, self.params["w_h"], self.params["w_s"])
-        zone = context.distance < radius  # obstacles too (distance 0)
+            grid = prepare_grid(occupancy, self.params["w_o"] * prob_map)
+            search = _cell_search(grid, self.params["w_h"], self.params["w_s"])
+            if occupancy is context.occupancy:
+                return search
+
+            def query_observed(start, goal):  # a start or goal P makes an obstacle: not found
+                if occupancy[start[1], start[0]] or occupancy[goal[1], goal[0]]:
+                    return Attempt(False, None, 0)
+                return search(start, goal)
+            return query_observed
+        zone = distance < radius  # obstacles too (distance 0)
         grid = prepare_grid(zone.astype(np.uint8), self.params["w_o"] * prob_map)
         search_in_free_space = _cell_search(grid, self.params["w_h"], self.params["w_s"])
 
@@ -289,6 +317,19 @@ class VikPathTarget(VikPath):
     defaults = {**VikPath.defaults, "p": "target"}
     description = ("VikPath on P = R(I), the proximity target the model learns: the reference "
                    "for the learned P")
+
+
+class VikPathGeometric(VikPath):
+    name = "vikpath-geometric"
+    defaults = {**VikPath.defaults, "p": "geometric"}
+    description = "VikPath on the geometric P (the obstacle distance's, no model)"
+
+
+class VikPathBlind(VikPath):
+    name = "vikpath-blind"
+    defaults = {**VikPath.defaults, "p": "blind"}
+    description = ("VikPath on the learned P of the observed map, the model not told which cells are "
+                   "unknown (--hide; elsewhere the learned P)")
 
 
 class ImprovedAStar(VikPath):
@@ -358,14 +399,18 @@ class BBAStar(LearnedBaseline):
 #: Every planner, in the order tables list them (the paper's column order).
 PLANNERS: dict[str, type[Baseline]] = {
     cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, Sail, BBAStar, FdwAStar, ApfAStar, VikPath,
-                              VikPathTarget, VikPathNoProximity, VikPathNoSmoothing, ImprovedAStar)
+                              VikPathTarget, VikPathGeometric, VikPathBlind, VikPathNoProximity,
+                              VikPathNoSmoothing, ImprovedAStar)
 }
 
 #: The planners of the paper's Table 1 that we have, and those of Table 3.
 TABLE1_PLANNERS = ("wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath")
 ABLATION_PLANNERS = ("improved-astar", "vikpath-no-proximity", "vikpath-no-smoothing", "vikpath")
 #: Planners that need no learned model of any kind.
-NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar", "vikpath-target")
+NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar", "vikpath-target",
+                        "vikpath-geometric")
+#: VikPath on each P a partly observed map can have (``vikpath eval --hide``).
+HIDDEN_PLANNERS = ("vikpath", "vikpath-blind", "vikpath-target", "vikpath-geometric")
 
 
 def make_planner(name: str, **overrides) -> Baseline:
@@ -378,7 +423,8 @@ def make_planner(name: str, **overrides) -> Baseline:
 def parse_planner_list(text: str) -> list[str]:
     """``"astar,wastar"``, ``"all"``, ``"table1"`` or ``"ablation"`` to planner names."""
     groups = {"all": list(PLANNERS), "table1": list(TABLE1_PLANNERS),
-              "ablation": list(ABLATION_PLANNERS), "non-learned": list(NON_LEARNED_PLANNERS)}
+              "ablation": list(ABLATION_PLANNERS), "non-learned": list(NON_LEARNED_PLANNERS),
+              "hidden": list(HIDDEN_PLANNERS)}
     names: list[str] = []
     for part in (p.strip() for p in text.split(",")):
         if not part:
@@ -386,7 +432,7 @@ def parse_planner_list(text: str) -> list[str]:
         for name in groups.get(part, [part]):
             if name not in PLANNERS:
                 raise InputError(f"unknown planner {name!r} (known: {', '.join(PLANNERS)}, "
-                                 "or all, table1, ablation, non-learned)")
+                                 "or all, table1, ablation, non-learned, hidden)")
             if name not in names:
                 names.append(name)
     if not names:

@@ -21,6 +21,7 @@ TABLE_METRICS = (
     ("angular_deviation", "Angular Deviation Score", "lower"),
     ("turns", "Turns (ours)", "lower"),
     ("average_obstacle_cost", "Average Obstacle-Related Cost", "lower"),
+    ("through_hidden", "Paths Through a Hidden Obstacle (%)", "lower"),
     ("node_exploration_reduction", "Node Exploration Reduction (%)", "higher"),
     ("search_latency_ms", "Search Latency (ms)", "lower"),
     ("success_rate", "Success Rate (%)", "higher"),
@@ -55,6 +56,10 @@ def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
         for key in _SOLVED_MEANS:
             values = np.array([float(row[key]) for row, ok in zip(mine, found) if ok])
             entry[key] = float(values.mean()) if values.size else float("nan")
+        # --hide only: the share of the paths found that enter a hidden obstacle
+        through = np.array([float(row["through_hidden"]) for row, ok in zip(mine, found) if ok])
+        through = through[np.isfinite(through)]
+        entry["through_hidden"] = 100.0 * float(through.mean()) if through.size else float("nan")
         entry["scanned"] = float(np.mean([float(row["scanned"]) for row in mine]))
         for key in ("search_latency_ms", "model_ms"):
             entry[key] = float(np.mean([float(row[key]) for row in mine]))

@@ -23,7 +23,7 @@ ROW_COLUMNS = (
     "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
     "path_length", "shortest_path_length", "length_ratio",
     "path_safety_score", "average_obstacle_distance", "angular_deviation", "turns", "average_obstacle_cost",
-    "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
+    "through_hidden", "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
     "search_latency_ms", "model_ms",
 )
 
@@ -49,10 +49,20 @@ class Chunk:
     planners: tuple[tuple[str, dict], ...]  # (name, parameters)
     keep_paths: frozenset = field(default_factory=frozenset)
     border: str = "free"  # what lies outside the maps (costmaps.BORDERS)
+    #: ``--hide``: the maps' visibility masks (1 = observed) and the learned P
+    #: of the observed maps, not told which cells are hidden; ``prob_maps`` is
+    #: then the P told
+    visible: np.ndarray | None = None
+    blind_prob_maps: np.ndarray | None = None
 
 
 def evaluate_chunk(chunk: Chunk) -> list[dict]:
-    """Rows for every task of ``chunk`` times every planner, in task order."""
+    """Rows for every task of ``chunk`` times every planner, in task order.
+
+    With ``chunk.visible`` (``--hide``) the planners see the observed map
+    (hidden cells free); the paths are scored on the whole map, against its
+    shortest path, and ``through_hidden`` is 1 for a path that enters a
+    hidden obstacle."""
     planners = [make_planner(name, **params) for name, params in chunk.planners]
     reference_planner = AStar()
     rows: list[dict] = []
@@ -60,9 +70,20 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
         occupancy = chunk.maps[local_map]
         distance = obstacle_distance(occupancy, border=chunk.border)
         learned_p = None if chunk.prob_maps is None else chunk.prob_maps[local_map].astype(np.float64)
-        context = MapContext(occupancy, distance, learned_p, chunk.border)
+        hidden_obstacles = None
+        if chunk.visible is None:
+            context = MapContext(occupancy, distance, learned_p, chunk.border)
+        else:
+            visible = chunk.visible[local_map]
+            observed = occupancy * visible
+            hidden_obstacles = (occupancy != 0) & (visible == 0)
+            blind_p = None if chunk.blind_prob_maps is None else chunk.blind_prob_maps[local_map].astype(np.float64)
+            context = MapContext(observed, obstacle_distance(observed, border=chunk.border), learned_p,
+                                 chunk.border, visible=visible, blind_p=blind_p)
         metric_p = learned_p if learned_p is not None else context.geometric_p
-        reference = reference_planner.prepare(context)
+        # the shortest path is the whole map's: the one a robot could drive
+        reference = reference_planner.prepare(context if chunk.visible is None else
+                                              MapContext(occupancy, distance, border=chunk.border))
         queries = [planner.prepare(context) for planner in planners]
         for k in np.flatnonzero(chunk.tasks[:, 0] == local_map):
             _, sx, sy, gx, gy = (int(v) for v in chunk.tasks[k])
@@ -82,12 +103,22 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
                        "scanned": attempt.scanned, "fell_back": bool(attempt.fell_back),
                        "search_latency_ms": latency_ms, "model_ms": attempt.model_ms}
                 row.update(_path_columns(attempt, distance, metric_p, shortest, shortest_length))
+                row["through_hidden"] = _through(attempt, hidden_obstacles)
                 if row["task"] in chunk.keep_paths:
                     row["path"] = (np.array(attempt.path, dtype=np.int64)
                                    if attempt.found and attempt.path is not None else None)
                 rows.append(row)
     rows.sort(key=lambda row: row["task"])  # stable: planner order kept within a task
     return rows
+
+
+def _through(attempt, hidden_obstacles) -> float:
+    """1.0 when the path enters a cell of ``hidden_obstacles``, else 0.0; NaN
+    without a path or without hidden cells (no ``--hide``)."""
+    if hidden_obstacles is None or not attempt.found:
+        return np.nan
+    path = np.asarray(attempt.path)
+    return float(hidden_obstacles[path[:, 1], path[:, 0]].any())
 
 
 def _path_columns(attempt, distance, metric_p, shortest, shortest_length) -> dict:

@@ -118,11 +118,28 @@ def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
     return prob.astype(np.float32)
 
 
+def hidden_masks(maps: np.ndarray, tasks: np.ndarray, ratio: tuple[float, float], *, seed: int = 39) -> np.ndarray:
+    """``--hide``: a visibility mask per map (uint8, 1 = observed), group masks
+    as in training (:func:`vikpath.model.masking.group_mask`) hiding a share
+    of the cells drawn from ``ratio``; every task's start and goal stay
+    observed. Map i's mask is drawn from (seed, i) alone, so shards, limits
+    and planners all see the same masks."""
+    from ..model.masking import group_mask
+
+    _, height, width = maps.shape
+    masks = np.stack([group_mask(height, width, np.random.default_rng([seed, index]), ratio=ratio)
+                      for index in range(len(maps))])
+    masks[tasks[:, 0], tasks[:, 2], tasks[:, 1]] = 1
+    masks[tasks[:, 0], tasks[:, 4], tasks[:, 3]] = 1
+    return masks
+
+
 def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
-                    border: str = "free") -> tuple[np.ndarray, dict]:
+                    border: str = "free", visible: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """P from the Vision Kansformer (``None`` = the bundled model) and how long
     it took. ``border="obstacle"``: each map inside a ring of
-    :data:`~vikpath.planner.LEARNED_BORDER_WIDTH` obstacle cells, P cropped."""
+    :data:`~vikpath.planner.LEARNED_BORDER_WIDTH` obstacle cells, P cropped.
+    ``visible``: the maps' visibility masks, told to the model."""
     try:
         from ..model.inference import load_model, model_attributes, predict_prob_maps
     except ImportError as error:
@@ -136,9 +153,10 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
         from ..planner import LEARNED_BORDER_WIDTH as pad
 
         walled = np.pad(maps, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-        prob = np.asarray(predict_prob_maps(model, walled), dtype=np.float32)[:, pad:-pad, pad:-pad]
+        mask = None if visible is None else np.pad(visible, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
+        prob = np.asarray(predict_prob_maps(model, walled, visible=mask), dtype=np.float32)[:, pad:-pad, pad:-pad]
     else:
-        prob = np.asarray(predict_prob_maps(model, maps), dtype=np.float32)
+        prob = np.asarray(predict_prob_maps(model, maps, visible=visible), dtype=np.float32)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     if prob.shape != maps.shape:
         raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")
@@ -156,7 +174,7 @@ def bundled_model_available() -> bool:
 
 
 def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
-            keep_paths: frozenset = frozenset(), border: str = "free") -> list[Chunk]:
+            keep_paths: frozenset = frozenset(), border: str = "free", visible=None, blind=None) -> list[Chunk]:
     """Contiguous runs of tasks, each with only the maps it needs."""
     chunks = []
     for part in np.array_split(np.arange(len(task_ids)), n_chunks):
@@ -167,7 +185,9 @@ def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
         local_tasks[:, 0] = local
         chunks.append(Chunk(task_ids[part], local_tasks, maps[map_ids], map_ids,
                             None if prob is None else prob[map_ids], planner_specs,
-                            keep_paths & frozenset(int(t) for t in task_ids[part]), border))
+                            keep_paths & frozenset(int(t) for t in task_ids[part]), border,
+                            None if visible is None else visible[map_ids],
+                            None if blind is None else blind[map_ids]))
     return chunks
 
 
@@ -185,7 +205,8 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                    probmap_path=None, model_path=None, use_model: bool = False,
                    shard: ShardSpec | None = None, workers: int | None = None,
                    limit: int | None = None, progress: bool = True,
-                   figure_count: int = 0, border: str = "free") -> EvaluationResult:
+                   figure_count: int = 0, border: str = "free", hide: tuple[float, float] | None = None,
+                   seed: int = 39) -> EvaluationResult:
     """Evaluate ``planner_names`` on the ``split`` tasks of the map store ``data_path``.
 
     ``explicit_names``: planners the user named (not via a group); those are
@@ -196,6 +217,11 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     ``border``: what lies outside the maps, ``free`` (the paper's convention)
     or ``obstacle`` (for the obstacle distance, the metrics, the geometric P,
     R(I) and a P the model computes here; a P store is used as it is).
+    ``hide`` (LOW, HIGH): partly observed maps. Each map hides a share of
+    its cells drawn from [LOW, HIGH] (:func:`hidden_masks`, seeded by
+    ``seed``); every planner plans on the observed map, the learned P is
+    inferred told which cells are hidden (``vikpath-blind``: not told), and
+    the paths are scored on the whole map, with ``through_hidden``.
     """
     from ..costmaps import check_border
 
@@ -233,8 +259,23 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
             raise InputError(f"planner {planner.name!r} cannot run: {reason}")
         warnings.append(f"skipped {planner.name}: {reason}")
         planners.remove(planner)
-    prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps,
-                                  needed=any(p.needs_learned_p for p in planners), border=border)
+    visible = blind = None
+    if hide is not None:
+        low, high = hide
+        if not 0.0 <= low <= high < 1.0:
+            raise InputError(f"--hide must be a share of the cells in [0, 1), or LOW,HIGH with LOW <= HIGH, "
+                             f"got {low:g},{high:g}")
+        if probmap_path is not None:
+            raise InputError("--hide infers P from the observed maps: it takes --model (or the bundled "
+                             "model), not a --probmap made of the whole maps")
+        visible = hidden_masks(maps, tasks, hide, seed=seed)
+        settings["hide"] = {"ratio": [low, high], "seed": seed, "masks": "group rectangles, sides 4-16 cells",
+                            "hidden_share": float(1.0 - visible.mean())}
+    needed = any(p.needs_learned_p for p in planners)
+    prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps, needed=needed,
+                                  border=border, visible=visible)
+    if visible is not None and prob is not None and any(p.params.get("p") == "blind" for p in planners):
+        blind, _ = model_prob_maps(model_path, maps * visible, border=border)
     settings["learned_p"] = p_settings
     if prob is None:
         missing = [p.name for p in planners if p.needs_learned_p]
@@ -263,7 +304,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
     figure_ids = [int(t) for t in task_ids[:max(figure_count, 0)]]
     chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks,
-                     frozenset(figure_ids), border)
+                     frozenset(figure_ids), border, visible, blind)
     rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
     paths = {(row["task"], row["planner"]): row.pop("path") for row in rows if "path" in row}
     figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths, border)
@@ -282,7 +323,8 @@ def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free"
                        goal=(gx, gy), paths={name: paths[(task, name)] for name in names})
 
 
-def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool, border: str = "free"):
+def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool, border: str = "free",
+               visible=None):
     if probmap_path is not None and use_model:
         raise InputError("give either --probmap or --model, not both")
     if probmap_path == "geometric":  # a stand-in for the learned P, labelled as such
@@ -299,7 +341,8 @@ def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool
                       "model_sha256": made_by.get("model_sha256"), "model_path": made_by.get("model_path"),
                       "p_inference_ms_per_map": None}
     if use_model or (needed and bundled_model_available()):
-        prob, timing = model_prob_maps(model_path, maps, border=border)
+        prob, timing = model_prob_maps(model_path, maps if visible is None else maps * visible, border=border,
+                                       visible=visible)
         return prob, {"source": "model", "file": str(model_path) if model_path else "bundled",
                       "sha256": file_sha256(model_path) if model_path else None, **timing}
     return None, {"source": "none"}

@@ -16,7 +16,9 @@ import math
 from .aggregate import TABLE_METRICS, rank
 from .paper import ALL_TABLES, PAPER_NAMES, PRINTED_SWAP
 
-_PERCENT_METRICS = {"node_exploration_reduction", "success_rate"}
+_PERCENT_METRICS = {"node_exploration_reduction", "success_rate", "through_hidden"}
+#: Rows shown only where some planner has a value (``--hide`` measures it).
+_OPTIONAL_METRICS = {"through_hidden"}
 
 
 def _format(metric: str, value) -> str:
@@ -41,6 +43,9 @@ def _cells(summary, paper, bold, underline, paper_format):
     planners = list(summary)
     rows = []
     for metric, label, better in TABLE_METRICS:
+        if metric in _OPTIONAL_METRICS and not any(
+                math.isfinite(summary[planner].get(metric, math.nan)) for planner in planners):
+            continue
         places = rank(summary, metric, better)
         cells = []
         for planner in planners:

@@ -30,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..costmaps import dilate
+from ..costmaps import DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, dilate, proximity_target, ring_weights_reaching
 from ..errors import InputError
+from ..observed import check_visible
 from ..store import file_sha256
 from .checkpoint import read_checkpoint, read_model_arrays
 from .numpy_network import NumpyNetwork, torch_only_reason
@@ -94,15 +95,20 @@ class ProbabilityModel:
         self.device = device
         self.info = info
 
-    def scores(self, occupancy: np.ndarray) -> np.ndarray:
-        """Score map A (B, H, W) float32 for a float32 stack (B, H, W)."""
+    def scores(self, occupancy: np.ndarray, visible: np.ndarray | None = None) -> np.ndarray:
+        """Score map A (B, H, W) float32 for a float32 stack (B, H, W), hidden
+        cells free, and its visibility mask (B, H, W; 1 = observed; None:
+        all observed), which only a ``mask_channel`` model reads."""
         if self.engine == "numpy":
-            return self.network.scores(occupancy)
+            return self.network.scores(occupancy, visible)
         import torch
 
+        def tensor(planes):
+            return torch.from_numpy(np.ascontiguousarray(planes, dtype=np.float32))[:, None].to(self.device)
+
         with torch.inference_mode():
-            batch = torch.from_numpy(np.ascontiguousarray(occupancy, dtype=np.float32))[:, None]
-            _, scores = self.network.encode_and_score(batch.to(self.device))
+            _, scores = self.network.encode_and_score(tensor(occupancy),
+                                                      None if visible is None else tensor(visible))
             return scores.float().cpu().numpy()
 
 
@@ -284,27 +290,35 @@ def _checked_maps(maps) -> np.ndarray:
 OPEN_SPACE_REACH = 5
 
 
-def resampled_prob_map(model, occupancy: np.ndarray, scale: float) -> np.ndarray:
+def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: np.ndarray | None = None) -> np.ndarray:
     """P of ``occupancy`` (H, W) for a model whose reach (R(I)'s rings and
     :data:`OPEN_SPACE_REACH`) should span ``scale`` times as many cells:
     the map is resampled by 1 / ``scale`` (a coarse cell is an obstacle when
-    any fine cell it covers is, so nothing thin is lost), P is inferred
-    there and interpolated back bilinearly to the map's cells. A coarser map
-    is also cheaper: ``scale`` 3 infers on a ninth of the cells."""
+    any fine cell it covers is, so nothing thin is lost; hidden when any is
+    hidden), P is inferred there and interpolated back bilinearly to the
+    map's cells. A coarser map is also cheaper: ``scale`` 3 infers on a
+    ninth of the cells. ``visible`` as for :func:`predict_prob_maps`."""
     height, width = occupancy.shape
+    observed = occupancy if visible is None else occupancy * visible
     coarse_h, coarse_w = max(1, round(height / scale)), max(1, round(width / scale))
     rows = np.minimum((np.arange(coarse_h + 1) * height / coarse_h).astype(np.int64), height)
     cols = np.minimum((np.arange(coarse_w + 1) * width / coarse_w).astype(np.int64), width)
-    if scale >= 1:  # each coarse cell covers one or more fine cells: any obstacle among them
-        coarse = np.maximum.reduceat(np.maximum.reduceat(occupancy, rows[:-1], axis=0), cols[:-1], axis=1)
-    else:  # finer: each coarse cell takes the fine cell it lies in
-        coarse = occupancy[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
+
+    def coarse(planes, combine):
+        if scale >= 1:  # each coarse cell covers one or more fine cells
+            return combine.reduceat(combine.reduceat(planes, rows[:-1], axis=0), cols[:-1], axis=1)
+        # finer: each coarse cell takes the fine cell it lies in
+        return planes[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
             :, np.minimum(((np.arange(coarse_w) + 0.5) * width / coarse_w).astype(int), width - 1)]
-    prob = predict_prob_maps(model, np.ascontiguousarray(coarse, dtype=np.uint8))
+
+    prob = predict_prob_maps(model, np.ascontiguousarray(coarse(observed, np.maximum), dtype=np.uint8),
+                             visible=None if visible is None else coarse(visible, np.minimum))
     # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
     fine = _linear(_linear(prob, height, axis=0), width, axis=1)
     # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach
-    return zero_in_open_space(fine, occupancy, reach=max(1, round(OPEN_SPACE_REACH * scale)))
+    if visible is None or visible.all():
+        return zero_in_open_space(fine, occupancy, reach=max(1, round(OPEN_SPACE_REACH * scale)))
+    return bounded_by_known(fine, observed, visible, ring_weights=ring_weights_reaching(DEFAULT_TARGET_REACH * scale))
 
 
 def _linear(values: np.ndarray, size: int, *, axis: int) -> np.ndarray:
@@ -328,6 +342,27 @@ def zero_in_open_space(prob: np.ndarray, maps: np.ndarray, *, reach: int = OPEN_
     return prob
 
 
+def bounded_by_known(prob: np.ndarray, observed: np.ndarray, visible: np.ndarray, *,
+                     ring_weights=DEFAULT_RING_WEIGHTS) -> np.ndarray:
+    """``prob`` (H, W) of a partly observed map, clipped in place to what its
+    observed cells prove about R(I) of the whole map.
+
+    ``observed`` is the map with hidden cells free (1 = an observed
+    obstacle), ``visible`` 1 where a cell was observed. The whole map's
+    obstacles hold every observed one and lie nowhere but on them and on
+    hidden cells, and R(I) only grows with the obstacles, so
+
+        R(observed) <= R(whole map) <= R(observed, every hidden cell an obstacle)
+
+    cell by cell. Clipping P to the two bounds can only bring it nearer
+    the truth: within R(I)'s rings of a hidden cell the model decides
+    between them; farther away they meet, and P is R(I) exactly (open
+    space 0, observed obstacles 1)."""
+    lower = proximity_target(observed, ring_weights=ring_weights)
+    upper = proximity_target(np.maximum(observed, 1 - visible), ring_weights=ring_weights)
+    return np.clip(prob, lower, upper, out=prob)
+
+
 def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     """P = (A - min A) / (max A - min A + delta) per map (eq.
     probability_normalization) over the last two axes, clipped to [0, 1]."""
@@ -346,11 +381,21 @@ def _finite(prob: np.ndarray, model) -> np.ndarray:
     return prob
 
 
-def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: str | None = None,
-                      threads: int | None = None, progress=None, overlap: int | None = None,
-                      margin: int | None = None) -> np.ndarray:
+def predict_prob_maps(model, maps: np.ndarray, *, visible: np.ndarray | None = None, batch_size: int = 64,
+                      device: str | None = None, threads: int | None = None, progress=None,
+                      overlap: int | None = None, margin: int | None = None) -> np.ndarray:
     """P (float32, in [0, 1]) with the shape of ``maps``: (H, W) or (N, H, W)
-    occupancy, 1 = obstacle. Any H x W: a map larger than the model's
+    occupancy, 1 = obstacle.
+
+    ``visible`` (the shape of ``maps``, 0/1; None: every cell observed): 1
+    where a cell was observed, 0 where it is unknown. The model sees hidden
+    cells as free and, when it has a mask input (the bundled model does),
+    is told which they are: it infers the obstacles around them, as it was
+    trained to. P is then clipped to what the observed cells prove
+    (:func:`bounded_by_known`): away from the hidden cells it is R(I) of
+    the observed map exactly. An all-ones mask gives the P of no mask.
+
+    Any H x W: a map larger than the model's
     training size on an axis goes through windows of that size
     (``windows``; ``overlap`` and ``margin`` in cells, None for its defaults). ``progress(done)``
     is called after each batch with the number of maps done so far.
@@ -373,24 +418,38 @@ def predict_prob_maps(model, maps: np.ndarray, *, batch_size: int = 64, device: 
         model.network.to(device)
         model.device = str(device)
     stack = maps[None] if maps.ndim == 2 else maps
+    if visible is not None:
+        visible = check_visible(visible, maps.shape, name="the visibility mask")
+        visible = visible[None] if maps.ndim == 2 else visible
+        stack = stack * visible  # Î = I ⊙ M: a hidden cell reads as free, as in training
     window = model.config.image_size
     windowed = stack.shape[1] > window or stack.shape[2] > window
     out = np.empty(stack.shape, dtype=np.float32)
+
+    def finished(prob, index):
+        """P of map ``index`` from its normalised scores: checked, then open space and the known cells."""
+        prob = _finite(prob, model)
+        if visible is None or visible[index].all():
+            return zero_in_open_space(prob, stack[index])
+        return bounded_by_known(prob, stack[index], visible[index])
+
     # damaged weights can overflow in the numpy engine: no warnings, the
-    # finite check below refuses the P in one line
+    # finite check refuses the P in one line
     with _torch_threads(model, threads, single=len(stack) == 1), np.errstate(all="ignore"):
         if windowed:
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
-                                        batch_size=batch_size)
-                out[index] = zero_in_open_space(_finite(normalise(scores, model.config.delta), model), occupancy)
+                                        batch_size=batch_size, visible=None if visible is None else visible[index])
+                out[index] = finished(normalise(scores, model.config.delta), index)
                 if progress is not None:
                     progress(index + 1)
         else:
             for begin in range(0, len(stack), batch_size):
                 chunk = np.ascontiguousarray(stack[begin:begin + batch_size], dtype=np.float32)
-                prob = _finite(normalise(model.scores(chunk), model.config.delta), model)
-                out[begin:begin + len(chunk)] = zero_in_open_space(prob, stack[begin:begin + len(chunk)])
+                chunk_visible = None if visible is None else visible[begin:begin + batch_size]
+                prob = normalise(model.scores(chunk, chunk_visible), model.config.delta)
+                for offset in range(len(chunk)):
+                    out[begin + offset] = finished(prob[offset], begin + offset)
                 if progress is not None:
                     progress(begin + len(chunk))
     return out[0] if maps.ndim == 2 else out

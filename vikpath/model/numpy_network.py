@@ -13,9 +13,11 @@ The same forward pass as ``network.ProbabilityMapNetwork.encode_and_score``
           (with ``head_skip``, the input beside it), 3x3 convolutions
           (GELU between), mean over the channels
 
-A ``mask_channel`` model's mask input is all ones here (inference sees
-whole maps).
     crop to the map
+
+A ``mask_channel`` model's second input is the visibility mask M (1 =
+observed): all ones unless ``scores`` is given one, then hidden cells
+(and their share of each token) are what the model fills in.
 
 and returns the score map A; min-max normalisation is the caller's (see
 ``inference``), as with the torch network. The Vision Mamba backbone has
@@ -159,10 +161,12 @@ class NumpyNetwork:
         embed = weights.get("encoder.patch_embed.weight", (dim, config.input_channels, p, p))
         self.patch_t = np.ascontiguousarray(embed[:, 0].reshape(dim, -1).T)
         self.patch_bias = weights.get("encoder.patch_embed.bias", (dim,))
+        self.mask_patch_t = None
         if config.mask_channel:
-            # At inference every cell is visible: the mask channel is all
-            # ones, and its share of each token is a constant, one more bias.
+            # An all-visible mask's share of each token is a constant, one
+            # more bias; a hidden cell takes its weight back out of it.
             self.patch_bias = self.patch_bias + embed[:, 1].sum(axis=(1, 2), dtype=np.float64).astype(np.float32)
+            self.mask_patch_t = np.ascontiguousarray(embed[:, 1].reshape(dim, -1).T)
         tokens = self.grid_shape[0] * self.grid_shape[1]
         self.pos_table = weights.get("encoder.pos_embed", (1, tokens, dim)).reshape(*self.grid_shape, dim)
         self._pos_cache: dict[tuple[int, int], np.ndarray] = {}
@@ -195,8 +199,11 @@ class NumpyNetwork:
             self._pos_cache[grid_h, grid_w] = resize_table(self.pos_table, grid_h, grid_w).reshape(grid_h * grid_w, -1)
         return self._pos_cache[grid_h, grid_w]
 
-    def scores(self, occupancy: np.ndarray) -> np.ndarray:
-        """A (B, H, W) float32 for occupancy (B, H, W) of 0/1 (1 = obstacle).
+    def scores(self, occupancy: np.ndarray, visible: np.ndarray | None = None) -> np.ndarray:
+        """A (B, H, W) float32 for occupancy (B, H, W) of 0/1 (1 = obstacle)
+        and, for a ``mask_channel`` model, its visibility mask (B, H, W) of
+        0/1 (1 = observed; None: all observed). The caller gives hidden
+        cells as free (Î = I ⊙ M, as in training).
 
         A few maps at a time (:data:`CHUNK_MAPS`): the head's full-resolution
         features then stay in a core's caches. Several chunks run on a thread
@@ -207,7 +214,10 @@ class NumpyNetwork:
         asks ``ldconfig`` for libc), more than it saves there (with both
         cores busy elsewhere, one map took 6.3 ms median and 82 ms at worst
         in 30 calls unheld, 6.9 and 14.5 ms held; 2.1 against 3.0 ms idle)."""
-        chunks = [occupancy[begin:begin + CHUNK_MAPS] for begin in range(0, len(occupancy), CHUNK_MAPS)]
+        if self.mask_patch_t is None or (visible is not None and visible.all()):
+            visible = None  # the model has no mask input, or the mask says nothing
+        chunks = [(occupancy[begin:begin + CHUNK_MAPS], None if visible is None else visible[begin:begin + CHUNK_MAPS])
+                  for begin in range(0, len(occupancy), CHUNK_MAPS)]
         if len(chunks) == 1:
             return self._chunk_scores(chunks[0])
         from threadpoolctl import threadpool_limits
@@ -217,14 +227,25 @@ class NumpyNetwork:
                 return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
             return np.concatenate(list(_pool().map(self._chunk_scores, chunks)))
 
-    def _chunk_scores(self, occupancy: np.ndarray) -> np.ndarray:
+    def _patches(self, planes: np.ndarray, height: int, width: int) -> np.ndarray:
+        """(B, T, p * p): each map's cells, patch by patch (row-major patches)."""
+        batch, p = len(planes), self.config.patch_size
+        grid_h, grid_w = -(-height // p), -(-width // p)
+        return planes.reshape(batch, grid_h, p, grid_w, p).transpose(0, 1, 3, 2, 4).reshape(batch, grid_h * grid_w, p * p)
+
+    def _chunk_scores(self, chunk: tuple) -> np.ndarray:
+        occupancy, visible = chunk
         batch, height, width = occupancy.shape
         p = self.config.patch_size
         grid_h, grid_w = -(-height // p), -(-width // p)
         padded = np.zeros((batch, grid_h * p, grid_w * p), dtype=np.float32)
         padded[:, :height, :width] = occupancy
-        patches = padded.reshape(batch, grid_h, p, grid_w, p).transpose(0, 1, 3, 2, 4).reshape(batch, grid_h * grid_w, p * p)
-        tokens = linear(patches, self.patch_t, self.patch_bias)
+        tokens = linear(self._patches(padded, height, width), self.patch_t, self.patch_bias)
+        # the padding is observed free space, as the torch network pads it
+        padded_visible = np.ones_like(padded)
+        if visible is not None:
+            padded_visible[:, :height, :width] = visible
+            tokens -= self._patches(1.0 - padded_visible, height, width) @ self.mask_patch_t
         tokens += self.positional_embedding(grid_h, grid_w)
         for block in self.blocks:
             tokens = block(tokens)
@@ -236,7 +257,7 @@ class NumpyNetwork:
         features = features.reshape(batch, grid_h, grid_w, -1, p, p).transpose(0, 3, 1, 4, 2, 5)
         features = np.ascontiguousarray(features).reshape(batch, -1, grid_h * p, grid_w * p)
         if self.skip_channels:
-            skip = [padded[:, None]] + ([np.ones_like(padded[:, None])] if self.skip_channels == 2 else [])
+            skip = [padded[:, None]] + ([padded_visible[:, None]] if self.skip_channels == 2 else [])
             features = np.concatenate([features] + skip, axis=1)
         # The convolutions map by map: one map's feature planes stay in the
         # core's L2 cache from one convolution to the next (a chunk's do not:

@@ -20,17 +20,33 @@ def _is_whole_store(source: str) -> bool:
 
 def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu", batch_size: int = 64,
                        threads: int | None = None, splits=None, invert: bool = False, threshold: int = 128,
-                       compress: bool = False, progress=None) -> dict:
+                       compress: bool = False, progress=None, unknown: str | None = None,
+                       visible: str | None = None) -> dict:
     """Compute P for ``source`` and write the P store ``out``.
 
     ``source``: a map store (every split, or those in ``splits``) or any one
     map spec that ``vikpath plan`` reads (stored under split ``test``, index 0).
+    A partly observed map (one map only): ``unknown="infer"`` for a ROS map,
+    ``visible`` (a mask file) for any other; P is inferred told which
+    cells are unknown, as ``vikpath plan`` infers it; the store's attributes
+    count the unknown cells and name the mask (``unknown_cells``,
+    ``visible_source``).
     ``compress``: gzip the store (``store.write_prob_store``).
     ``progress``: a rich Progress or None. Returns {split: number of maps}.
     """
     check_writable(out)  # before any map is read or P computed
+    masks = None
+    if (unknown is not None or visible is not None) and _is_whole_store(source):
+        raise InputError(f"{source}: --unknown and --visible describe one map, not a map store")
     model = load_model(model_path, device=device)
-    if _is_whole_store(source):
+    if unknown is not None or visible is not None:
+        from ..plan_job import load_plan_map
+
+        plan_map = load_plan_map(source, invert=invert, threshold=threshold, unknown=unknown, visible=visible)
+        stacks = {"test": plan_map.occupancy[None]}
+        if plan_map.visible is not None:
+            masks = {"test": plan_map.visible[None]}
+    elif _is_whole_store(source):
         present = store_splits(source)
         if not present:
             raise InputError(f"{source} has no split (train, val or test) to compute P for")
@@ -57,9 +73,12 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
             if progress:
                 progress.update(task, completed=offset + count)
         fields[split] = predict_prob_maps(model, stack, batch_size=batch_size, device=device, threads=threads,
-                                          progress=advance)
+                                          progress=advance, visible=None if masks is None else masks[split])
         done += len(stack)
     attrs = {**model_attributes(model), "source": str(source), "command": " ".join(sys.argv),
              "vikpath_version": __version__, "batch_size": int(batch_size), "device": str(device)}
+    if masks is not None:
+        attrs.update(unknown_cells=int(masks["test"].size - masks["test"].sum()),
+                     visible_source=str(visible) if visible is not None else f"--unknown {unknown}")
     write_prob_store(out, fields, attrs={**attrs, "compressed": bool(compress)}, compress=compress)
     return {split: len(field) for split, field in fields.items()}

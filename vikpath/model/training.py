@@ -183,6 +183,11 @@ def check_train_config(train: TrainConfig) -> None:
         raise InputError(f"unmasked_fraction must be in [0, 1], got {train.unmasked_fraction}")
     if train.visible_weight < 0:
         raise InputError(f"visible_weight must be >= 0, got {train.visible_weight}")
+    low, high = train.mask_ratio
+    if not 0.0 <= low <= high < 1.0:
+        raise InputError(f"mask_ratio must be LOW,HIGH with 0 <= LOW <= HIGH < 1, got {low},{high}")
+    if not 0.0 < train.lr <= 1.0:
+        raise InputError(f"lr must be in (0, 1], got {train.lr}")
 
 
 # --------------------------------------------------------------------------- schedules
@@ -291,12 +296,16 @@ class TrainResult:
 def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", resume: bool = False,
           teacher: str = "auto", teacher_weights=None, vgg_weights=None, download: bool = True,
           progress=None, log=print, command: str | None = None, teacher_configs: dict | None = None,
-          max_minutes: float = 0.0, epochs: int | None = None) -> TrainResult:
+          max_minutes: float = 0.0, epochs: int | None = None, init=None) -> TrainResult:
     """Train on the map store ``data`` (or a list of stores, joined); the
     best model goes to ``out``.
 
     With ``resume`` every setting comes from the checkpoint, except
     ``epochs`` when given (extending a run changes its cosine schedule).
+
+    ``init`` (a model file): fine-tune it. The network's settings and
+    weights come from that file, the training settings from ``preset``;
+    the optimiser, the schedules and the epoch count start afresh.
 
     ``max_minutes`` (0 = no limit) ends the run after the last epoch that
     is expected to finish inside that wall-clock budget.
@@ -331,11 +340,18 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
         log(f"resuming from {source} after epoch {state['epoch']}")
     else:
         model_config, train_config = preset.model, preset.train
+    initial = None
+    if init is not None:
+        if resume:
+            raise InputError("--init and --resume exclude each other: --resume continues OUT's own run")
+        initial = read_checkpoint(init)
+        model_config = ModelConfig.from_dict(initial["model_config"])
+        log(f"fine-tuning {init} (its network settings; the preset's training settings)")
 
     data_paths = [data] if isinstance(data, (str, os.PathLike)) else list(data)
     check_train_config(train_config)
     maps, val_maps, data_note = load_training_maps(data_paths, model_config, train_config)
-    if maps.shape[1] != model_config.image_size:
+    if maps.shape[1] != model_config.image_size and initial is None:
         model_config = replace(model_config, image_size=int(maps.shape[1]))
     kit = prepare_teachers(teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights, device=torch_device,
                            download=download, **(teacher_configs or {}))
@@ -345,6 +361,12 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
 
     torch.manual_seed(train_config.seed)
     network = ProbabilityMapNetwork(model_config).to(torch_device)
+    if initial is not None:
+        try:
+            network.load_state_dict(initial["model_state"], strict=True)
+        except RuntimeError as error:
+            raise InputError(f"--init {init}: its weights do not fit its settings: "
+                             f"{str(error).splitlines()[0]}") from None
     optimizer = torch.optim.AdamW(network.parameters(), lr=train_config.lr, weight_decay=train_config.weight_decay)
     use_amp = train_config.mixed_precision and torch_device.type == "cuda"
     amp_dtype = torch.bfloat16 if use_amp and torch.cuda.is_bf16_supported() else torch.float16
@@ -376,6 +398,8 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
     steps_per_epoch = epoch_maps // (per_rank * group.world_size) or 1
     total_steps = steps_per_epoch * train_config.epochs
 
+    initialised_from = str(init) if init is not None else (state or {}).get("initialised_from", "")
+
     def checkpoint(epoch: int) -> dict:
         return {
             "model_config": model_config.to_dict(), "train_config": train_config.to_dict(),
@@ -388,6 +412,7 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
                      "map_size": list(maps.shape[1:])},
             "device": torch_device.type, "world_size": group.world_size,
             "command": command or " ".join(sys.argv),
+            "initialised_from": initialised_from,
             "versions": {"torch": str(torch.__version__), "python": platform.python_version()},
         }
 

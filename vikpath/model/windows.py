@@ -85,10 +85,11 @@ def window_count(shape: tuple[int, int], window: int, overlap: int | None = None
 
 
 def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
-                   margin: int | None = None, batch_size: int = 64) -> np.ndarray:
-    """Score map A (H, W) of one map from windows; ``score_windows`` maps a
-    float32 stack (B, h, w) to its A (B, h, w). ``overlap`` and ``margin``
-    in cells, None for the defaults."""
+                   margin: int | None = None, batch_size: int = 64, visible: np.ndarray | None = None) -> np.ndarray:
+    """Score map A (H, W) of one map from windows; ``score_windows(stack,
+    visible_stack)`` maps a float32 stack (B, h, w) and its visibility mask
+    (the windows of ``visible``, or None) to its A (B, h, w). ``overlap``
+    and ``margin`` in cells, None for the defaults."""
     overlap = default_overlap(window) if overlap is None else overlap
     margin = default_margin(overlap) if margin is None else margin
     if not 0 <= 2 * margin < overlap < window:
@@ -103,9 +104,11 @@ def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap
     total = np.zeros((height, width), dtype=np.float32)
     for begin in range(0, len(places), batch_size):
         chunk = places[begin:begin + batch_size]
-        stack = np.stack([occupancy[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w]
-                          for r, c in chunk]).astype(np.float32)
-        scores = score_windows(stack)
+        def cut(planes):
+            return np.stack([planes[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w]
+                             for r, c in chunk]).astype(np.float32)
+
+        scores = score_windows(cut(occupancy), None if visible is None else cut(visible))
         for (r, c), score in zip(chunk, scores):
             weighted = score * row_weights[r][:, None].astype(np.float32) * col_weights[c][None, :].astype(np.float32)
             total[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w] += weighted

@@ -1,0 +1,55 @@
+"""Partly observed maps: which cells are known, and what P infers about the rest.
+
+A visibility mask (``visible``, the map's shape, 1 = observed, 0 = unknown)
+says which cells of a map were seen: a SLAM map's unknown space, the part of
+a building not yet explored, a sensor's dropout. The occupancy of an unknown
+cell is not read at all; the planner treats it as follows:
+
+- the learned P is inferred with the mask (the bundled model was trained to
+  reconstruct R(I) of whole maps from maps with hidden cells, told which
+  they are) and clipped to what the observed cells prove
+  (:func:`vikpath.model.inference.bounded_by_known`);
+- the search may enter an unknown cell, at the cost its P gives, unless P
+  says it is an obstacle: an unknown cell whose P is at least
+  :func:`obstacle_threshold` (0.9 with R(I)'s default rings: halfway between
+  the first ring's 0.8 and an obstacle's 1, the only value of R(I) above it)
+  is an *inferred obstacle* and is not entered, as an observed one;
+- the geometric P and R(I) are of the observed map (unknown cells free):
+  they infer nothing, so no unknown cell becomes an obstacle with them.
+
+The metrics and a robot radius see the observed obstacles and the inferred
+ones: the map as the planner believes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .costmaps import DEFAULT_RING_WEIGHTS
+from .errors import InputError
+
+
+def check_visible(visible, shape: tuple, *, name: str = "visible") -> np.ndarray:
+    """``visible`` as a uint8 0/1 array of ``shape``, or :class:`InputError`
+    naming what is wrong (``name``: how the message calls it)."""
+    array = np.asarray(visible)
+    if array.shape != tuple(shape):
+        raise InputError(f"{name} has shape {array.shape}, the map {tuple(shape)}")
+    if array.dtype != np.bool_ and not np.issubdtype(array.dtype, np.integer):
+        raise InputError(f"{name} must hold 0 (unknown) and 1 (observed) as integers, got dtype {array.dtype}")
+    if array.dtype != np.bool_ and array.size and (array.min() < 0 or array.max() > 1):
+        raise InputError(f"{name} must hold only 0 (unknown) and 1 (observed), "
+                         f"found values in [{array.min()}, {array.max()}]")
+    return array.astype(np.uint8, copy=False)
+
+
+def obstacle_threshold(ring_weights=DEFAULT_RING_WEIGHTS) -> float:
+    """The P from which an unknown cell is an inferred obstacle: halfway
+    between R(I)'s first ring and an obstacle's 1."""
+    first = ring_weights[0] if len(ring_weights) else 0.0
+    return (1.0 + first) / 2.0
+
+
+def inferred_obstacles(prob_map: np.ndarray, visible: np.ndarray, threshold: float) -> np.ndarray:
+    """The unknown cells whose P is at least ``threshold`` (bool, the map's shape)."""
+    return (visible == 0) & (prob_map >= threshold)
