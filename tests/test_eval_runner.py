@@ -238,7 +238,7 @@ def test_model_p_is_computed_once_timed_and_recorded(store, monkeypatch):
     folder, maps, _ = store
     calls = []
 
-    def fake_predict(model, batch):
+    def fake_predict(model, batch, visible=None):
         calls.append(len(batch))
         return np.stack([geometric_prob_map(m) for m in batch]).astype(np.float32)
 
@@ -255,7 +255,8 @@ def test_model_p_is_computed_once_timed_and_recorded(store, monkeypatch):
     assert p["sha256"] == hashlib.sha256(b"weights").hexdigest()
     assert result.settings["cost_metric_p"] == "learned"
 
-    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps", lambda model, batch: batch[:, :4])
+    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps",
+                        lambda model, batch, visible=None: batch[:, :4])
     with pytest.raises(InputError, match="the model returned P of shape"):
         run_evaluation(folder / "maps.h5", planner_names=["vikpath"], model_path=str(folder / "m.pt"),
                        use_model=True, workers=1, progress=False)

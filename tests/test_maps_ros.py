@@ -407,7 +407,7 @@ def test_option_errors(tmp_path):
         ([tmp_path / "plain.png", "--unknown", "free", "--start", "0,0", "--goal", "1,1"],
          ["--unknown applies to ROS maps", "plain.png"]),
         ([yaml_path, "--unknown", "maybe", "--start", "15,15", "--goal", "14,15"],
-         ["bad --unknown 'maybe'", "obstacle or free"]),
+         ["bad --unknown 'maybe'", "obstacle, free or infer"]),
         ([yaml_path, "--invert", "--start", "15,15", "--goal", "14,15"],
          ["do not apply to a ROS map"]),
         ([yaml_path, "--world", "--start", "1;2", "--goal", "0.1,0.1"],

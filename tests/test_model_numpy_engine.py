@@ -195,7 +195,7 @@ def test_the_bundled_model_told_a_mask_agrees_with_torch():
     fast, reference = inference.load_model(None), inference.load_model(None, engine="torch")
     assert np.abs(inference.predict_prob_maps(fast, maps, visible=visible)
                   - inference.predict_prob_maps(reference, maps, visible=visible)).max() < PARITY
-    big, big_visible = maps[0].repeat(2, 0)[:, :100], np.tile(visible[0], (2, 2))[:, :100]  # windowed
+    big, big_visible = np.tile(maps[0], (2, 2))[:, :100], np.tile(visible[0], (2, 2))[:, :100]  # windowed
     assert np.abs(inference.predict_prob_maps(fast, big, visible=big_visible)
                   - inference.predict_prob_maps(reference, big, visible=big_visible)).max() < PARITY
 

@@ -409,6 +409,9 @@ ABLATION_PLANNERS = ("improved-astar", "vikpath-no-proximity", "vikpath-no-smoot
 #: Planners that need no learned model of any kind.
 NON_LEARNED_PLANNERS = ("astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar", "vikpath-target",
                         "vikpath-geometric")
+#: Planners that differ from another only on partly observed maps: named, or in
+#: ``hidden``, not in ``all``.
+HIDDEN_ONLY_PLANNERS = ("vikpath-blind",)
 #: VikPath on each P a partly observed map can have (``vikpath eval --hide``).
 HIDDEN_PLANNERS = ("vikpath", "vikpath-blind", "vikpath-target", "vikpath-geometric")
 
@@ -422,7 +425,8 @@ def make_planner(name: str, **overrides) -> Baseline:
 
 def parse_planner_list(text: str) -> list[str]:
     """``"astar,wastar"``, ``"all"``, ``"table1"`` or ``"ablation"`` to planner names."""
-    groups = {"all": list(PLANNERS), "table1": list(TABLE1_PLANNERS),
+    groups = {"all": [name for name in PLANNERS if name not in HIDDEN_ONLY_PLANNERS],
+              "table1": list(TABLE1_PLANNERS),
               "ablation": list(ABLATION_PLANNERS), "non-learned": list(NON_LEARNED_PLANNERS),
               "hidden": list(HIDDEN_PLANNERS)}
     names: list[str] = []
