@@ -568,6 +568,10 @@ def evaluate(
                                             "(seeded group masks, start and goal kept); plan on what is "
                                             "observed, score on the whole map (docs/observed.md)."),
     seed: int = typer.Option(39, parser=SEED, help="Seed of the --hide masks."),
+    sensor: Optional[float] = typer.Option(None, "--sensor", metavar="R", parser=REAL,
+                                           help="With --hide: also drive every path, seeing R cells around "
+                                                "the robot and replanning when a wall it sees blocks the plan; "
+                                                "adds goal reached, driven length and replans."),
 ) -> None:
     """Compare planners on a map store, as the paper's tables (docs/results.md)."""
     from .startup import skip_numba_blas_probe
@@ -580,7 +584,7 @@ def evaluate(
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo,
                  figures=figures, figure_count=figure_count, border=border.value,
-                 hide=_share_range("--hide", hide), seed=seed)
+                 hide=_share_range("--hide", hide), seed=seed, sensor=sensor)
 
 
 @app.command()

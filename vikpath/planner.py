@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -418,11 +418,16 @@ class Planner:
             self.cost_source = "prob_map"
         #: the unknown cells P makes obstacles (bool, the map's shape), or None
         self.inferred = None
+        self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
+        self._fallback_options = dict(w_h=self.w_h, w_o=self.w_o, w_s=self.w_s, connectivity=connectivity,
+                                      prune_dominated=prune_dominated, turn_aware_heuristic=turn_aware_heuristic,
+                                      border=border, robot_radius=robot_radius, workspace=workspace)
         if visible is not None:
             if prob_map is None or not isinstance(prob_map, str):  # a P that infers: the model's or given
                 rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
                 threshold = obstacle_threshold(rings)
                 self.inferred = inferred_obstacles(prob, visible, threshold)  # a bad P is refused below
+                self._observed = raw
                 raw = np.maximum(raw, self.inferred.view(np.uint8))
             else:
                 threshold = None
@@ -498,7 +503,26 @@ class Planner:
         they compare with (``metrics`` then holds the timings only).
         ``workspace``: scratch arrays for this call (one per thread when
         threads share a Planner); default: the planner's.
+
+        On a partly observed map, when the unknown cells P makes obstacles
+        leave no way to the goal, the search runs again with them passable
+        at the cost P gives (the last resort of a robot that must explore);
+        ``settings["observed"]["through_inferred_obstacles"]`` then says so.
         """
+        result = self._plan(start, goal, with_metrics, workspace)
+        if result.found or self.inferred is None or not self.inferred.any():
+            return result
+        # P's obstacles leave no way: the last resort takes them as passable at their cost
+        if self._through_inferred is None:
+            self._through_inferred = Planner(self._observed, prob_map=self.prob_map, **self._fallback_options)
+        last_resort = self._through_inferred._plan(start, goal, with_metrics, workspace)
+        if not last_resort.found:
+            return result
+        settings = dict(self._settings, observed=dict(self._settings["observed"], through_inferred_obstacles=True))
+        return replace(last_resort, settings=settings)
+
+    def _plan(self, start, goal, with_metrics: bool, workspace: SearchWorkspace | None) -> PlanResult:
+        """:meth:`plan` on this planner's own map."""
         stride = self._width + 2
         passable = self._grid.passable
         start_cell = self._cell("start", start, passable, stride)

@@ -283,11 +283,16 @@ class VikPath(Baseline):
             search = _cell_search(grid, self.params["w_h"], self.params["w_s"])
             if occupancy is context.occupancy:
                 return search
+            last_resort = _cell_search(prepare_grid(context.occupancy, self.params["w_o"] * prob_map),
+                                       self.params["w_h"], self.params["w_s"])
 
-            def query_observed(start, goal):  # a start or goal P makes an obstacle: not found
+            def query_observed(start, goal):
+                """As vikpath plan: a start or goal P makes an obstacle is refused (not found); when P's
+                obstacles leave no way, they are passable at their cost."""
                 if occupancy[start[1], start[0]] or occupancy[goal[1], goal[0]]:
                     return Attempt(False, None, 0)
-                return search(start, goal)
+                attempt = search(start, goal)
+                return attempt if attempt.found else last_resort(start, goal)
             return query_observed
         zone = distance < radius  # obstacles too (distance 0)
         grid = prepare_grid(zone.astype(np.uint8), self.params["w_o"] * prob_map)

@@ -22,6 +22,9 @@ TABLE_METRICS = (
     ("turns", "Turns (ours)", "lower"),
     ("average_obstacle_cost", "Average Obstacle-Related Cost", "lower"),
     ("through_hidden", "Paths Through a Hidden Obstacle (%)", "lower"),
+    ("reached", "Goal Reached Driving (%)", "higher"),
+    ("driven_ratio", "Driven Length Ratio to Shortest", "lower"),
+    ("replans", "Replans Driving", "lower"),
     ("node_exploration_reduction", "Node Exploration Reduction (%)", "higher"),
     ("search_latency_ms", "Search Latency (ms)", "lower"),
     ("success_rate", "Success Rate (%)", "higher"),
@@ -60,6 +63,11 @@ def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
         through = np.array([float(row["through_hidden"]) for row, ok in zip(mine, found) if ok])
         through = through[np.isfinite(through)]
         entry["through_hidden"] = 100.0 * float(through.mean()) if through.size else float("nan")
+        # --sensor only: the drives (every query's, reached or not; the ratio of those that reached the goal)
+        for key, scale in (("reached", 100.0), ("driven_ratio", 1.0), ("replans", 1.0)):
+            values = np.array([float(row[key]) for row in mine])
+            values = values[np.isfinite(values)]
+            entry[key] = scale * float(values.mean()) if values.size else float("nan")
         entry["scanned"] = float(np.mean([float(row["scanned"]) for row in mine]))
         for key in ("search_latency_ms", "model_ms"):
             entry[key] = float(np.mean([float(row[key]) for row in mine]))

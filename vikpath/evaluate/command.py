@@ -22,7 +22,7 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
                  workers: int | None, limit: int | None, paper: str | None, title: str,
                  progress: bool, echo, figures: Path | None = None,
                  figure_count: int | None = None, border: str = "free", hide: tuple | None = None,
-                 seed: int = 39) -> EvaluationResult:
+                 seed: int = 39, sensor: float | None = None) -> EvaluationResult:
     n_figures = check_figure_options(figures, figure_count, merging=merge_shards)
     for target in (out, json_path, markdown, latex):  # found now, not after the whole run
         if target is not None:
@@ -32,8 +32,8 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
     if merge_shards:
-        if hide is not None:
-            raise InputError("--hide applies when running; the shards record their own --hide")
+        if hide is not None or sensor is not None:
+            raise InputError("--hide and --sensor apply when running; the shards record their own")
         if shard is not None:
             raise InputError("--merge combines shard CSVs; it takes no --shard")
         result = merge([read_csv(path) for path in inputs], inputs)
@@ -57,7 +57,8 @@ def eval_command(inputs: list[str], *, split: str, probmap: str | None, model: s
             overrides=parse_overrides(assignments), probmap_path=probmap,
             model_path=None if model in (None, "bundled") else model, use_model=model is not None,
             shard=None if shard is None else ShardSpec.parse(shard), workers=workers,
-            limit=limit, progress=progress, figure_count=n_figures, border=border, hide=hide, seed=seed)
+            limit=limit, progress=progress, figure_count=n_figures, border=border, hide=hide, seed=seed,
+            sensor=sensor)
     for warning in result.warnings:
         echo(f"vikpath eval: {warning}", err=True)
 

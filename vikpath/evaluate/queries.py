@@ -23,7 +23,7 @@ ROW_COLUMNS = (
     "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
     "path_length", "shortest_path_length", "length_ratio",
     "path_safety_score", "average_obstacle_distance", "angular_deviation", "turns", "average_obstacle_cost",
-    "through_hidden", "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
+    "through_hidden", "reached", "driven_ratio", "replans", "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
     "search_latency_ms", "model_ms",
 )
 
@@ -54,6 +54,10 @@ class Chunk:
     #: then the P told
     visible: np.ndarray | None = None
     blind_prob_maps: np.ndarray | None = None
+    #: ``--sensor``: (the sensor's radius in cells, the model file or None
+    #: for the bundled one, whether there is a learned P): every answer is
+    #: also driven (:mod:`vikpath.evaluate.exploration`)
+    explore: tuple | None = None
 
 
 def evaluate_chunk(chunk: Chunk) -> list[dict]:
@@ -70,7 +74,7 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
         occupancy = chunk.maps[local_map]
         distance = obstacle_distance(occupancy, border=chunk.border)
         learned_p = None if chunk.prob_maps is None else chunk.prob_maps[local_map].astype(np.float64)
-        hidden_obstacles = None
+        hidden_obstacles = visible = None
         if chunk.visible is None:
             context = MapContext(occupancy, distance, learned_p, chunk.border)
         else:
@@ -104,12 +108,43 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
                        "search_latency_ms": latency_ms, "model_ms": attempt.model_ms}
                 row.update(_path_columns(attempt, distance, metric_p, shortest, shortest_length))
                 row["through_hidden"] = _through(attempt, hidden_obstacles)
+                row.update(_driven(chunk, planner, occupancy, visible, start, goal, shortest_length))
                 if row["task"] in chunk.keep_paths:
                     row["path"] = (np.array(attempt.path, dtype=np.int64)
                                    if attempt.found and attempt.path is not None else None)
                 rows.append(row)
     rows.sort(key=lambda row: row["task"])  # stable: planner order kept within a task
     return rows
+
+
+def _driven(chunk: Chunk, planner, occupancy, visible, start, goal, shortest_length) -> dict:
+    """``reached``, ``driven_ratio`` and ``replans`` of a drive with
+    ``--sensor`` (:mod:`vikpath.evaluate.exploration`) on ``occupancy``
+    observed as ``visible``; NaN without it, and the ratio NaN for a drive
+    that did not reach the goal."""
+    if chunk.explore is None:
+        return {"reached": np.nan, "driven_ratio": np.nan, "replans": np.nan}
+    from .exploration import Knowledge, drive
+    from .runner import model_prob_maps
+
+    radius, model_path, has_model = chunk.explore
+
+    def learned(mask):  # the model is loaded once a process (inference.load_model caches it)
+        return model_prob_maps(model_path, occupancy[None], border=chunk.border, visible=mask[None])[0][0]
+
+    def blind(observed):
+        return model_prob_maps(model_path, observed[None], border=chunk.border)[0][0]
+
+    knowledge = Knowledge(occupancy, visible, chunk.border, learned if has_model else None,
+                          blind if has_model else None)
+    # one BLAS thread: the workers already take every core (with a BLAS pool
+    # each, two workers ran 20 times slower than one)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        done = drive(planner, knowledge, start, goal, radius)
+    ratio = done.length / shortest_length if done.reached and shortest_length > 0 else np.nan
+    return {"reached": float(done.reached), "driven_ratio": ratio, "replans": float(done.replans)}
 
 
 def _through(attempt, hidden_obstacles) -> float:

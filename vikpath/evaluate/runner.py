@@ -174,7 +174,8 @@ def bundled_model_available() -> bool:
 
 
 def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
-            keep_paths: frozenset = frozenset(), border: str = "free", visible=None, blind=None) -> list[Chunk]:
+            keep_paths: frozenset = frozenset(), border: str = "free", visible=None, blind=None,
+            explore=None) -> list[Chunk]:
     """Contiguous runs of tasks, each with only the maps it needs."""
     chunks = []
     for part in np.array_split(np.arange(len(task_ids)), n_chunks):
@@ -187,7 +188,7 @@ def _chunks(task_ids, tasks, maps, prob, planner_specs, n_chunks,
                             None if prob is None else prob[map_ids], planner_specs,
                             keep_paths & frozenset(int(t) for t in task_ids[part]), border,
                             None if visible is None else visible[map_ids],
-                            None if blind is None else blind[map_ids]))
+                            None if blind is None else blind[map_ids], explore))
     return chunks
 
 
@@ -206,7 +207,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                    shard: ShardSpec | None = None, workers: int | None = None,
                    limit: int | None = None, progress: bool = True,
                    figure_count: int = 0, border: str = "free", hide: tuple[float, float] | None = None,
-                   seed: int = 39) -> EvaluationResult:
+                   seed: int = 39, sensor: float | None = None) -> EvaluationResult:
     """Evaluate ``planner_names`` on the ``split`` tasks of the map store ``data_path``.
 
     ``explicit_names``: planners the user named (not via a group); those are
@@ -222,6 +223,10 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     ``seed``); every planner plans on the observed map, the learned P is
     inferred told which cells are hidden (``vikpath-blind``: not told), and
     the paths are scored on the whole map, with ``through_hidden``.
+    ``sensor`` (cells; needs ``hide``): each answer is also driven,
+    replanning as a robot with a range sensor of that radius sees the map
+    (:mod:`vikpath.evaluate.exploration`): ``reached``, ``driven_ratio``
+    and ``replans``.
     """
     from ..costmaps import check_border
 
@@ -260,6 +265,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
         warnings.append(f"skipped {planner.name}: {reason}")
         planners.remove(planner)
     visible = blind = None
+    if sensor is not None and (hide is None or not 0 < sensor <= max(maps.shape[1:])):
+        raise InputError("--sensor needs --hide (it drives on the partly observed maps)" if hide is None else
+                         f"--sensor must be a radius in cells in (0, {max(maps.shape[1:])}], got {sensor:g}")
     if hide is not None:
         low, high = hide
         if not 0.0 <= low <= high < 1.0:
@@ -270,7 +278,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                              "model), not a --probmap made of the whole maps")
         visible = hidden_masks(maps, tasks, hide, seed=seed)
         settings["hide"] = {"ratio": [low, high], "seed": seed, "masks": "group rectangles, sides 4-16 cells",
-                            "hidden_share": float(1.0 - visible.mean())}
+                            "hidden_share": float(1.0 - visible.mean()), "sensor_cells": sensor}
     needed = any(p.needs_learned_p for p in planners)
     prob, p_settings = _learned_p(probmap_path, model_path, use_model, split, maps, needed=needed,
                                   border=border, visible=visible)
@@ -303,8 +311,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     settings["workers"] = workers
     n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
     figure_ids = [int(t) for t in task_ids[:max(figure_count, 0)]]
+    explore = None if sensor is None else (float(sensor), model_path, prob is not None)
     chunks = _chunks(task_ids, tasks[task_ids], maps, prob, planner_specs, n_chunks,
-                     frozenset(figure_ids), border, visible, blind)
+                     frozenset(figure_ids), border, visible, blind, explore)
     rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
     paths = {(row["task"], row["planner"]): row.pop("path") for row in rows if "path" in row}
     figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths, border)

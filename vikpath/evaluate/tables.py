@@ -16,9 +16,9 @@ import math
 from .aggregate import TABLE_METRICS, rank
 from .paper import ALL_TABLES, PAPER_NAMES, PRINTED_SWAP
 
-_PERCENT_METRICS = {"node_exploration_reduction", "success_rate", "through_hidden"}
+_PERCENT_METRICS = {"node_exploration_reduction", "success_rate", "through_hidden", "reached"}
 #: Rows shown only where some planner has a value (``--hide`` measures it).
-_OPTIONAL_METRICS = {"through_hidden"}
+_OPTIONAL_METRICS = {"through_hidden", "reached", "driven_ratio", "replans"}
 
 
 def _format(metric: str, value) -> str:

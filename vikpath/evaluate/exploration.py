@@ -1,0 +1,97 @@
+"""``vikpath eval --hide ... --sensor R``: drive each plan on the whole map,
+replanning as the robot sees more of it.
+
+A path planned on a partly observed map may run into a hidden wall; how
+long it is says little until the robot has driven it. Here the robot, at
+the start, knows the observed map and sees every cell within ``R`` cells
+of itself (centre to centre, Euclidean; walls do not occlude: an
+idealised range sensor). It plans, then moves along the plan one cell at a
+time, seeing as it goes; when a cell it sees is an obstacle on the plan
+still ahead, it replans from where it stands on what it knows now, with its
+P made afresh from the new mask (the learned P told the new mask, R(I) and
+the geometric P of the newly observed map, and so on for each planner).
+It stops at the goal, when its planner finds no path, or after
+:data:`MAX_REPLANS` replans.
+
+What a drive reports: whether it reached the goal, the length driven
+(1 a side step, sqrt(2) a diagonal one) and the number of replans. The
+rows compare the driven length with the whole map's shortest path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..baselines.planners import MapContext
+from ..costmaps import obstacle_distance
+
+#: A drive that has replanned this often is stopped (it counts as not reaching the goal).
+MAX_REPLANS = 200
+
+
+@dataclass(frozen=True)
+class Drive:
+    reached: bool
+    length: float
+    replans: int
+
+
+class Knowledge:
+    """What the robot knows of one map: the cells it has observed, and the
+    P each planner needs of it, made on demand (``learned(visible)`` gives
+    the learned P told the mask and ``blind(observed)`` the learned P of the
+    observed map; either may be None when the evaluation has no model)."""
+
+    def __init__(self, occupancy: np.ndarray, visible: np.ndarray, border: str, learned=None, blind=None):
+        self.occupancy = occupancy
+        self.visible = visible.copy()
+        self.border = border
+        self._learned, self._blind = learned, blind
+        height, width = occupancy.shape
+        self._rows, self._cols = np.mgrid[0:height, 0:width]
+
+    def see(self, cell: tuple[int, int], radius: float) -> None:
+        """Observe every cell within ``radius`` of ``cell`` ``(x, y)``."""
+        x, y = cell
+        self.visible[(self._cols - x) ** 2 + (self._rows - y) ** 2 <= radius * radius] = 1
+
+    def context(self, needs_learned: bool, needs_blind: bool) -> MapContext:
+        observed = self.occupancy * self.visible
+        learned = self._learned(self.visible) if needs_learned and self._learned else None
+        blind = self._blind(observed) if needs_blind and self._blind else None
+        return MapContext(observed, obstacle_distance(observed, border=self.border), learned, self.border,
+                          visible=self.visible.copy(), blind_p=blind)
+
+
+def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int, int],
+          sensor_radius: float) -> Drive:
+    """Drive ``planner`` (a :class:`~vikpath.baselines.planners.Baseline`)
+    from ``start`` to ``goal`` on ``knowledge``'s map (see the module doc)."""
+    p = planner.params.get("p")
+    needs_learned = planner.needs_learned_p or p == "learned"
+    here, length, replans = start, 0.0, 0
+    knowledge.see(here, sensor_radius)
+    while True:
+        attempt = planner.prepare(knowledge.context(needs_learned and p != "blind", p == "blind"))(here, goal)
+        if not attempt.found:
+            return Drive(False, length, replans)
+        path = [tuple(int(v) for v in cell) for cell in attempt.path]
+        blocked = False
+        for step in range(1, len(path)):
+            x, y = path[step]
+            length += math.hypot(x - here[0], y - here[1])
+            here = (x, y)
+            knowledge.see(here, sensor_radius)
+            ahead = np.asarray(path[step + 1:], dtype=np.int64).reshape(-1, 2)
+            if ahead.size and (knowledge.occupancy[ahead[:, 1], ahead[:, 0]]
+                               & knowledge.visible[ahead[:, 1], ahead[:, 0]]).any():
+                blocked = True
+                break
+        if not blocked:
+            return Drive(here == goal, length, replans)
+        replans += 1
+        if replans >= MAX_REPLANS:
+            return Drive(False, length, replans)
