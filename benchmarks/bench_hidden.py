@@ -19,7 +19,9 @@ hiding ``--hide`` of each map's cells, start and goal observed):
    standard A*: paths through a hidden obstacle (%), success, length ratio
    to the whole map's shortest path, clearance on the whole map; and the
    told P's share of paths through a hidden obstacle as a ratio of the best
-   P of the observed map, in the same run.
+   P of the observed map, in the same run; and, driving each path with a
+   range sensor of ``--sensor`` cells and replanning (``--sensor``), the
+   goals reached, the driven length ratio and the replans.
 
 ``--figure PNG`` also draws a wall of a map with a stretch of it hidden:
 the map, what is observed, and P told and not told.
@@ -63,11 +65,11 @@ def prob_rows(model, maps: np.ndarray, visible: np.ndarray) -> dict[str, float]:
     }
 
 
-def plan_rows(store: str, queries: int, hide: tuple[float, float], model_path) -> dict:
+def plan_rows(store: str, queries: int, hide: tuple[float, float], model_path, sensor: float) -> dict:
     result = run_evaluation(store, planner_names=["vikpath", "vikpath-blind", "vikpath-target",
                                                   "vikpath-geometric", "astar"],
                             hide=hide, limit=queries, progress=False, model_path=model_path,
-                            use_model=model_path is not None)
+                            use_model=model_path is not None, sensor=sensor)
     return summarize(result.rows)
 
 
@@ -113,6 +115,7 @@ def main() -> None:
     parser.add_argument("--hide", type=float, nargs=2, default=(0.25, 0.30), metavar=("LOW", "HIGH"),
                         help="share of each map's cells hidden (default 0.25 0.30)")
     parser.add_argument("--model", default=None, help="model file (default: the bundled model)")
+    parser.add_argument("--sensor", type=float, default=4.0, help="the drives' sensor radius in cells (default 4)")
     parser.add_argument("--figure", type=Path, default=None, help="also draw the hidden-wall figure here")
     args = parser.parse_args()
     model = load_model(args.model)
@@ -123,7 +126,7 @@ def main() -> None:
         visible = hidden_masks(maps, tasks, tuple(args.hide))[used]  # eval's masks: every task's points observed
         report[store] = {"psnr_db": prob_rows(model, maps[used].astype(np.uint8), visible),
                          "hidden_share": float(1 - visible.mean()),
-                         "plans": plan_rows(store, args.queries, tuple(args.hide), args.model)}
+                         "plans": plan_rows(store, args.queries, tuple(args.hide), args.model, args.sensor)}
         plans = report[store]["plans"]
         best_observed = min(plans[name]["through_hidden"] for name in ("vikpath-blind", "vikpath-target",
                                                                        "vikpath-geometric"))
@@ -132,10 +135,11 @@ def main() -> None:
         for name, value in report[store]["psnr_db"].items():
             print(f"  P vs R(I) of the whole map  {name:34s} {value:6.2f} dB")
         print(f"  {'planner':18s} {'through hidden %':>16s} {'success %':>9s} {'length ratio':>12s} "
-              f"{'clearance':>9s} {'turns':>6s}")
+              f"{'clearance':>9s} {'turns':>6s} {'reached %':>9s} {'driven ratio':>12s} {'replans':>7s}")
         for name, entry in plans.items():
             print(f"  {name:18s} {entry['through_hidden']:16.2f} {entry['success_rate']:9.2f} "
-                  f"{entry['length_ratio']:12.4f} {entry['average_obstacle_distance']:9.3f} {entry['turns']:6.2f}")
+                  f"{entry['length_ratio']:12.4f} {entry['average_obstacle_distance']:9.3f} {entry['turns']:6.2f} "
+                  f"{entry['reached']:9.2f} {entry['driven_ratio']:12.4f} {entry['replans']:7.2f}")
         print(f"  paths through a hidden obstacle, told / best P of the observed map: "
               f"{report[store]['through_hidden_ratio']:.3f}")
     if args.figure is not None:

@@ -143,8 +143,9 @@ def test_a_path_goes_around_an_inferred_wall_and_through_an_unknown_gap():
     result = vikpath.plan(occupancy, (0, 1), (8, 1), prob_map=prob, visible=visible)
     assert result.found and [4, 5] in result.path.tolist()
     assert not any(x == 4 and y != 5 for x, y in result.path.tolist())
-    prob[5, 4] = 0.95
-    assert not vikpath.plan(occupancy, (0, 1), (8, 1), prob_map=prob, visible=visible).found
+    prob[5, 4] = 0.95  # no gap left: the last resort crosses where P is least (all 0.95: the straight way)
+    walled = vikpath.plan(occupancy, (0, 1), (8, 1), prob_map=prob, visible=visible)
+    assert walled.found and walled.settings["observed"]["through_inferred_obstacles"] is True
     with pytest.raises(InputError, match=r"start \(4, 2\) is an unknown cell that P makes an obstacle"):
         vikpath.plan(occupancy, (4, 2), (8, 1), prob_map=prob, visible=visible)
 
@@ -349,3 +350,70 @@ def test_check_visible_takes_bools_and_refuses_the_rest():
     assert check_visible(np.ones((2, 2), bool), (2, 2)).dtype == np.uint8
     with pytest.raises(InputError, match="visible must hold only 0"):
         check_visible(np.array([[0, -1]]), (1, 2))
+
+
+# -- driving with a sensor (eval --sensor) -------------------------------------------
+
+def test_a_drive_replans_when_it_sees_the_hidden_wall():
+    """A wall across a corridor, hidden, its door at the bottom: standard
+    A* plans straight through, replans each time it sees more of the wall,
+    and gets through the door; every cell it drives is free, each move one
+    step, and the length is the moves'. With nothing hidden it drives the
+    straight 11 cells without a replan."""
+    from vikpath.baselines.planners import make_planner
+    from vikpath.evaluate.exploration import Knowledge, drive
+
+    occupancy = np.zeros((5, 12), dtype=np.uint8)
+    occupancy[:4, 6] = 1  # a wall with its door at row 4
+    visible = np.ones_like(occupancy)
+    visible[:, 5:8] = 0
+    done = drive(make_planner("astar"), Knowledge(occupancy, visible, "free"), (0, 0), (11, 0), sensor_radius=2)
+    cells = np.array(done.cells)
+    assert done.reached and done.replans >= 1 and tuple(cells[-1]) == (11, 0)
+    assert not occupancy[cells[:, 1], cells[:, 0]].any() and (4, 6) in {(y, x) for x, y in done.cells}
+    steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    assert set(steps.tolist()) == {1} and done.length == pytest.approx(len(steps))
+    assert done.length >= 19  # the whole map's shortest path, through the door
+    wide_open = drive(make_planner("astar"), Knowledge(np.zeros_like(occupancy), visible, "free"), (0, 0),
+                      (11, 0), sensor_radius=2)
+    assert wide_open.reached and wide_open.replans == 0 and wide_open.length == 11
+
+
+def test_a_drive_with_no_way_is_not_reached():
+    from vikpath.baselines.planners import make_planner
+    from vikpath.evaluate.exploration import Knowledge, drive
+
+    occupancy = np.zeros((5, 12), dtype=np.uint8)
+    occupancy[:, 6] = 1
+    visible = np.ones_like(occupancy)
+    visible[:, 6] = 0
+    done = drive(make_planner("astar"), Knowledge(occupancy, visible, "free"), (0, 0), (11, 0), sensor_radius=1.5)
+    assert not done.reached and done.replans >= 1 and max(x for x, _ in done.cells) == 5
+
+
+def test_eval_sensor_drives_every_planner_and_needs_hide(tmp_path):
+    from vikpath.evaluate.aggregate import summarize
+    from vikpath.evaluate.runner import run_evaluation
+
+    store = _store_with_a_hidden_wall(tmp_path)
+    result = run_evaluation(store, planner_names=["astar", "vikpath"], hide=(0.4, 0.4), sensor=3,
+                            workers=1, progress=False)
+    for row in result.rows:
+        assert row["reached"] == 1.0 and row["driven_ratio"] >= 1 - 1e-9 and row["replans"] >= 0
+    summary = summarize(result.rows)
+    assert summary["astar"]["reached"] == 100.0
+    with pytest.raises(InputError, match="--sensor needs --hide"):
+        run_evaluation(store, planner_names=["astar"], sensor=3, workers=1, progress=False)
+
+
+def test_the_last_resort_goes_through_inferred_obstacles_when_they_wall_the_goal_in():
+    occupancy = np.zeros((7, 9), dtype=np.uint8)
+    visible = np.ones_like(occupancy)
+    visible[:, 4] = 0
+    prob = np.zeros(occupancy.shape)
+    prob[:, 4] = 0.95
+    planner = Planner(occupancy, prob_map=prob, visible=visible)
+    result = planner.plan((0, 1), (8, 1))
+    assert result.found and result.settings["observed"]["through_inferred_obstacles"] is True
+    assert sum(x == 4 for x, _ in result.path.tolist()) == 1
+    assert "through_inferred_obstacles" not in planner.plan((0, 1), (3, 5)).settings["observed"]

@@ -34,9 +34,13 @@ MAX_REPLANS = 200
 
 @dataclass(frozen=True)
 class Drive:
+    """A drive: whether it reached the goal, its length, its replans, and
+    the cells it passed (``(x, y)`` from the start on)."""
+
     reached: bool
     length: float
     replans: int
+    cells: list
 
 
 class Knowledge:
@@ -72,18 +76,19 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
     from ``start`` to ``goal`` on ``knowledge``'s map (see the module doc)."""
     p = planner.params.get("p")
     needs_learned = planner.needs_learned_p or p == "learned"
-    here, length, replans = start, 0.0, 0
+    here, length, replans, cells = start, 0.0, 0, [start]
     knowledge.see(here, sensor_radius)
     while True:
         attempt = planner.prepare(knowledge.context(needs_learned and p != "blind", p == "blind"))(here, goal)
         if not attempt.found:
-            return Drive(False, length, replans)
+            return Drive(False, length, replans, cells)
         path = [tuple(int(v) for v in cell) for cell in attempt.path]
         blocked = False
         for step in range(1, len(path)):
             x, y = path[step]
             length += math.hypot(x - here[0], y - here[1])
             here = (x, y)
+            cells.append(here)
             knowledge.see(here, sensor_radius)
             ahead = np.asarray(path[step + 1:], dtype=np.int64).reshape(-1, 2)
             if ahead.size and (knowledge.occupancy[ahead[:, 1], ahead[:, 0]]
@@ -91,7 +96,7 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
                 blocked = True
                 break
         if not blocked:
-            return Drive(here == goal, length, replans)
+            return Drive(here == goal, length, replans, cells)
         replans += 1
         if replans >= MAX_REPLANS:
-            return Drive(False, length, replans)
+            return Drive(False, length, replans, cells)
