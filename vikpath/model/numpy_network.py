@@ -12,16 +12,15 @@ The same forward pass as ``network.ProbabilityMapNetwork.encode_and_score``
     head: GELU(fc2(GELU(fc1))) + KAN residual, transposed convolution,
           (with ``head_skip``, the input beside it), 3x3 convolutions
           (GELU between), mean over the channels
-
     crop to the map
-
-A ``mask_channel`` model's second input is the visibility mask M (1 =
-observed): all ones unless ``scores`` is given one, then hidden cells
-(and their share of each token) are what the model fills in.
 
 and returns the score map A; min-max normalisation is the caller's (see
 ``inference``), as with the torch network. The Vision Mamba backbone has
 no torch-free form: ``torch_only_reason`` says so and inference uses torch.
+
+A ``mask_channel`` model's second input is the visibility mask M (1 =
+observed): all ones unless ``scores`` is given one, then hidden cells
+(and their share of each token) are what the model fills in.
 """
 
 from __future__ import annotations
