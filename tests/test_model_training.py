@@ -352,3 +352,30 @@ def test_training_on_two_stores_with_selection_by_the_unmasked_mse(tmp_path):
     with pytest.raises(InputError, match="unknown select_by"):
         training.train(first, tmp_path / "n.pt", Preset(MICRO, replace(MICRO_TRAIN, select_by="psnr")),
                        preset_name="micro", device="cpu", download=False, log=lambda *_: None)
+
+
+def test_init_fine_tunes_a_model_with_a_fresh_schedule(store, tmp_path):
+    """--init: the network and its weights from the file (a run with lr
+    as good as 0 leaves them as they were), the preset's training settings,
+    the epochs counted afresh; with --resume it is refused."""
+    first = run(store, tmp_path / "a.pt", 1)
+    preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=1, lr=1e-12, min_lr=1e-12, mask_ratio=(0.3, 0.4)))
+    tuned = training.train(store, tmp_path / "b.pt", preset, preset_name="micro", device="cpu", download=False,
+                           log=lambda *_: None, init=first.best_path)
+    saved = read_checkpoint(tuned.last_path)
+    assert saved["epoch"] == 1 and saved["initialised_from"] == str(first.best_path)
+    assert saved["train_config"]["mask_ratio"] == [0.3, 0.4]
+    for key, value in read_checkpoint(first.best_path)["model_state"].items():
+        assert torch.allclose(value, saved["model_state"][key], atol=1e-6), key
+    with pytest.raises(InputError, match="--init and --resume"):
+        training.train(store, tmp_path / "b.pt", preset, preset_name="micro", device="cpu", download=False,
+                       log=lambda *_: None, init=first.best_path, resume=True)
+
+
+def test_mask_ratio_and_lr_out_of_range_are_refused(store, tmp_path):
+    for change, words in (({"mask_ratio": (0.5, 0.2)}, "mask_ratio"), ({"mask_ratio": (0.2, 1.0)}, "mask_ratio"),
+                          ({"lr": 0.0}, "lr must be")):
+        preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=1, **change))
+        with pytest.raises(InputError, match=words):
+            training.train(store, tmp_path / "m.pt", preset, preset_name="micro", device="cpu", download=False,
+                           log=lambda *_: None)

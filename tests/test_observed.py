@@ -417,3 +417,58 @@ def test_the_last_resort_goes_through_inferred_obstacles_when_they_wall_the_goal
     assert result.found and result.settings["observed"]["through_inferred_obstacles"] is True
     assert sum(x == 4 for x, _ in result.path.tolist()) == 1
     assert "through_inferred_obstacles" not in planner.plan((0, 1), (3, 5)).settings["observed"]
+
+
+def test_a_clearance_with_a_mask_bounds_p_by_its_own_rings():
+    from vikpath.costmaps import ring_weights_reaching
+
+    occupancy, visible = _city_like(7)
+    planner = Planner(occupancy, visible=visible, clearance=10)
+    observed = occupancy * visible
+    rings = ring_weights_reaching(10)
+    lower = proximity_target(observed, ring_weights=rings)
+    upper = proximity_target(np.maximum(observed, 1 - visible), ring_weights=rings)
+    assert np.all(planner.prob_map >= lower - 1e-6) and np.all(planner.prob_map <= upper + 1e-6)
+    assert planner.settings["observed"]["obstacle_threshold"] == pytest.approx((1 + rings[0]) / 2)
+
+
+def test_a_query_stream_takes_the_mask(tmp_path):
+    _corridor_files(tmp_path)
+    outcome = runner.invoke(app, ["plan", str(tmp_path / "room.png"), "--queries", "-", "--cost", "geometric",
+                                  "--visible", str(tmp_path / "mask.npy")], input="5,10,35,10\n")
+    assert outcome.exit_code == 0, outcome.output
+    assert json.loads(outcome.stdout.splitlines()[0])["settings"]["observed"]["inferred_obstacles"] == 0
+
+
+def test_shard_csvs_from_before_hide_still_merge(tmp_path):
+    from vikpath.evaluate.queries import HIDDEN_COLUMNS
+    from vikpath.evaluate.results_file import read_csv, write_csv
+    from vikpath.evaluate.runner import run_evaluation
+
+    store = _store_with_a_hidden_wall(tmp_path)
+    write_csv(run_evaluation(store, planner_names=["astar"], workers=1, progress=False), tmp_path / "new.csv")
+    lines = (tmp_path / "new.csv").read_text().splitlines()
+    header = lines[1].split(",")
+    keep = [i for i, name in enumerate(header) if name not in HIDDEN_COLUMNS]
+    old = [lines[0]] + [",".join(line.split(",")[i] for i in keep) for line in lines[1:]]
+    (tmp_path / "old.csv").write_text("\n".join(old) + "\n")
+    rows = read_csv(tmp_path / "old.csv").rows
+    assert len(rows) == 4 and all(np.isnan(row["through_hidden"]) for row in rows)
+
+
+def test_a_real_nav2_map_with_its_unknown_space(shared_data, tmp_path):
+    """The TurtleBot3 sandbox: a SLAM map that is mostly unknown space. The
+    pillars' insides were never seen; --unknown infer plans in metres
+    between them, and the render shows the cells the model makes obstacles."""
+    yaml_path = shared_data / "ros" / "tb3_sandbox.yaml"
+    outcome = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--world", "--start", "-1.8,-0.5",
+                                  "--goal", "1.8,0.5", "--robot-radius", "0.1", "--render", str(tmp_path / "tb3.png")])
+    assert outcome.exit_code == 0, outcome.output
+    answer = json.loads(outcome.stdout)
+    observed = answer["settings"]["observed"]
+    assert observed["unknown_cells"] > 100_000 and observed["inferred_obstacles"] > 0
+    assert answer["metrics"]["min_clearance_m"] >= 0.1
+    from vikpath.render import INFERRED_OBSTACLE_COLOUR
+
+    rendered = np.asarray(Image.open(tmp_path / "tb3.png").convert("RGB"))
+    assert (rendered == INFERRED_OBSTACLE_COLOUR).all(axis=2).any()

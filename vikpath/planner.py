@@ -419,9 +419,6 @@ class Planner:
         #: the unknown cells P makes obstacles (bool, the map's shape), or None
         self.inferred = None
         self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
-        self._fallback_options = dict(w_h=self.w_h, w_o=self.w_o, w_s=self.w_s, connectivity=connectivity,
-                                      prune_dominated=prune_dominated, turn_aware_heuristic=turn_aware_heuristic,
-                                      border=border, robot_radius=robot_radius, workspace=workspace)
         if visible is not None:
             if prob_map is None or not isinstance(prob_map, str):  # a P that infers: the model's or given
                 rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
@@ -514,7 +511,11 @@ class Planner:
             return result
         # P's obstacles leave no way: the last resort takes them as passable at their cost
         if self._through_inferred is None:
-            self._through_inferred = Planner(self._observed, prob_map=self.prob_map, **self._fallback_options)
+            self._through_inferred = Planner(
+                self._observed, prob_map=self.prob_map, w_h=self.w_h, w_o=self.w_o, w_s=self.w_s,
+                connectivity=self.connectivity, prune_dominated=self.prune_dominated,
+                turn_aware_heuristic=self.turn_aware_heuristic, border=self.border,
+                robot_radius=self.robot_radius or None, workspace=self._workspace)
         last_resort = self._through_inferred._plan(start, goal, with_metrics, workspace)
         if not last_resort.found:
             return result

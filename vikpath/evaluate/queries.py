@@ -26,6 +26,9 @@ ROW_COLUMNS = (
     "through_hidden", "reached", "driven_ratio", "replans", "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
     "search_latency_ms", "model_ms",
 )
+#: The columns ``--hide`` and ``--sensor`` fill (NaN otherwise), which CSVs
+#: written before them lack.
+HIDDEN_COLUMNS = ("through_hidden", "reached", "driven_ratio", "replans")
 
 
 @dataclass(frozen=True)

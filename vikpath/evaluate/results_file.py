@@ -20,7 +20,7 @@ from .. import jsonout
 from ..store import atomic_path
 from ..values import is_integer, parse_int, parse_real
 from .aggregate import summarize
-from .queries import ROW_COLUMNS
+from .queries import HIDDEN_COLUMNS, ROW_COLUMNS
 from .runner import EvaluationResult
 
 CSV_MARKER = "# vikpath-eval "
@@ -65,12 +65,14 @@ def read_csv(path) -> EvaluationResult:
                     or not is_integer(settings["n_tasks_in_split"]):
                 raise InputError(f"{path}: the settings line is not a vikpath eval's")
             reader = csv.DictReader(handle)
-            if tuple(reader.fieldnames or ()) != ROW_COLUMNS:
+            columns = tuple(reader.fieldnames or ())
+            missing = {} if columns == ROW_COLUMNS else dict.fromkeys(HIDDEN_COLUMNS, math.nan)
+            if columns != ROW_COLUMNS and columns != tuple(c for c in ROW_COLUMNS if c not in HIDDEN_COLUMNS):
                 raise InputError(f"{path}: unexpected columns {reader.fieldnames}")
             rows = []
             for row in reader:
                 try:
-                    rows.append(_parse_row(row))
+                    rows.append({**_parse_row(row), **missing})  # a CSV from before --hide: NaN there
                 except (ValueError, TypeError):
                     raise InputError(f"{path}:{reader.line_num}: a malformed row") from None
     except FileNotFoundError:
