@@ -164,7 +164,9 @@ def test_the_learned_p_told_the_mask_plans_and_an_all_observed_mask_changes_noth
     free = np.argwhere((occupancy == 0) & (visible == 1))
     start, goal = tuple(free[0][::-1]), tuple(free[-1][::-1])
     told = Planner(occupancy, visible=visible)
-    assert told.inferred is not None and told.settings["observed"]["inferred_obstacles"] == int(told.inferred.sum())
+    np.testing.assert_array_equal(told.inferred, inferred_obstacles(told.prob_map, visible, 0.9))
+    np.testing.assert_array_equal(told.prob_map, inference.predict_prob_maps(inference.load_model(None), occupancy,
+                                                                            visible=visible))
     assert told.plan(start, goal).found
     plain = vikpath.plan(occupancy, start, goal)
     same = vikpath.plan(occupancy, start, goal, visible=np.ones_like(occupancy))
@@ -219,15 +221,12 @@ def test_eval_hide_scores_on_the_whole_map(tmp_path):
                             hide=(0.5, 0.5), workers=1, progress=False)
     assert result.settings["hide"]["ratio"] == [0.5, 0.5] and result.settings["hide"]["seed"] == 39
     summary = summarize(result.rows)
-    for name in summary:
-        rows = [row for row in result.rows if row["planner"] == name and row["found"]]
-        expected = 100 * np.mean([row["through_hidden"] for row in rows])
-        assert summary[name]["through_hidden"] == pytest.approx(expected)
-    # the reference is the whole map's shortest path: no path found on the observed map is shorter than the
-    # shortest one that does not cross the wall unless it crosses a hidden part of it
+    # start and goal face each other across a wall 44 cells long: the whole map's shortest path goes
+    # round it, so a path is shorter exactly when it crosses a hidden stretch of the wall
     for row in result.rows:
-        if row["found"] and row["length_ratio"] < 1 - 1e-9:
-            assert row["through_hidden"] == 1.0
+        assert row["found"] and (row["through_hidden"] == 1.0) == (row["length_ratio"] < 1 - 1e-9)
+    astar_rows = [row for row in result.rows if row["planner"] == "astar"]
+    assert summary["astar"]["through_hidden"] == 100 * np.mean([row["through_hidden"] for row in astar_rows]) > 0
     plain = run_evaluation(store, planner_names=["astar"], workers=1, progress=False)
     assert np.isnan(summarize(plain.rows)["astar"]["through_hidden"])
 
@@ -342,8 +341,9 @@ def test_probmap_infers_like_plan_and_records_the_unknown_cells(tmp_path):
     planner = Planner((image == 0).astype(np.uint8), visible=(image != 205).astype(np.uint8))
     np.testing.assert_allclose(prob, planner.prob_map, atol=1e-6)
     again = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--cost", str(tmp_path / "p.h5"),
-                                "--start", "2,2", "--goal", "30,20"])
-    assert again.exit_code in (0, 1) and "observed" in json.loads(again.stdout)["settings"]
+                                "--start", "2,2", "--goal", "25,20"])
+    assert again.exit_code == 0, again.output
+    assert json.loads(again.stdout)["path"] == planner.plan((2, 2), (25, 20)).path.tolist()
 
 
 def test_check_visible_takes_bools_and_refuses_the_rest():
@@ -433,11 +433,15 @@ def test_a_clearance_with_a_mask_bounds_p_by_its_own_rings():
 
 
 def test_a_query_stream_takes_the_mask(tmp_path):
-    _corridor_files(tmp_path)
-    outcome = runner.invoke(app, ["plan", str(tmp_path / "room.png"), "--queries", "-", "--cost", "geometric",
-                                  "--visible", str(tmp_path / "mask.npy")], input="5,10,35,10\n")
+    occupancy, visible = _corridor_files(tmp_path)
+    outcome = runner.invoke(app, ["plan", str(tmp_path / "room.png"), "--queries", "-",
+                                  "--visible", str(tmp_path / "mask.npy")], input="5,10,35,10\n5,35,35,35\n")
     assert outcome.exit_code == 0, outcome.output
-    assert json.loads(outcome.stdout.splitlines()[0])["settings"]["observed"]["inferred_obstacles"] == 0
+    planner = Planner(occupancy, visible=visible)
+    for line, (start, goal) in zip(outcome.stdout.splitlines(), (((5, 10), (35, 10)), ((5, 35), (35, 35)))):
+        answer = json.loads(line)
+        assert answer["settings"]["observed"] == planner.settings["observed"]
+        assert answer["path"] == planner.plan(start, goal).path.tolist()
 
 
 def test_shard_csvs_from_before_hide_still_merge(tmp_path):
@@ -472,3 +476,56 @@ def test_a_real_nav2_map_with_its_unknown_space(shared_data, tmp_path):
 
     rendered = np.asarray(Image.open(tmp_path / "tb3.png").convert("RGB"))
     assert (rendered == INFERRED_OBSTACLE_COLOUR).all(axis=2).any()
+
+
+def test_smoothing_keeps_to_the_observed_and_inferred_obstacles(tmp_path):
+    """--smooth on a partly observed map: the waypoints' segments keep off
+    every obstacle the planner knows (observed or inferred), however the
+    hidden cells of the map file read."""
+    occupancy, visible = _corridor_files(tmp_path)
+    outcome = runner.invoke(app, ["plan", str(tmp_path / "room.png"), "--start", "5,10", "--goal", "35,10",
+                                  "--visible", str(tmp_path / "mask.png"), "--smooth"])
+    assert outcome.exit_code == 0, outcome.output
+    answer = json.loads(outcome.stdout)
+    obstacles = np.argwhere(Planner(occupancy, visible=visible).occupancy)[:, ::-1].astype(float)
+    points = np.array(answer["waypoints"], dtype=float)
+    # brute force: dense samples of every segment, against every obstacle cell centre
+    samples = np.concatenate([a + (b - a) * np.linspace(0, 1, 400)[:, None] for a, b in zip(points, points[1:])])
+    nearest = np.sqrt(((samples[:, None, :] - obstacles[None]) ** 2).sum(axis=2)).min()
+    assert nearest >= answer["metrics"]["min_clearance"] - 0.01 > 0
+    assert answer["metrics"]["smoothed_min_clearance"] >= answer["metrics"]["min_clearance"] - 1e-9
+
+
+def test_eval_sensor_refuses_a_radius_that_cannot_see_the_next_cell(tmp_path):
+    from vikpath.evaluate.runner import run_evaluation
+
+    store = _store_with_a_hidden_wall(tmp_path)
+    with pytest.raises(InputError, match="must see the next cell"):
+        run_evaluation(store, planner_names=["astar"], hide=(0.3, 0.3), sensor=1.0, workers=1, progress=False)
+
+
+def test_a_planner_without_the_proximity_term_plans_alike_whatever_runs_beside_it(tmp_path):
+    """vikpath-no-proximity (w_o = 0) ignores P, so it infers no obstacles
+    from it: its rows are the same alone and beside vikpath."""
+    from vikpath.evaluate.runner import run_evaluation
+
+    store = _store_with_a_hidden_wall(tmp_path)
+    rows = []
+    for names in (["vikpath-no-proximity"], ["vikpath", "vikpath-no-proximity"]):
+        result = run_evaluation(store, planner_names=names, hide=(0.4, 0.4), sensor=3, workers=1, progress=False)
+        rows.append([(row["path_length"], row["driven_ratio"]) for row in result.rows
+                     if row["planner"] == "vikpath-no-proximity"])
+    assert rows[0] == rows[1]
+
+
+def test_world_refusals_on_inferred_obstacles_are_in_metres(tmp_path):
+    yaml_path, image = _ros_room(tmp_path)
+    planner = Planner((image == 0).astype(np.uint8), visible=(image != 205).astype(np.uint8))
+    rows, cols = np.nonzero(planner.inferred)
+    assert rows.size, "the model should wall in the unknown beside the outer wall"
+    from vikpath.rosmap import cell_to_world, read_ros_map
+
+    x, y = cell_to_world(read_ros_map(yaml_path).geometry, int(cols[0]), int(rows[0]))
+    outcome = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--world", "--start", "0.5,1.5",
+                                  "--goal", f"{x},{y}"])
+    assert outcome.exit_code == 2 and " m (cell " in outcome.output and "P makes an obstacle" in outcome.output

@@ -470,6 +470,12 @@ def train(
         raise InputError(f"--threads and --max-minutes must be >= 0, got {threads} and {max_minutes}")
     if threads:
         torch.set_num_threads(threads)
+    if init is not None:
+        named = [option for option, value in (("--backbone", backbone), ("--mask-channel", mask_channel),
+                                              ("--head-skip", head_skip), ("--conv-channels", conv_channels))
+                 if value is not None]
+        if named:
+            raise InputError(f"--init fine-tunes {init} as it is built: drop {', '.join(named)}")
     chosen = get_preset(preset, backbone=backbone, epochs=epochs)
     if maps_per_epoch is not None and maps_per_epoch < 0:
         raise InputError(f"--maps-per-epoch must be >= 0, got {maps_per_epoch}")

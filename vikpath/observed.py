@@ -17,7 +17,7 @@ cell is not read at all; the planner treats it as follows:
 - the geometric P and R(I) are of the observed map (unknown cells free):
   they infer nothing, so no unknown cell becomes an obstacle with them.
 
-The metrics and a robot radius see the observed obstacles and the inferred
+The metrics, a robot radius and ``--smooth`` see the observed obstacles and the inferred
 ones: the map as the planner believes it.
 """
 
@@ -53,3 +53,13 @@ def obstacle_threshold(ring_weights=DEFAULT_RING_WEIGHTS) -> float:
 def inferred_obstacles(prob_map: np.ndarray, visible: np.ndarray, threshold: float) -> np.ndarray:
     """The unknown cells whose P is at least ``threshold`` (bool, the map's shape)."""
     return (visible == 0) & (prob_map >= threshold)
+
+
+def with_inferred_obstacles(observed: np.ndarray, prob_map: np.ndarray, visible: np.ndarray,
+                            ring_weights=DEFAULT_RING_WEIGHTS) -> tuple[np.ndarray, np.ndarray, float]:
+    """The map the search sees: ``observed`` (uint8, unknown cells free) with
+    the inferred obstacles of ``prob_map`` added; and those (bool) and the
+    threshold (:func:`obstacle_threshold` of ``ring_weights``)."""
+    threshold = obstacle_threshold(ring_weights)
+    inferred = inferred_obstacles(prob_map, visible, threshold)
+    return np.maximum(observed, inferred.view(np.uint8)), inferred, threshold

@@ -45,9 +45,10 @@ class PlanReport:
         border and obstacle distance, made once for every query)."""
         waypoints = None
         if smooth and result.found:
-            # (with a walled border the smoothing measures on the map inside its wall: its own distance)
+            # on the planner's map: a partly observed map's observed and inferred obstacles (with a
+            # walled border the smoothing measures on the map inside its wall: its own distance)
             distance = planner.distance if planner.border == "free" else None
-            waypoints = smooth_path(result.path, plan_map.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
+            waypoints = smooth_path(result.path, planner.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
                                     border=planner.border, distance=distance)
         return cls(result, plan_map, waypoints)
 
@@ -204,7 +205,7 @@ class PlanMap:
     """The map ``vikpath plan`` plans on: its occupancy and, for a ROS map,
     what metres need (``ros_map``; ``world`` says the queries are in metres)."""
 
-    occupancy: np.ndarray
+    occupancy: np.ndarray  # the observed map when ``visible`` says some cells are unknown
     ros_map: RosMap | None = None
     unknown: str | None = None
     world: bool = False
@@ -240,18 +241,23 @@ class PlanMap:
         """The robot radius the planner takes, in cells."""
         return self.cells(self.robot_radius)
 
-    def cell(self, name: str, point) -> tuple[int, int]:
+    def cell(self, name: str, point, planner: Planner | None = None) -> tuple[int, int]:
         """A query point as a cell: ``world`` turns metres into the free cell
         under them (or an :class:`InputError`, in metres, also for a point
         closer to an obstacle than the robot radius); a cell is passed on as
-        it is, for the planner to check."""
+        it is, for the planner to check. Given the ``planner`` (which knows
+        the obstacles P infers in unknown space), its refusals are in metres too."""
         if not self.world:
             return point
         col, row = _world_cell(name, point, self.ros_map, self.occupancy)
-        if self.clearance is not None and self.clearance[row, col] < self.robot_radius_cells:
-            x, y = point
+        x, y = point
+        if planner is not None and planner.inferred is not None and planner.inferred[row, col]:
+            raise InputError(f"{name} {x:g},{y:g} m (cell {col},{row}) is an unknown cell that P makes an obstacle "
+                             f"(P {planner.prob_map[row, col]:.3f})")
+        clearance = self.clearance if planner is None or not self.robot_radius else planner.distance
+        if clearance is not None and clearance[row, col] < self.robot_radius_cells:
             nearest = "obstacle or unknown cell" if self.unknown == "obstacle" else "obstacle"
-            raise InputError(f"{name} {x:g},{y:g} m is {self.clearance[row, col] * self.resolution:.3g} m from "
+            raise InputError(f"{name} {x:g},{y:g} m is {clearance[row, col] * self.resolution:.3g} m from "
                              f"the nearest {nearest}, closer than --robot-radius {self.robot_radius:g} m")
         return col, row
 
@@ -305,6 +311,8 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
                             if unknown == "infer" else ""))
     occupancy = load_map(map_spec, invert=invert, threshold=threshold)
     mask = None if visible is None else read_visible(visible, occupancy.shape)
+    if mask is not None:
+        occupancy = occupancy * mask  # the observed map: what the map says of an unknown cell is not read
     return _checked_reach(PlanMap(occupancy, robot_radius=robot_radius, reach=reach, visible=mask,
                                   visible_source=visible))
 
@@ -370,14 +378,17 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     check_options(cost=cost, model=model, unknown=unknown, border=border)
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
                              robot_radius=robot_radius, reach=clearance, visible=visible)
-    # metres are checked before P is made: a bad point fails at once
-    start, goal = plan_map.cell("--start", start), plan_map.cell("--goal", goal)
+    # metres are checked before P is made, so that a bad point fails at once, and
+    # again on the planner, which knows what P makes of unknown cells
+    plan_map.cell("--start", start)
+    plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                            connectivity=connectivity, border=border, max_memory=max_memory)
+    start, goal = plan_map.cell("--start", start, planner), plan_map.cell("--goal", goal, planner)
     result = planner.plan(start, goal)
     if render is not None:
         from .render import render_path, save_png
 
-        save_png(render_path(plan_map.occupancy, planner.prob_map, result.path, start, goal,
+        save_png(render_path(planner.occupancy, planner.prob_map, result.path, start, goal,
                              visible=plan_map.visible, inferred=planner.inferred), render)
     return PlanReport.of(result, plan_map, planner, smooth=smooth)

@@ -32,7 +32,7 @@ from .costmaps import (DEFAULT_CLEARANCE_RADIUS, DEFAULT_RING_WEIGHTS, DEFAULT_T
 from .errors import InputError
 from .memory import check_plan_memory
 from .metrics import PATH_METRICS, exploration_reduction
-from .observed import check_visible, inferred_obstacles, obstacle_threshold
+from .observed import check_visible, with_inferred_obstacles
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .values import check_int, check_real, whole_number
 from .query_kernel import plan_query
@@ -386,6 +386,9 @@ class Planner:
         self.turn_aware_heuristic = bool(turn_aware_heuristic)
         self.prob_map_ms = 0.0  # time to infer a learned P (not part of the search latency)
         self._distance = None
+        self._max_memory = max_memory
+        # R(I)'s rings at this clearance: R(I) as a P, and the rule for P's obstacles in unknown space
+        self._rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
         if model is not None and prob_map is not None:
             raise InputError("give either prob_map or model, not both")
         if isinstance(prob_map, str) or prob_map is None:
@@ -401,8 +404,7 @@ class Planner:
                     self._distance = distance
                 self.cost_source = prob_map
             elif prob_map == TARGET:
-                rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
-                prob = proximity_target(raw, border=border, ring_weights=rings).astype(np.float64)
+                prob = proximity_target(raw, border=border, ring_weights=self._rings).astype(np.float64)
                 self.cost_source = prob_map
             else:
                 learned, self.cost_source, self.prob_map_ms = learned_prob_map(
@@ -420,14 +422,10 @@ class Planner:
         self.inferred = None
         self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
         if visible is not None:
+            threshold = None
             if prob_map is None or not isinstance(prob_map, str):  # a P that infers: the model's or given
-                rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
-                threshold = obstacle_threshold(rings)
-                self.inferred = inferred_obstacles(prob, visible, threshold)  # a bad P is refused below
-                self._observed = raw
-                raw = np.maximum(raw, self.inferred.view(np.uint8))
-            else:
-                threshold = None
+                self._observed = raw  # a bad P is refused below
+                raw, self.inferred, threshold = with_inferred_obstacles(raw, prob, visible, self._rings)
             observed_settings = {"unknown_cells": int(visible.size - np.count_nonzero(visible)),
                                  "inferred_obstacles": 0 if self.inferred is None else int(self.inferred.sum()),
                                  "obstacle_threshold": threshold}
@@ -515,7 +513,7 @@ class Planner:
                 self._observed, prob_map=self.prob_map, w_h=self.w_h, w_o=self.w_o, w_s=self.w_s,
                 connectivity=self.connectivity, prune_dominated=self.prune_dominated,
                 turn_aware_heuristic=self.turn_aware_heuristic, border=self.border,
-                robot_radius=self.robot_radius or None, workspace=self._workspace)
+                robot_radius=self.robot_radius or None, workspace=self._workspace, max_memory=self._max_memory)
         last_resort = self._through_inferred._plan(start, goal, with_metrics, workspace)
         if not last_resort.found:
             return result

@@ -131,7 +131,7 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
                 query = parse_query(text, world=plan_map.world)
                 if query is None:
                     continue
-                start, goal = plan_map.cell("start", query[0]), plan_map.cell("goal", query[1])
+                start, goal = plan_map.cell("start", query[0], planner), plan_map.cell("goal", query[1], planner)
             except InputError as error:
                 entries.append((number, _one_line(error)))
                 continue

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..costmaps import geometric_prob_map, obstacle_distance, proximity_target
 from ..errors import InputError
-from ..observed import inferred_obstacles, obstacle_threshold
+from ..observed import with_inferred_obstacles
 from ..planner import MAX_WEIGHT
 from ..search.astar import search
 from ..search.fdw import dynamic_weighted_search
@@ -240,8 +240,9 @@ class VikPath(Baseline):
     "geometric" or "target" (R(I), the P the model is trained to imitate),
     or "blind": on a partly observed map, the learned P of the observed map
     with the model not told which cells are unknown (elsewhere the learned
-    P). On a partly observed map the learned P makes the unknown cells it
-    is sure of obstacles, as ``vikpath plan`` does (:mod:`vikpath.observed`).
+    P). On a partly observed map the learned P (at ``w_o`` > 0) makes the
+    unknown cells it is sure of obstacles, as ``vikpath plan`` does
+    (:mod:`vikpath.observed`), with its last resort.
     ``robot_radius`` (cells, default 0): cells closer than that to an
     obstacle are not entered, as ``vikpath plan --robot-radius`` does; a
     task whose start or goal lies among them counts as not found."""
@@ -259,41 +260,42 @@ class VikPath(Baseline):
         self.needs_learned_p = self.params["p"] in ("learned", "blind") and self.params["w_o"] > 0
 
     def prepare(self, context):
-        occupancy, distance = context.occupancy, context.distance
         if self.params["p"] == "geometric":
             prob_map = context.geometric_p
         elif self.params["p"] == "target":
             prob_map = context.target_p
+        elif self.params["w_o"] == 0:
+            prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
         elif self.params["p"] == "blind" and context.blind_p is not None:
             prob_map = context.blind_p
         elif context.learned_p is not None:
             prob_map = context.learned_p
-            if context.visible is not None and self.params["p"] == "learned":
-                inferred = inferred_obstacles(prob_map, context.visible, obstacle_threshold())
-                if inferred.any():
-                    occupancy = np.maximum(occupancy, inferred.view(np.uint8))
-                    distance = obstacle_distance(occupancy, border=context.border)
-        elif self.params["w_o"] == 0:
-            prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
         else:
             raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
+        search = self._search(context.occupancy, context.distance, prob_map)
+        if context.visible is None or self.params["p"] != "learned" or self.params["w_o"] == 0:
+            return search
+        # a partly observed map: P's obstacles in unknown space, as vikpath plan has them
+        occupancy, inferred, _ = with_inferred_obstacles(context.occupancy, prob_map, context.visible)
+        if not inferred.any():
+            return search
+        search_believed = self._search(occupancy, obstacle_distance(occupancy, border=context.border), prob_map)
+
+        def query(start, goal):
+            """A start or goal P makes an obstacle is not found; when P's obstacles leave
+            no way, the last resort takes them as passable at their cost."""
+            if inferred[start[1], start[0]] or inferred[goal[1], goal[0]]:
+                return Attempt(False, None, 0)
+            attempt = search_believed(start, goal)
+            return attempt if attempt.found else search(start, goal)
+        return query
+
+    def _search(self, occupancy, distance, prob_map):
+        """The search on ``occupancy``, kept ``robot_radius`` from its obstacles."""
         radius = self.params["robot_radius"]
         if radius <= 0:
-            grid = prepare_grid(occupancy, self.params["w_o"] * prob_map)
-            search = _cell_search(grid, self.params["w_h"], self.params["w_s"])
-            if occupancy is context.occupancy:
-                return search
-            last_resort = _cell_search(prepare_grid(context.occupancy, self.params["w_o"] * prob_map),
-                                       self.params["w_h"], self.params["w_s"])
-
-            def query_observed(start, goal):
-                """As vikpath plan: a start or goal P makes an obstacle is refused (not found); when P's
-                obstacles leave no way, they are passable at their cost."""
-                if occupancy[start[1], start[0]] or occupancy[goal[1], goal[0]]:
-                    return Attempt(False, None, 0)
-                attempt = search(start, goal)
-                return attempt if attempt.found else last_resort(start, goal)
-            return query_observed
+            return _cell_search(prepare_grid(occupancy, self.params["w_o"] * prob_map),
+                                self.params["w_h"], self.params["w_s"])
         zone = distance < radius  # obstacles too (distance 0)
         grid = prepare_grid(zone.astype(np.uint8), self.params["w_o"] * prob_map)
         search_in_free_space = _cell_search(grid, self.params["w_h"], self.params["w_s"])

@@ -5,7 +5,8 @@ A path planned on a partly observed map may run into a hidden wall; how
 long it is says little until the robot has driven it. Here the robot, at
 the start, knows the observed map and sees every cell within ``R`` cells
 of itself (centre to centre, Euclidean; walls do not occlude: an
-idealised range sensor). It plans, then moves along the plan one cell at a
+idealised range sensor; at least :data:`MIN_SENSOR_RADIUS`, so that it
+sees the next cell of its plan before it moves there). It plans, then moves along the plan one cell at a
 time, seeing as it goes; when a cell it sees is an obstacle on the plan
 still ahead, it replans from where it stands on what it knows now, with its
 P made afresh from the new mask (the learned P told the new mask, R(I) and
@@ -30,6 +31,8 @@ from ..costmaps import obstacle_distance
 
 #: A drive that has replanned this often is stopped (it counts as not reaching the goal).
 MAX_REPLANS = 200
+#: The least sensor radius (cells): a diagonal neighbour's centre is sqrt(2) away.
+MIN_SENSOR_RADIUS = 1.5
 
 
 @dataclass(frozen=True)
@@ -62,10 +65,12 @@ class Knowledge:
         x, y = cell
         self.visible[(self._cols - x) ** 2 + (self._rows - y) ** 2 <= radius * radius] = 1
 
-    def context(self, needs_learned: bool, needs_blind: bool) -> MapContext:
+    def context(self, p_source: str | None) -> MapContext:
+        """The map as known now, with the learned P ``p_source`` names
+        (``"learned"``: told the mask, ``"blind"``: not told, None: neither)."""
         observed = self.occupancy * self.visible
-        learned = self._learned(self.visible) if needs_learned and self._learned else None
-        blind = self._blind(observed) if needs_blind and self._blind else None
+        learned = self._learned(self.visible) if p_source == "learned" and self._learned else None
+        blind = self._blind(observed) if p_source == "blind" and self._blind else None
         return MapContext(observed, obstacle_distance(observed, border=self.border), learned, self.border,
                           visible=self.visible.copy(), blind_p=blind)
 
@@ -74,12 +79,11 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
           sensor_radius: float) -> Drive:
     """Drive ``planner`` (a :class:`~vikpath.baselines.planners.Baseline`)
     from ``start`` to ``goal`` on ``knowledge``'s map (see the module doc)."""
-    p = planner.params.get("p")
-    needs_learned = planner.needs_learned_p or p == "learned"
+    p_source = planner.params.get("p") if planner.needs_learned_p else None
     here, length, replans, cells = start, 0.0, 0, [start]
     knowledge.see(here, sensor_radius)
     while True:
-        attempt = planner.prepare(knowledge.context(needs_learned and p != "blind", p == "blind"))(here, goal)
+        attempt = planner.prepare(knowledge.context(p_source))(here, goal)
         if not attempt.found:
             return Drive(False, length, replans, cells)
         path = [tuple(int(v) for v in cell) for cell in attempt.path]

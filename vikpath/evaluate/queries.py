@@ -128,7 +128,7 @@ def _driven(chunk: Chunk, planner, occupancy, visible, start, goal, shortest_len
     if chunk.explore is None:
         return {"reached": np.nan, "driven_ratio": np.nan, "replans": np.nan}
     from .exploration import Knowledge, drive
-    from .runner import model_prob_maps
+    from .learned_p import model_prob_maps
 
     radius, model_path, has_model = chunk.explore
 

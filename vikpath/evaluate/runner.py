@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -32,7 +30,9 @@ from ..baselines.planners import LearnedBaseline, make_planner
 from ..errors import InputError
 from ..store import file_sha256, read_attributes, read_maps, read_tasks
 from ..values import parse_int
+from .exploration import MIN_SENSOR_RADIUS
 from .figures import FigureQuery
+from .learned_p import model_prob_maps
 from .queries import Chunk, evaluate_chunk
 
 
@@ -132,36 +132,6 @@ def hidden_masks(maps: np.ndarray, tasks: np.ndarray, ratio: tuple[float, float]
     masks[tasks[:, 0], tasks[:, 2], tasks[:, 1]] = 1
     masks[tasks[:, 0], tasks[:, 4], tasks[:, 3]] = 1
     return masks
-
-
-def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
-                    border: str = "free", visible: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
-    """P from the Vision Kansformer (``None`` = the bundled model) and how long
-    it took. ``border="obstacle"``: each map inside a ring of
-    :data:`~vikpath.planner.LEARNED_BORDER_WIDTH` obstacle cells, P cropped.
-    ``visible``: the maps' visibility masks, told to the model."""
-    try:
-        from ..model.inference import load_model, model_attributes, predict_prob_maps
-    except ImportError as error:
-        raise InputError(f"the Vision Kansformer is not available here ({error}); "
-                         "pass a P store with --probmap") from None
-    if model_path is not None and not Path(model_path).is_file():
-        raise InputError(f"--model: no such file: {model_path}")
-    model = load_model(model_path)
-    began = time.perf_counter()
-    if border == "obstacle":
-        from ..planner import LEARNED_BORDER_WIDTH as pad
-
-        walled = np.pad(maps, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-        mask = None if visible is None else np.pad(visible, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-        prob = np.asarray(predict_prob_maps(model, walled, visible=mask), dtype=np.float32)[:, pad:-pad, pad:-pad]
-    else:
-        prob = np.asarray(predict_prob_maps(model, maps, visible=visible), dtype=np.float32)
-    elapsed_ms = (time.perf_counter() - began) * 1e3
-    if prob.shape != maps.shape:
-        raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")
-    return prob, {"p_inference_ms_per_map": elapsed_ms / max(len(maps), 1),
-                  "p_inference_device": "cpu", "model": model_attributes(model)}
 
 
 def bundled_model_available() -> bool:
@@ -265,9 +235,10 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
         warnings.append(f"skipped {planner.name}: {reason}")
         planners.remove(planner)
     visible = blind = None
-    if sensor is not None and (hide is None or not 0 < sensor <= max(maps.shape[1:])):
+    if sensor is not None and (hide is None or not MIN_SENSOR_RADIUS <= sensor <= max(maps.shape[1:])):
         raise InputError("--sensor needs --hide (it drives on the partly observed maps)" if hide is None else
-                         f"--sensor must be a radius in cells in (0, {max(maps.shape[1:])}], got {sensor:g}")
+                         f"--sensor must be a radius in cells in [{MIN_SENSOR_RADIUS:g}, {max(maps.shape[1:])}] "
+                         f"(the robot must see the next cell before it moves there), got {sensor:g}")
     if hide is not None:
         low, high = hide
         if not 0.0 <= low <= high < 1.0:

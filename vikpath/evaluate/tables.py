@@ -15,10 +15,11 @@ import math
 
 from .aggregate import TABLE_METRICS, rank
 from .paper import ALL_TABLES, PAPER_NAMES, PRINTED_SWAP
+from .queries import HIDDEN_COLUMNS
 
 _PERCENT_METRICS = {"node_exploration_reduction", "success_rate", "through_hidden", "reached"}
-#: Rows shown only where some planner has a value (``--hide`` measures it).
-_OPTIONAL_METRICS = {"through_hidden", "reached", "driven_ratio", "replans"}
+#: Rows shown only where some planner has a value (``--hide`` and ``--sensor`` measure them).
+_OPTIONAL_METRICS = set(HIDDEN_COLUMNS)
 
 
 def _format(metric: str, value) -> str:

@@ -294,8 +294,8 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: n
     """P of ``occupancy`` (H, W) for a model whose reach (R(I)'s rings and
     :data:`OPEN_SPACE_REACH`) should span ``scale`` times as many cells:
     the map is resampled by 1 / ``scale`` (a coarse cell is an obstacle when
-    any fine cell it covers is, so nothing thin is lost; hidden when any is
-    hidden), P is inferred there and interpolated back bilinearly to the
+    any fine cell it covers is, so nothing thin is lost; unknown when any is
+    unknown and no observed obstacle is there), P is inferred there and interpolated back bilinearly to the
     map's cells. A coarser map is also cheaper: ``scale`` 3 infers on a
     ninth of the cells. ``visible`` as for :func:`predict_prob_maps`."""
     height, width = occupancy.shape
@@ -311,8 +311,11 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: n
         return planes[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
             :, np.minimum(((np.arange(coarse_w) + 0.5) * width / coarse_w).astype(int), width - 1)]
 
-    prob = predict_prob_maps(model, np.ascontiguousarray(coarse(observed, np.maximum), dtype=np.uint8),
-                             visible=None if visible is None else coarse(visible, np.minimum))
+    coarse_observed = np.ascontiguousarray(coarse(observed, np.maximum), dtype=np.uint8)
+    coarse_visible = None
+    if visible is not None:  # hidden where any fine cell is, unless an observed obstacle lies there
+        coarse_visible = np.maximum(coarse(visible, np.minimum), coarse_observed)
+    prob = predict_prob_maps(model, coarse_observed, visible=coarse_visible)
     # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
     fine = _linear(_linear(prob, height, axis=0), width, axis=1)
     # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach

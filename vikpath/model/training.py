@@ -186,8 +186,9 @@ def check_train_config(train: TrainConfig) -> None:
     low, high = train.mask_ratio
     if not 0.0 <= low <= high < 1.0:
         raise InputError(f"mask_ratio must be LOW,HIGH with 0 <= LOW <= HIGH < 1, got {low},{high}")
-    if not 0.0 < train.lr <= 1.0:
-        raise InputError(f"lr must be in (0, 1], got {train.lr}")
+    if not 0.0 < train.lr <= 1.0 or train.lr < train.min_lr:
+        raise InputError(f"lr must be in (0, 1] and at least min_lr {train.min_lr:g} (where the cosine "
+                         f"schedule ends), got {train.lr:g}")
 
 
 # --------------------------------------------------------------------------- schedules
