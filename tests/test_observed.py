@@ -529,3 +529,23 @@ def test_world_refusals_on_inferred_obstacles_are_in_metres(tmp_path):
     outcome = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--world", "--start", "0.5,1.5",
                                   "--goal", f"{x},{y}"])
     assert outcome.exit_code == 2 and " m (cell " in outcome.output and "P makes an obstacle" in outcome.output
+
+
+def test_plan_many_takes_a_mask_per_map_and_agrees_with_plan():
+    pairs = [_city_like(seed) for seed in (8, 9, 10)]
+    maps = np.stack([occupancy for occupancy, _ in pairs])
+    masks = np.stack([visible for _, visible in pairs])
+    starts, goals = [], []
+    for occupancy, visible in pairs:
+        free = np.argwhere((occupancy == 0) & (visible == 1))
+        starts.append(free[0][::-1])
+        goals.append(free[-1][::-1])
+    many = vikpath.plan_many(maps, np.array(starts), np.array(goals), visible=masks, workers=1)
+    for i, result in enumerate(many):
+        one = vikpath.plan(maps[i], tuple(starts[i]), tuple(goals[i]), visible=masks[i])
+        assert result.path.tolist() == one.path.tolist()
+        assert result.settings["observed"] == one.settings["observed"]
+    single = vikpath.plan_many(maps[0], np.array(starts[:1] * 2), np.array(goals[:1] * 2), visible=masks[0])
+    assert single[0].path.tolist() == many[0].path.tolist()
+    with pytest.raises(InputError, match="visible has shape"):
+        vikpath.plan_many(maps, np.array(starts), np.array(goals), visible=masks[0])

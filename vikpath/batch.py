@@ -37,6 +37,7 @@ from numba import njit
 from .costmaps import check_border, cost_stack
 from .errors import InputError
 from .memory import check_plan_memory
+from .observed import check_visible
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, TARGET,
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
@@ -198,10 +199,11 @@ def _error_result(message: str, settings: dict) -> PlanResult:
     return PlanResult(False, None, inf, inf, 0, 0.0, {}, dict(settings), error=" ".join(message.split()))
 
 
-def _learned_stack(occupancy: np.ndarray, model, border: str) -> tuple[np.ndarray, str, float, list]:
+def _learned_stack(occupancy: np.ndarray, model, border: str, visible: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, str, float, list]:
     """The learned P of every valid map of a stack in one batch: ``(P, label,
     ms per map, errors)`` with ``errors[i]`` the message for a bad map i (its
-    P is then zeros and unused)."""
+    P is then zeros and unused); ``visible``: the maps' visibility masks."""
     from .model.inference import load_model, model_attributes, predict_prob_maps
     import time
     from pathlib import Path
@@ -220,12 +222,14 @@ def _learned_stack(occupancy: np.ndarray, model, border: str) -> tuple[np.ndarra
     began = time.perf_counter()
     if good:
         batch = maps[good]
+        masks = None if visible is None else visible[good]
         if check_border(border):
             pad = LEARNED_BORDER_WIDTH
             batch = np.pad(batch, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-            prob[good] = predict_prob_maps(network, batch)[:, pad:-pad, pad:-pad]
+            masks = None if masks is None else np.pad(masks, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
+            prob[good] = predict_prob_maps(network, batch, visible=masks)[:, pad:-pad, pad:-pad]
         else:
-            prob[good] = predict_prob_maps(network, batch)
+            prob[good] = predict_prob_maps(network, batch, visible=masks)
     elapsed_ms = (time.perf_counter() - began) * 1e3 / max(len(good), 1)
     info = model_attributes(network)
     label = f"model {Path(info.get('model_path', 'model')).name} sha256:{info['model_sha256'][:12]}"
@@ -245,7 +249,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
               connectivity: int = DEFAULT_CONNECTIVITY, with_metrics: bool = True,
               workers: int | None = None, border: str = "free",
               max_memory: int | None = None, robot_radius: float | None = None,
-              clearance: float | None = None) -> list[PlanResult]:
+              clearance: float | None = None, visible=None) -> list[PlanResult]:
     """Plan query i from ``starts[i]`` to ``goals[i]`` for every i, on every core.
 
     ``occupancy``: one (H, W) map (every query on it: it and P are prepared
@@ -257,7 +261,9 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
     ``workers``: threads (default: up to 2 cores; 1 runs in this thread).
     ``max_memory``: bytes for the searches, one per thread (default: what
     is available; see :class:`~vikpath.planner.Planner`); ``robot_radius``
-    and ``clearance`` as there. The other options are :func:`vikpath.plan`'s.
+    and ``clearance`` as there. ``visible``: the visibility mask of a
+    partly observed map, shaped like ``occupancy`` (one per map of a stack;
+    :mod:`vikpath.observed`). The other options are :func:`vikpath.plan`'s.
 
     Returns one :class:`~vikpath.planner.PlanResult` per query, in query
     order, each equal to what :func:`vikpath.plan` gives for it (timings
@@ -286,16 +292,18 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         max_memory = check_int(max_memory, "max_memory", low=1)
     options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory,
                    robot_radius=robot_radius, clearance=clearance)
+    if visible is not None:
+        visible = check_visible(visible, occupancy.shape)
     if len(starts) == 0:
         return []
     check_plan_memory(*occupancy.shape[-2:], connectivity=connectivity, directional=w_s > 0.0,
                       cost=prob_source(prob_map),
                       with_metrics=with_metrics, max_memory=max_memory, copies=min(workers, len(starts)))
     if not stack:
-        planner = Planner(occupancy, prob_map=prob_map, model=model, **options)
+        planner = Planner(occupancy, prob_map=prob_map, model=model, visible=visible, **options)
         chunks = _planner_chunks(planner, starts, goals, with_metrics, workers)
     else:
-        chunks = _stack_chunks(occupancy, starts, goals, prob_map, model, options, with_metrics, workers)
+        chunks = _stack_chunks(occupancy, starts, goals, prob_map, model, options, with_metrics, workers, visible)
     return [result for chunk in chunks for result in chunk]
 
 
@@ -346,13 +354,14 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
 
 
 def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, prob_map, model,
-                  options: dict, with_metrics: bool, workers: int) -> Iterator[list[PlanResult]]:
+                  options: dict, with_metrics: bool, workers: int,
+                  visible: np.ndarray | None = None) -> Iterator[list[PlanResult]]:
     """Query i on map i of the stack, in query order."""
     border = options["border"]
     points = _points_of(starts, goals)
     learned, probs, prob_map_ms = None, None, 0.0
     if prob_map is None:
-        learned = _learned_stack(occupancy, model, border)
+        learned = _learned_stack(occupancy, model, border, visible)
         probs, label, prob_map_ms = learned[0], learned[1], learned[2]
     elif isinstance(prob_map, str):
         label = prob_map  # computed chunk by chunk, on the threads
@@ -364,8 +373,9 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
     w_h, w_o, w_s = float(options["w_h"]), float(options["w_o"]), float(options["w_s"])
     settings = plan_settings(w_h, w_o, w_s, options["connectivity"], label, border)
     maps = occupancy.view(np.uint8) if occupancy.dtype == np.bool_ else occupancy
-    if maps.dtype not in KERNEL_DTYPES or options.get("robot_radius") or options.get("clearance") is not None:
-        # (with a robot radius or a clearance each map's own Planner lays out its grid and P)
+    if maps.dtype not in KERNEL_DTYPES or options.get("robot_radius") or options.get("clearance") is not None \
+            or visible is not None:
+        # (with a robot radius, a clearance or a mask each map's own Planner lays out its grid and P)
         maps = None  # not for the kernel: every query goes through Planner, which refuses or converts it
     else:
         maps = np.ascontiguousarray(maps)
@@ -373,7 +383,8 @@ def _stack_chunks(occupancy: np.ndarray, starts: np.ndarray, goals: np.ndarray, 
     def plan_alone(i: int) -> PlanResult:
         if learned is not None and learned[3][i] is not None:
             raise InputError(learned[3][i])
-        planner = Planner(occupancy[i], prob_map=prob_map if probs is None else probs[i], **options)
+        planner = Planner(occupancy[i], prob_map=prob_map if probs is None else probs[i],
+                          visible=None if visible is None else visible[i], **options)
         planner.prob_map_ms = prob_map_ms
         planner._settings["cost"] = label
         return planner.plan(*points(i), with_metrics=with_metrics)
