@@ -549,3 +549,18 @@ def test_plan_many_takes_a_mask_per_map_and_agrees_with_plan():
     assert single[0].path.tolist() == many[0].path.tolist()
     with pytest.raises(InputError, match="visible has shape"):
         vikpath.plan_many(maps, np.array(starts), np.array(goals), visible=masks[0])
+
+
+def test_eval_hide_figures_show_the_hidden_obstacles(tmp_path):
+    """With --hide the figure draws the whole map with its unknown cells
+    blue and the obstacles hidden in them light blue; without, neither."""
+    from vikpath.render import HIDDEN_OBSTACLE_COLOUR
+
+    store = _store_with_a_hidden_wall(tmp_path)
+    for options, expected in ((["--hide", "0.5"], True), ([], False)):
+        folder = tmp_path / f"figures{len(options)}"
+        outcome = runner.invoke(app, ["eval", str(store), "--planners", "astar,vikpath-target", "--quiet",
+                                      "--workers", "1", "--figures", str(folder), "--figure-count", "1", *options])
+        assert outcome.exit_code == 0, outcome.output
+        image = np.asarray(Image.open(next(folder.glob("*.png"))).convert("RGB"))
+        assert (image == HIDDEN_OBSTACLE_COLOUR).all(axis=2).any() == expected

@@ -8,7 +8,9 @@ panel is a strip with its label (the default bitmap font of Pillow) above the
 map, scaled up ``scale`` pixels per cell, drawn as the paper draws it:
 obstacles white, free cells black (shaded by P on the P panel, lighter =
 closer to an obstacle), the path red, the start cyan, the goal yellow. A
-planner that found no path says "no path" under its name.
+planner that found no path says "no path" under its name. With ``--hide``
+the unknown cells are blue and the obstacles hidden in them light blue, so
+a path through a hidden wall shows.
 
 The PNG's text chunk ``vikpath-figure`` holds the settings as JSON (planner
 names and parameters, data file and hash, split, task and map index, P).
@@ -58,6 +60,7 @@ class FigureQuery:
     start: tuple[int, int]
     goal: tuple[int, int]
     paths: dict[str, np.ndarray | None]
+    visible: np.ndarray | None = None  # --hide: the map's mask (unknown cells drawn blue)
 
 
 def figure_scale(shape: tuple[int, int]) -> int:
@@ -114,9 +117,10 @@ def render_figure(query: FigureQuery, p_lines: tuple[str, str], *,
     free = np.zeros(occupancy.shape)
     labels = [(name, "no path" if path is None else f"length {_length(path):.1f}")
               for name, path in panels] + [p_lines]
-    images = [render_path(occupancy, free, path, query.start, query.goal, scale=scale)
+    images = [render_path(occupancy, free, path, query.start, query.goal, scale=scale, visible=query.visible)
               for _, path in panels]
-    images.append(render_path(occupancy, query.prob_map, None, query.start, query.goal, scale=scale))
+    images.append(render_path(occupancy, query.prob_map, None, query.start, query.goal, scale=scale,
+                              visible=query.visible))
     for index, (image, (first, second)) in enumerate(zip(images, labels)):
         x, y = map_origin(index, layout)
         draw.rectangle([x, y - LABEL_HEIGHT, x + layout["panel_width"] - 1, y - 1],

@@ -287,12 +287,12 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
                      frozenset(figure_ids), border, visible, blind, explore)
     rows = _run_chunks(chunks, workers, progress, len(task_ids), planner_specs)
     paths = {(row["task"], row["planner"]): row.pop("path") for row in rows if "path" in row}
-    figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths, border)
+    figures = [_figure_query(task, tasks[task], maps, prob, [p.name for p in planners], paths, border, visible)
                for task in figure_ids]
     return EvaluationResult(rows, settings, warnings, figures)
 
 
-def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free") -> FigureQuery:
+def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free", visible=None) -> FigureQuery:
     """One figure query: its map, the P the evaluation used (the geometric P
     when it had no learned P, as the planners' metrics), and every path."""
     from ..costmaps import geometric_prob_map
@@ -300,7 +300,8 @@ def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free"
     m, sx, sy, gx, gy = (int(v) for v in task_row)
     p = geometric_prob_map(maps[m], border=border) if prob is None else prob[m].astype(np.float64)
     return FigureQuery(task=task, map_index=m, occupancy=maps[m], prob_map=p, start=(sx, sy),
-                       goal=(gx, gy), paths={name: paths[(task, name)] for name in names})
+                       goal=(gx, gy), paths={name: paths[(task, name)] for name in names},
+                       visible=None if visible is None else visible[m])
 
 
 def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool, border: str = "free",
