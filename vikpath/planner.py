@@ -224,19 +224,11 @@ def validate_prob_map(prob_map, shape: tuple[int, int]) -> np.ndarray:
     return np.ascontiguousarray(array)
 
 
-def _check_inferred(name: str, point, inferred: np.ndarray, prob: np.ndarray) -> None:
-    """:class:`InputError` when ``point`` is an unknown cell P makes an obstacle."""
-    try:
-        x, y = (whole_number(value) for value in point)
-    except (TypeError, ValueError):
-        return  # _check_point names it
-    if x is not None and y is not None and 0 <= y < inferred.shape[0] and 0 <= x < inferred.shape[1] \
-            and inferred[y, x]:
-        raise InputError(f"{name} ({x}, {y}) is an unknown cell that P makes an obstacle "
-                         f"(P {prob[y, x]:.3f}); give a point P leaves free, or a map that observes it")
-
-
-def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
+def _check_point(name: str, point, occupancy: np.ndarray, inferred: np.ndarray | None = None,
+                 prob: np.ndarray | None = None) -> tuple[int, int]:
+    """``point`` as ``(x, y)`` of a free cell of ``occupancy``, or
+    :class:`InputError` naming what is wrong; ``inferred`` (with its ``prob``):
+    the unknown cells P makes obstacles, named as such."""
     try:
         x, y = (whole_number(value) for value in point)
     except (TypeError, ValueError):  # not a pair
@@ -247,6 +239,9 @@ def _check_point(name: str, point, occupancy: np.ndarray) -> tuple[int, int]:
     if not (0 <= x < width and 0 <= y < height):
         raise InputError(f"{name} ({x}, {y}) is outside the {width}x{height} map "
                          f"(x in 0..{width - 1}, y in 0..{height - 1})")
+    if inferred is not None and inferred[y, x]:
+        raise InputError(f"{name} ({x}, {y}) is an unknown cell that P makes an obstacle "
+                         f"(P {prob[y, x]:.3f}); give a point P leaves free, or a map that observes it")
     if occupancy[y, x]:
         raise InputError(f"{name} ({x}, {y}) is on an obstacle")
     return x, y
@@ -546,9 +541,8 @@ class Planner:
         :class:`InputError` naming what is wrong with it."""
         plain = _plain_point(point, self._height, self._width)
         if plain is None or not passable[(plain[1] + 1) * stride + plain[0] + 1]:
-            if self.inferred is not None:
-                _check_inferred(name, point, self.inferred, self.prob_map)
-            plain = _check_point(name, point, self.occupancy)  # raises, or a point of another type
+            # raises, or a point of another type
+            plain = _check_point(name, point, self.occupancy, self.inferred, self.prob_map)
             cell = (plain[1] + 1) * stride + plain[0] + 1
             if not passable[cell]:  # free, but too close for the robot
                 x, y = plain

@@ -18,17 +18,17 @@ from ..baselines.planners import AStar, MapContext, make_planner
 from ..costmaps import obstacle_distance
 from ..metrics import PATH_METRICS, exploration_reduction, path_metrics
 
+#: The columns ``--hide`` and ``--sensor`` fill (NaN otherwise), which CSVs
+#: written before them lack.
+HIDDEN_COLUMNS = ("through_hidden", "reached", "driven_ratio", "replans")
 #: The columns of a per-query row, in CSV order.
 ROW_COLUMNS = (
     "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
     "path_length", "shortest_path_length", "length_ratio",
     "path_safety_score", "average_obstacle_distance", "angular_deviation", "turns", "average_obstacle_cost",
-    "through_hidden", "reached", "driven_ratio", "replans", "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
+    *HIDDEN_COLUMNS, "expanded", "reference_expanded", "node_exploration_reduction", "scanned", "fell_back",
     "search_latency_ms", "model_ms",
 )
-#: The columns ``--hide`` and ``--sensor`` fill (NaN otherwise), which CSVs
-#: written before them lack.
-HIDDEN_COLUMNS = ("through_hidden", "reached", "driven_ratio", "replans")
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,20 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
     With ``chunk.visible`` (``--hide``) the planners see the observed map
     (hidden cells free); the paths are scored on the whole map, against its
     shortest path, and ``through_hidden`` is 1 for a path that enters a
-    hidden obstacle."""
+    hidden obstacle. With ``chunk.explore`` (``--sensor``) each answer is
+    also driven (:func:`_driven`)."""
+    if chunk.explore is None:
+        return _chunk_rows(chunk)
+    # the drives infer P map by map: one BLAS thread, as the workers already
+    # take every core (with a BLAS pool each, two workers ran 20 times slower
+    # than one); held for the chunk, not a drive (0.5 ms each time)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _chunk_rows(chunk)
+
+
+def _chunk_rows(chunk: Chunk) -> list[dict]:
     planners = [make_planner(name, **params) for name, params in chunk.planners]
     reference_planner = AStar()
     rows: list[dict] = []
@@ -140,12 +153,7 @@ def _driven(chunk: Chunk, planner, occupancy, visible, start, goal, shortest_len
 
     knowledge = Knowledge(occupancy, visible, chunk.border, learned if has_model else None,
                           blind if has_model else None)
-    # one BLAS thread: the workers already take every core (with a BLAS pool
-    # each, two workers ran 20 times slower than one)
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        done = drive(planner, knowledge, start, goal, radius)
+    done = drive(planner, knowledge, start, goal, radius)
     ratio = done.length / shortest_length if done.reached and shortest_length > 0 else np.nan
     return {"reached": float(done.reached), "driven_ratio": ratio, "replans": float(done.replans)}
 
