@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 
 from .errors import InputError
 
@@ -55,10 +56,34 @@ def plan_bytes(height: int, width: int, *, connectivity: int, directional: bool,
     return int(states * (STATE_BYTES + OPEN_LIST_BYTES) + cells * per_cell)
 
 
-def available_bytes() -> int | None:
+#: A reading of the available memory is reused for this long (seconds):
+#: a call that plans one small map must not read /proc and the cgroup
+#: files each time (~60 µs, as long as a 64x64 search).
+AVAILABLE_TTL = 1.0
+#: Below this estimate a plan is not held against the available memory at
+#: all: no machine that runs Python and numba lacks it, and the check
+#: itself would cost more than the plan.
+UNCHECKED_BYTES = 64 << 20
+
+_last_reading: tuple[float, int | None] | None = None  # (monotonic time, bytes)
+
+
+def available_bytes(*, fresh: bool = False) -> int | None:
     """Memory this process may still use: the smaller of what the kernel
     reports available (``MemAvailable``) and what is left under a cgroup
-    (container) limit; ``None`` where neither can be read."""
+    (container) limit; ``None`` where neither can be read. A reading is
+    reused for :data:`AVAILABLE_TTL` seconds unless ``fresh``."""
+    global _last_reading
+    now = time.monotonic()
+    if not fresh and _last_reading is not None and now - _last_reading[0] < AVAILABLE_TTL:
+        return _last_reading[1]
+    reading = _read_available()
+    _last_reading = (now, reading)
+    return reading
+
+
+def _read_available() -> int | None:
+    """:func:`available_bytes`, read now from the kernel's files."""
     found = []
     try:
         with open("/proc/meminfo", encoding="ascii") as handle:
@@ -118,8 +143,11 @@ PROB_MAP_CELL_BYTES = 1 + 4 + 16 + 4
 
 def _refuse_above(need: int, max_memory: int | None, message: str) -> int:
     """``need``, or an :class:`InputError` when it is more than ``max_memory``
-    (default: what is available now): ``message`` with ``{need}`` filled in,
-    then the limit."""
+    (default: what is available, :func:`available_bytes`, not read for an
+    estimate under :data:`UNCHECKED_BYTES`): ``message`` with ``{need}``
+    filled in, then the limit."""
+    if max_memory is None and need < UNCHECKED_BYTES:
+        return need
     limit = max_memory if max_memory is not None else available_bytes()
     if limit is not None and need > limit:
         budget = (f"the limit is {format_size(limit)} (--max-memory)" if max_memory is not None

@@ -36,7 +36,6 @@ from .observed import check_visible, with_inferred_obstacles
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .values import check_int, check_real, whole_number
 from .query_kernel import plan_query
-from .search import astar
 from .search.astar import load_kernels, search_query, state_slots
 from .search.clock import HAVE_CLOCK
 from .search.grid import (STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
@@ -160,14 +159,30 @@ def _metric_values(values, reference_expanded, shortest, expanded: int) -> dict:
     return answer
 
 
+#: The integer types a point's coordinates may have on the fast path.
+_PLAIN_INTEGERS = frozenset({int, np.int64, np.int32, np.intp, np.int16, np.int8,
+                             np.uint64, np.uint32, np.uint16, np.uint8})
+
+
 def _plain_point(point, height: int, width: int):
-    """``point`` as ``(x, y)`` when it is a tuple or list of two Python ints
-    inside a ``width`` x ``height`` map, else None (then
+    """``point`` as ``(x, y)`` of Python ints when it is a tuple or list of
+    two integers (Python's or numpy's, not bools) or an integer array of
+    two, inside a ``width`` x ``height`` map; else None (then
     :func:`_check_point` decides, and names what is wrong)."""
-    if (type(point) is tuple or type(point) is list) and len(point) == 2:
+    kind = type(point)
+    if kind is tuple or kind is list:
+        if len(point) != 2:
+            return None
         x, y = point
-        if type(x) is int and type(y) is int and 0 <= x < width and 0 <= y < height:
-            return x, y
+        if type(x) not in _PLAIN_INTEGERS or type(y) not in _PLAIN_INTEGERS:
+            return None
+        x, y = int(x), int(y)
+    elif kind is np.ndarray and point.shape == (2,) and point.dtype.kind in "iu":
+        x, y = int(point[0]), int(point[1])
+    else:
+        return None
+    if 0 <= x < width and 0 <= y < height:
+        return x, y
     return None
 
 
@@ -522,19 +537,9 @@ class Planner:
         start_cell = self._cell("start", start, passable, stride)
         goal_cell = self._cell("goal", goal, passable, stride)
         ws = workspace or self._workspace or default_workspace()
-        generation = ws.begin(self._n_states)
-        if not with_metrics:
-            expanded, cost, path, latency_ns, length, ws.generation = search_query(
-                *self._search_map, start_cell, goal_cell, *self._search_settings, ws.g, ws.parent, ws.stamp,
-                generation, ws.heap_items, ws.heap_keys, ws.heap_position)
-            return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
-                                 self.prob_map_ms, self._settings.copy())
-        expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
-            *self._search_map, start_cell, goal_cell, *self._search_settings, self._column_distances(), True,
-            *self._metrics_map, ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys,
-            ws.heap_position)
-        return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
-                             True, self.prob_map_ms, self._settings.copy())
+        metrics = (self._column_distances(), True, *self._metrics_map) if with_metrics else None
+        return _answer(self._search_map, start_cell, goal_cell, self._search_settings, self._n_states, ws,
+                       metrics, self.prob_map_ms, self._settings.copy())
 
     def _cell(self, name: str, point, passable: np.ndarray, stride: int) -> int:
         """``point`` as a padded flat cell the search may start or end in, or
@@ -627,25 +632,40 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     goal_cell = (goal[1] + 1) * stride + goal[0] + 1
     if bad or bad_prob or not passable[start_cell] or not passable[goal_cell]:
         return None
-    if not astar._kernels_loaded:
-        load_kernels()
+    load_kernels()  # at once when loaded
     directional = w_s > 0.0
     n_slots = state_slots(connectivity, directional)
     offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, stride)
-    generation = ws.begin(passable.shape[0] * n_slots)
     search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b,
-                  STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots, start_cell,
-                  goal_cell, w_h, w_s, w_s, directional, True)
-    settings = plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border)
-    if not with_metrics:
+                  STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots)
+    metrics = ((column_sq, False, border == "obstacle", prob_map, zero_cost(passable.shape[0]))
+               if with_metrics else None)
+    return _answer(search_map, start_cell, goal_cell, (w_h, w_s, w_s, directional, True),
+                   passable.shape[0] * n_slots, ws, metrics, 0.0,
+                   plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border))
+
+
+def _answer(search_map: tuple, start_cell: int, goal_cell: int, search_settings: tuple, n_states: int,
+            ws: SearchWorkspace, metrics: tuple | None, prob_map_ms: float, settings: dict) -> PlanResult:
+    """The one place a query runs the compiled search, for :meth:`Planner.plan`
+    and :func:`plan`: ``search_map`` and ``search_settings`` as
+    :meth:`Planner.__init__` lays them out (the arguments of
+    :func:`~vikpath.search.astar.search_query` before and after the two
+    cells), ``n_states`` the states the workspace must hold; ``metrics``:
+    None for none, or ``(column_sq, columns_ready, border_obstacle,
+    prob_map, zero_cost)`` for :func:`~vikpath.query_kernel.plan_query`."""
+    generation = ws.begin(n_states)
+    if metrics is None:
         expanded, cost, path, latency_ns, length, ws.generation = search_query(
-            *search_map, ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
-        return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False, 0.0, settings)
+            *search_map, start_cell, goal_cell, *search_settings, ws.g, ws.parent, ws.stamp,
+            generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
+                             prob_map_ms, settings)
     expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
-        *search_map, column_sq, False, border == "obstacle", prob_map, zero_cost(passable.shape[0]),
-        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        *search_map, start_cell, goal_cell, *search_settings, *metrics, ws.g, ws.parent, ws.stamp,
+        generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
-                         True, 0.0, settings)
+                         True, prob_map_ms, settings)
 
 
 def plan(occupancy, start, goal, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,

@@ -60,8 +60,11 @@ def _range_text(low, high) -> str:
 
 
 def _in_range(number, what: str, low, high, given) -> None:
+    """Refuse ``number`` outside [low, high], showing ``given`` (a string as
+    typed, or the value itself, shown by its repr: made only on a refusal)."""
     if (low is not None and number < low) or (high is not None and number > high):
-        raise InputError(f"{what} must be {_range_text(low, high)}, got {given}")
+        shown_value = given if isinstance(given, str) else repr(given)
+        raise InputError(f"{what} must be {_range_text(low, high)}, got {shown_value}")
 
 
 _TOO_LONG = f"more than {MAX_DIGITS} digits"
@@ -134,7 +137,7 @@ def check_int(value, what: str, *, low: int | None = None, high: int | None = No
     if not is_integer(value):
         raise InputError(f"{what} must be an integer, got {value!r}")
     number = int(value)
-    _in_range(number, what, low, high, repr(value))
+    _in_range(number, what, low, high, value)  # never a str here: refused above
     return number
 
 
@@ -149,5 +152,5 @@ def check_real(value, what: str, *, low: float | None = None, high: float | None
         number = math.inf
     if not math.isfinite(number):
         raise InputError(f"{what} must be a finite number, got {value!r}")
-    _in_range(number, what, low, high, repr(value))
+    _in_range(number, what, low, high, value)  # never a str here: refused above
     return number
