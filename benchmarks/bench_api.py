@@ -58,7 +58,7 @@ from bench_planner import make_problems  # noqa: E402
 import vikpath  # noqa: E402
 from vikpath.planner import Planner  # noqa: E402
 from numba import njit  # noqa: E402
-from vikpath.search.astar import _search_kernel, search, state_slots  # noqa: E402
+from vikpath.search.astar import _search_kernel, search, search_states  # noqa: E402
 from vikpath.search.grid import STEP_LENGTH, TURN_ANGLE, prepare_grid  # noqa: E402
 from vikpath.search.workspace import SearchWorkspace  # noqa: E402
 
@@ -155,9 +155,9 @@ def kernel_scaling(problems, passes: int) -> float:
 
     def one_thread() -> None:
         ws = SearchWorkspace()
-        ws.begin(passables.shape[1] * state_slots(4, True))
+        ws.begin(search_states(passables.shape[1], 4, True))
         ws.stamp.fill(0)  # the loop numbers its queries' generations 1, 2, ...
-        _search_loop(passables, costs, starts, goals, *tables, ws.g, ws.parent, ws.stamp, ws.heap_items,
+        _search_loop(passables, costs, starts, goals, *tables, ws.g, ws.parent_move, ws.stamp, ws.heap_items,
                      ws.heap_keys, ws.heap_position)
 
     one_thread()

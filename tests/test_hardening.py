@@ -233,8 +233,10 @@ def test_the_estimate_grows_with_the_states():
 
 
 def test_a_map_too_large_to_index_is_refused_before_anything_is_made():
+    # 3 x 90,000,002 padded cells, 8 states each and the start's: past 2^31 - 1
     with pytest.raises(InputError, match="too large for one search"):
-        check_plan_memory(1, 80_000_000, connectivity=8, directional=True)
+        check_plan_memory(1, 90_000_000, connectivity=8, directional=True, max_memory=1 << 62)
+    check_plan_memory(1, 89_000_000, connectivity=8, directional=True, max_memory=1 << 62)  # just fits
 
 
 def test_max_memory_refuses_with_the_estimate(map_png):

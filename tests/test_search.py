@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings, strategies as st
 from reference import allowed, optimal_cost, path_cost, reachable, turn_angle
 from vikpath.search.astar import goal_sector, search
 from vikpath.search.grid import MOVES, TURN_BOUND, prepare_grid
-from vikpath.search.workspace import SearchWorkspace
+from vikpath.search.workspace import GENERATION_LIMIT, SearchWorkspace
 
 
 @st.composite
@@ -180,14 +180,26 @@ def test_workspace_reuse_gives_the_same_answers_as_a_fresh_one():
 
 
 def test_generation_counter_wraps_cleanly():
+    """Generations wrap at GENERATION_LIMIT (uint16 stamps): the stamps are
+    cleared then, or a cell stamped by an early query with the generation
+    the counter starts again at would read as reached, with its stale g."""
     workspace = SearchWorkspace()
-    grid = prepare_grid(np.zeros((5, 5), np.uint8), None)
-    first = search(grid, (0, 0), (4, 4), workspace=workspace)
-    workspace.generation = np.iinfo(np.int32).max - 2
-    for _ in range(4):
-        again = search(grid, (0, 0), (4, 4), workspace=workspace)
-        assert (again.cost, again.expanded) == (first.cost, first.expanded)
-    assert workspace.generation < 10
+    occupancy = np.zeros((5, 5), np.uint8)
+    occupancy[1:4, 2] = 1
+    grid = prepare_grid(occupancy, None)
+    for w_s in (0.0, 0.2):
+        # an early query stamps its cells with generation 3, which the second
+        # query after the wrap takes again (a query takes two: begin, then the kernel)
+        search(grid, (0, 0), (4, 4), w_s=w_s, workspace=workspace)  # the arrays (a new one starts at 0)
+        workspace.generation = 1
+        search(grid, (0, 0), (4, 4), w_s=w_s, workspace=workspace)
+        workspace.generation = GENERATION_LIMIT - 2
+        for start, goal in (((4, 4), (0, 4)), ((4, 0), (0, 0)), ((0, 2), (4, 2)), ((4, 4), (0, 0))):
+            again = search(grid, start, goal, w_s=w_s, workspace=workspace)
+            fresh = search(grid, start, goal, w_s=w_s, workspace=SearchWorkspace())
+            assert (again.cost, again.expanded, again.path.tolist()) == (
+                fresh.cost, fresh.expanded, fresh.path.tolist())
+        assert workspace.generation < 10
 
 
 def _least_turning(connectivity, side=9):

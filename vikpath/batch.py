@@ -43,7 +43,7 @@ from .planner import (DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_
                       LEARNED_BORDER_WIDTH, Planner, PlanResult, _query_result, check_connectivity, check_weight,
                       plan_settings, prob_array, prob_source)
 from .query_kernel import NO_VALUES, plan_query
-from .search.astar import search_query, state_slots
+from .search.astar import search_query, search_states, state_slots
 from .search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, prepare_into, zero_cost
 from .search.workspace import default_workspace
 from .values import check_int
@@ -333,7 +333,7 @@ def _planner_chunks(planner: Planner, starts: np.ndarray, goals: np.ndarray, wit
     n = len(starts)
     points = _points_of(starts, goals)
     grid = planner._grid
-    column_sq = np.zeros((1, 1))  # unused without the metrics
+    column_sq = np.zeros((1, 1), dtype=np.float32)  # unused without the metrics (the dtype of column_dtype)
     if with_metrics:
         column_sq = planner._column_distances()
 
@@ -436,7 +436,7 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
         if chunk_maps is None:
             return [rerun(i) for i in range(first, stop)]
         ws = default_workspace()  # one per thread
-        generation = ws.begin(n_cells * n_slots)
+        generation = ws.begin(search_states(n_cells, connectivity, directional))
         passable, enter_cost, column_sq = prepared or ws.map_buffers(height, width)
         maps, probs, map_of = chunk_maps(first, stop)
         (status, expanded, cost, length, latency_ns, path_bounds, values, reference_expanded, shortest,
@@ -444,7 +444,7 @@ def _chunk_runner(search: _Search, *, chunk_maps, start_xy, goal_xy, prepared, w
             maps, probs, map_of, start_xy[first:stop], goal_xy[first:stop], w_h, w_o, w_s, w_bound,
             directional, prune_dominated, with_metrics, border_obstacle, offsets, move_rows, move_cols,
             corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots,
-            prepared is not None, passable, enter_cost, column_sq, zero, ws.g, ws.parent, ws.stamp,
+            prepared is not None, passable, enter_cost, column_sq, zero, ws.g, ws.parent_move, ws.stamp,
             generation, ws.heap_items, ws.heap_keys, ws.heap_position)
         # Python numbers, as Planner.plan returns them
         expanded, cost, length, latency_ns = expanded.tolist(), cost.tolist(), length.tolist(), latency_ns.tolist()

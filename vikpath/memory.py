@@ -2,19 +2,25 @@
 what the machine has.
 
 A search on an H x W map keeps, per *state* (a cell, or with the turning
-term a cell and the move that entered it: 5 states a cell 4-connected, 9
-8-connected), its cost ``g`` (float64), its parent (int32) and its place in
-the open list (int32); per cell a generation stamp (int32), whether it is
-passable (uint8), its entry cost (float64), its P (float64) and the map
-itself; the metrics add the column distances (float64). The open list's
-entries (an int32 state and a float64 key) are counted for a quarter of the
-states: the list holds the search's frontier, far fewer in every map we
-measured, and only pages the search touches take memory.
+term a cell and the move that entered it: 4 states a cell 4-connected, 8
+8-connected, and one for the start), its cost ``g`` (float64, exact), its
+parent as one byte (the move back: search/astar.py) and its place in the
+open list (int32): 13 bytes. Per cell it keeps a generation stamp (uint16),
+whether the cell is passable (uint8), its entry cost (float64), its P
+(float64) and the map itself (uint8): 20 bytes; the metrics add the column
+distances (float32). The open list's entries (an int32 state and a float64
+key) are counted for a sixteenth of the states: the list holds the
+search's frontier, far fewer in every map we measured, and only pages the
+search touches take memory. Making P comes before the search and its
+temporaries are gone when the search starts: the estimate takes the
+larger of the two.
 
-Measured against this estimate (``/usr/bin/time -v``, the whole ``vikpath
-plan`` with ``--cost geometric``, 4-connected, corner to corner on an empty
-map): 4096 x 4096 1.88 GiB for an estimate of 2.2 GiB, 10000 x 10000 10.4 GiB
-for 13.1 GiB (benchmarks/RESULTS.md, "Hardening").
+So a 4-connected plan with the turning term needs about 79 bytes a cell
+(55 of them the search's states), 8-connected about 134. Measured against
+this estimate (``python benchmarks/bench_memory.py``, the whole ``vikpath
+plan --cost geometric``, 4-connected, corner to corner on an empty map; see
+benchmarks/RESULTS.md, "Memory per state"): within 15 % at 4096 x 4096 and
+10000 x 10000.
 """
 
 from __future__ import annotations
@@ -25,35 +31,40 @@ import time
 
 from .errors import InputError
 
-#: g (float64), parent (int32), open-list position (int32): search/workspace.py.
-STATE_BYTES = 8 + 4 + 4
-#: Open-list entries (int32 state + float64 key) for a quarter of the states.
-OPEN_LIST_BYTES = 12 / 4
-#: stamp (int32), passable (uint8), entry cost (float64), P (float64), the map (uint8).
-CELL_BYTES = 4 + 1 + 8 + 8 + 1
-#: The metrics' column distances (float64).
-METRICS_CELL_BYTES = 8
-#: What making P takes beside P itself, per cell: the obstacle distance and
-#: one float64 temporary for the geometric P and R(I); the model's input,
-#: output and a window's activations for the learned P (numpy engine).
+#: g (float64), parent (one byte: a move), open-list position (int32): search/workspace.py.
+STATE_BYTES = 8 + 1 + 4
+#: Open-list entries (int32 state + float64 key) for a sixteenth of the states.
+OPEN_LIST_BYTES = 12 / 16
+#: stamp (uint16), passable (uint8), entry cost (float64), P (float64), the map (uint8).
+CELL_BYTES = 2 + 1 + 8 + 8 + 1
+#: The metrics' column distances (float32: search/grid.py, column_dtype).
+METRICS_CELL_BYTES = 4
+#: What making P takes beside P itself, per cell, before the search: the
+#: obstacle distance and one float64 temporary for the geometric P and
+#: R(I); the model's input, output and a window's activations for the
+#: learned P (numpy engine).
 SOURCE_CELL_BYTES = {"geometric": 16, "target": 16, "model": 24, "prob_map": 0}
 #: States are int32 indices (search/workspace.py).
 MAX_STATES = 2 ** 31 - 1
 
 
 def search_states(height: int, width: int, *, connectivity: int, directional: bool) -> int:
-    """The states of one search on an ``height`` x ``width`` map (padded by a ring of cells)."""
-    slots = connectivity + 1 if directional else 1
-    return (height + 2) * (width + 2) * slots
+    """The states of one search on an ``height`` x ``width`` map (padded by a
+    ring of cells): a state a cell, or one per move into it with the turning
+    term, and the start's (:func:`vikpath.search.astar.search_states`)."""
+    slots = connectivity if directional else 1
+    return (height + 2) * (width + 2) * slots + 1
 
 
 def plan_bytes(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
                with_metrics: bool = True) -> int:
-    """The estimated peak bytes of planning on one map (see the module doc)."""
+    """The estimated peak bytes of planning on one map (see the module doc):
+    what the map keeps, and the larger of the search's states and what
+    making P takes (one comes after the other)."""
     cells = (height + 2) * (width + 2)
     states = search_states(height, width, connectivity=connectivity, directional=directional)
-    per_cell = CELL_BYTES + SOURCE_CELL_BYTES.get(cost, 0) + (METRICS_CELL_BYTES if with_metrics else 0)
-    return int(states * (STATE_BYTES + OPEN_LIST_BYTES) + cells * per_cell)
+    kept = cells * (CELL_BYTES + (METRICS_CELL_BYTES if with_metrics else 0))
+    return int(kept + max(states * (STATE_BYTES + OPEN_LIST_BYTES), cells * SOURCE_CELL_BYTES.get(cost, 0)))
 
 
 #: A reading of the available memory is reused for this long (seconds):

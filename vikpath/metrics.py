@@ -102,18 +102,18 @@ def _path_metrics_kernel(path, distance, prob_map):
 
 
 @njit(cache=True, nogil=True)
-def path_clearance(path, column_sq, border_obstacle):
+def path_clearance(path, column_distance, border_obstacle):
     """The exact Euclidean obstacle distance at each cell of ``path``, from
-    ``column_sq`` (:func:`vikpath.search.grid.prepare_checked`): the second
+    ``column_distance`` (:func:`vikpath.search.grid.column_distances`): the second
     pass of the distance transform, done for the path's cells only. Equal to
     :func:`vikpath.costmaps.obstacle_distance` there (same integers, same
     square root). With ``border_obstacle`` the columns just left and right
     of the map count as obstacles."""
-    width = column_sq.shape[1]
+    width = column_distance.shape[1]
     out = np.empty(path.shape[0], dtype=np.float64)
     for i in range(path.shape[0]):
         x = path[i, 0]
-        row = column_sq[path[i, 1]]
+        row = column_distance[path[i, 1]]
         best = np.inf
         if border_obstacle:
             best = float(min(x + 1, width - x) ** 2)
@@ -122,22 +122,24 @@ def path_clearance(path, column_sq, border_obstacle):
             offset = float((other - x) * (other - x))
             if offset >= best:
                 break
-            best = min(best, offset + row[other])
+            vertical = float(row[other])  # an integer or inf, exact in either dtype
+            best = min(best, offset + vertical * vertical)
         for other in range(x - 1, -1, -1):
             offset = float((x - other) * (x - other))
             if offset >= best:
                 break
-            best = min(best, offset + row[other])
+            vertical = float(row[other])
+            best = min(best, offset + vertical * vertical)
         out[i] = math.sqrt(best)
     return out
 
 
 @njit(cache=True, nogil=True)
-def path_values_kernel(path, column_sq, border_obstacle, prob_map):
+def path_values_kernel(path, column_distance, border_obstacle, prob_map):
     """The :data:`PATH_METRICS` of one found path, in order, with the
     obstacle distance from :func:`path_clearance` (what
     :func:`vikpath.query_kernel.plan_query` measures)."""
-    return _path_values(path, path_clearance(path, column_sq, border_obstacle), prob_map)
+    return _path_values(path, path_clearance(path, column_distance, border_obstacle), prob_map)
 
 
 def path_metrics(path: np.ndarray, distance: np.ndarray, prob_map: np.ndarray) -> dict[str, float]:

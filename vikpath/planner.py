@@ -36,7 +36,7 @@ from .observed import check_visible, with_inferred_obstacles
 from .occupancy import KERNEL_DTYPES, validate_occupancy
 from .values import check_int, check_real, whole_number
 from .query_kernel import plan_query
-from .search.astar import load_kernels, search_query, state_slots
+from .search.astar import load_kernels, search_query, search_states, state_slots
 from .search.clock import HAVE_CLOCK
 from .search.grid import (STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, _move_tables, column_distances,
                           grid_from_padded, prepare_checked, prepare_into, zero_cost)
@@ -362,8 +362,8 @@ class Planner:
 
     ``max_memory``: bytes the planner may use (default: what the machine has
     available now). A map whose estimated need is larger
-    (:func:`vikpath.memory.plan_bytes`, about 130 bytes a cell 4-connected
-    and 210 8-connected with the turning term) is refused with the estimate
+    (:func:`vikpath.memory.plan_bytes`, about 79 bytes a cell 4-connected
+    and 134 8-connected with the turning term) is refused with the estimate
     before anything is allocated.
     """
 
@@ -457,7 +457,7 @@ class Planner:
         grid = self._grid
         directional = self.w_s > 0.0
         n_slots = state_slots(connectivity, directional)
-        self._n_states = grid.passable.shape[0] * n_slots
+        self._n_states = search_states(grid.passable.shape[0], connectivity, directional)
         # plan_query's arguments, laid out once per map
         self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
                             grid.move_cols, grid.corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE,
@@ -641,7 +641,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     metrics = ((column_sq, False, border == "obstacle", prob_map, zero_cost(passable.shape[0]))
                if with_metrics else None)
     return _answer(search_map, start_cell, goal_cell, (w_h, w_s, w_s, directional, True),
-                   passable.shape[0] * n_slots, ws, metrics, 0.0,
+                   search_states(passable.shape[0], connectivity, directional), ws, metrics, 0.0,
                    plan_settings(w_h, w_o, w_s, connectivity, "prob_map", border))
 
 
@@ -657,12 +657,12 @@ def _answer(search_map: tuple, start_cell: int, goal_cell: int, search_settings:
     generation = ws.begin(n_states)
     if metrics is None:
         expanded, cost, path, latency_ns, length, ws.generation = search_query(
-            *search_map, start_cell, goal_cell, *search_settings, ws.g, ws.parent, ws.stamp,
+            *search_map, start_cell, goal_cell, *search_settings, ws.g, ws.parent_move, ws.stamp,
             generation, ws.heap_items, ws.heap_keys, ws.heap_position)
         return _query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
                              prob_map_ms, settings)
     expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
-        *search_map, start_cell, goal_cell, *search_settings, *metrics, ws.g, ws.parent, ws.stamp,
+        *search_map, start_cell, goal_cell, *search_settings, *metrics, ws.g, ws.parent_move, ws.stamp,
         generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     return _query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
                          True, prob_map_ms, settings)

@@ -50,6 +50,8 @@ from .indexing import unsigned
 from .workspace import SearchWorkspace, default_workspace, next_generation
 
 _SQRT2_MINUS_1 = np.sqrt(2.0) - 1.0
+#: The parent byte of a start state (:func:`trace_moves`).
+NO_PARENT = 255
 
 
 class SearchOutcome(NamedTuple):
@@ -111,9 +113,14 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
     """Returns ``(goal_state, expanded)``; goal_state is -1 when none is reached.
 
     State index: ``cell * n_slots + slot``. Directional: slot = the move that
-    entered the cell, and slot ``n_moves`` marks the start (no predecessor).
-    Cell-only: one slot. ``w_bound`` weighs the turn bound in h (``w_s``, or
-    0 for the paper's h0).
+    entered the cell (``n_slots = n_moves``), and the start, which has no
+    predecessor, is the state past every cell's (``passable.size *
+    n_slots``: the workspace holds one more state than the cells'). Cell-only:
+    one slot, the start is its cell. ``parent`` (uint8) holds for each state
+    the parent's heading (directional; ``n_moves`` for the start) or the
+    move that entered the cell (cell-only), :data:`NO_PARENT` at the start:
+    with the state's own move that names the parent (:func:`trace_moves`).
+    ``w_bound`` weighs the turn bound in h (``w_s``, or 0 for the paper's h0).
     """
     # One copy of the search per state layout and connectivity: with
     # ``directional`` and the number of moves constants, the compiler drops
@@ -141,16 +148,19 @@ def _search_kernel(passable, enter_cost, row_stride, offsets, move_rows, move_co
 def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, corner_a, corner_b,
             step_length, turn_angle, turn_bound, start, goal, w_h, w_s, w_bound, prune_dominated,
             g, parent, stamp, generation, heap_items, heap_keys, heap_position, directional, n_moves):
-    n_slots = n_moves + 1 if directional else 1
-    start_slot = n_slots - 1
+    n_slots = n_moves if directional else 1
+    start_slot = n_moves  # the start's heading: none (a row of the turn bound table of its own)
     goal_row = goal // row_stride
     goal_col = goal - goal_row * row_stride
     octile = n_moves == 8
 
-    first = start * n_slots + start_slot
+    # The start state: in the directional search an index of its own past
+    # every cell's states (no cell needs a slot for "no predecessor" but the
+    # start's), in the cell-only search the start cell.
+    first = passable.shape[0] * n_slots if directional else start
     _touch(start, n_slots, g, stamp, generation, heap_position)
     g[unsigned(first)] = 0.0
-    parent[unsigned(first)] = -1
+    parent[unsigned(first)] = NO_PARENT
     start_row = start // row_stride
     d_row, d_col = goal_row - start_row, goal_col - (start - start_row * row_stride)
     h_start = offset_heuristic(d_row, d_col, octile)
@@ -162,10 +172,14 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
     while size > 0 or depth > 0:
         state, f_here, size, depth = open_pop(heap_items, heap_keys, heap_position, size, depth)
         expanded += 1
-        cell = state // n_slots
+        if directional and state == first:
+            cell = start
+            slot = start_slot
+        else:
+            cell = state // n_slots
+            slot = state - cell * n_slots
         if cell == goal:
             return state, expanded
-        slot = state - cell * n_slots
         g_here = g[unsigned(state)]
         row = cell // row_stride
         goal_d_row = goal_row - row
@@ -191,7 +205,10 @@ def _search(passable, enter_cost, row_stride, offsets, move_rows, move_cols, cor
                 continue
             if tentative < g[unsigned(nbr_state)]:
                 g[unsigned(nbr_state)] = tentative
-                parent[unsigned(nbr_state)] = state
+                # the parent as one byte: the move into the state's cell leads
+                # back to the parent's cell, and this is the parent's heading
+                # (directional) or that move (cell-only)
+                parent[unsigned(nbr_state)] = slot if directional else move
                 d_row = goal_d_row - move_rows[move]
                 d_col = goal_d_col - move_cols[move]
                 h = offset_heuristic(d_row, d_col, octile)
@@ -252,6 +269,47 @@ def trace_path(parent, goal_state, n_slots, row_stride):
     return path
 
 
+@njit(cache=True, inline="always")
+def _state_cell(state, start_state, start, n_slots):
+    """The padded cell of a state of :func:`_search_kernel`."""
+    return start if state == start_state else state // n_slots
+
+
+@njit(cache=True, inline="always")
+def _previous_state(parent, state, start_state, n_slots, offsets):
+    """The parent of a state of :func:`_search_kernel` from its parent byte."""
+    if n_slots == 1:  # cell-only: the byte is the move that entered the cell
+        return state - offsets[parent[state]]
+    cell = state // n_slots
+    heading = parent[state]
+    if heading == n_slots:  # entered from the start
+        return start_state
+    return (cell - offsets[state - cell * n_slots]) * n_slots + heading
+
+
+@njit(cache=True, nogil=True)
+def trace_moves(parent, goal_state, start_state, start, n_slots, offsets, row_stride):
+    """The path as (N, 2) ``(x, y)`` from start to goal of a search of
+    :func:`_search_kernel`, whose ``parent`` holds a byte a state (see
+    there): followed back from ``goal_state`` to ``start_state`` (the state
+    past every cell's when directional, ``n_slots`` > 1; else the start
+    cell), the state of padded cell ``start``."""
+    length = 1
+    state = goal_state
+    while state != start_state:
+        state = _previous_state(parent, state, start_state, n_slots, offsets)
+        length += 1
+    path = np.empty((length, 2), dtype=np.int64)
+    state = goal_state
+    for i in range(length - 1, -1, -1):
+        row, col = divmod(_state_cell(state, start_state, start, n_slots), row_stride)
+        path[i, 0] = col - 1
+        path[i, 1] = row - 1
+        if i > 0:
+            state = _previous_state(parent, state, start_state, n_slots, offsets)
+    return path
+
+
 @njit(cache=True, nogil=True)
 def path_length(path):
     """Sum of the segment lengths of an (N, 2) path, start to goal."""
@@ -264,10 +322,15 @@ def path_length(path):
 
 
 def state_slots(connectivity: int, directional: bool) -> int:
-    """States per cell: one per incoming move plus the start's (no
-    predecessor) in the directional search, one in the cell-only search
-    (the layout of :func:`_search_kernel`)."""
-    return connectivity + 1 if directional else 1
+    """States per cell: one per incoming move in the directional search, one
+    in the cell-only search (the layout of :func:`_search_kernel`)."""
+    return connectivity if directional else 1
+
+
+def search_states(n_cells: int, connectivity: int, directional: bool) -> int:
+    """The states a workspace holds for a search of :func:`_search_kernel` on
+    ``n_cells`` padded cells: every cell's, and the directional search's start."""
+    return n_cells * state_slots(connectivity, directional) + 1
 
 
 _kernels_loaded = False
@@ -302,13 +365,13 @@ def search(grid: SearchGrid, start: tuple[int, int], goal: tuple[int, int], *,
         directional = w_s > 0.0
     n_slots = state_slots(grid.connectivity, directional)
     ws = workspace if workspace is not None else default_workspace()
-    generation = ws.begin(grid.passable.shape[0] * n_slots)
+    generation = ws.begin(search_states(grid.passable.shape[0], grid.connectivity, directional))
     expanded, cost, path, _, _, ws.generation = search_query(
         grid.passable, grid.enter_cost, grid.height, grid.width, grid.offsets, grid.move_rows, grid.move_cols,
         grid.corner_b, STEP_LENGTHS[grid.connectivity], TURN_ANGLE, grid.turn_bound, n_slots, grid.cell(start),
         grid.cell(goal),
         float(w_h), float(w_s), float(w_s) if turn_aware_heuristic else 0.0, directional, prune_dominated,
-        ws.g, ws.parent, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        ws.g, ws.parent_move, ws.stamp, generation, ws.heap_items, ws.heap_keys, ws.heap_position)
     if path.shape[0] == 0:
         return SearchOutcome(False, None, float("inf"), int(expanded))
     return SearchOutcome(True, path, cost, int(expanded))
@@ -346,7 +409,8 @@ def search_query(passable, enter_cost, height, width, offsets, move_rows, move_c
         path = np.empty((0, 2), dtype=np.int64)
         cost = np.inf
     else:
-        path = trace_path(parent, goal_state, n_slots, row_stride)
+        start_state = passable.shape[0] * n_slots if directional else start
+        path = trace_moves(parent, goal_state, start_state, start, n_slots, offsets, row_stride)
         cost = g[goal_state]
     ended = monotonic_ns()
     latency_ns = ended - began if began >= 0 else -1

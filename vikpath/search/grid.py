@@ -237,22 +237,29 @@ def prepare_checked(occupancy, prob_map, w_o):
     return bad, bad_prob, passable, enter_cost
 
 
+def column_dtype(height: int, width: int) -> np.dtype:
+    """The dtype of a map's column distances: float32, 4 bytes a cell, which
+    holds every integer the pass writes exactly (below 2^24); float64 for a
+    map so tall that it would not."""
+    return np.dtype(np.float32 if 2 * height + width + 2 < 1 << 24 else np.float64)
+
+
 def column_distances(passable, height, width, border_obstacle):
     """What the metrics need of a map, from its padded ``passable``:
-    ``column_sq``, float64 (H, W), the squared
-    distance from each cell to the nearest obstacle *in its own column* (inf
-    if none), the first pass of an exact Euclidean distance transform, which
+    ``column_distance`` (H, W) (:func:`column_dtype`), the distance from
+    each cell to the nearest obstacle *in its own column* (inf if none), the
+    first pass of an exact Euclidean distance transform, which
     :func:`vikpath.metrics.path_clearance` finishes at the cells of a path
     only; with ``border_obstacle`` the rows just above and below the map
     count as obstacles."""
-    column_sq = np.empty((height, width), dtype=np.float64)
-    column_distances_into(passable, height, width, border_obstacle, column_sq)
-    return column_sq
+    column_distance = np.empty((height, width), dtype=column_dtype(height, width))
+    column_distances_into(passable, height, width, border_obstacle, column_distance)
+    return column_distance
 
 
 @njit(cache=True, nogil=True)
-def column_distances_into(passable, height, width, border_obstacle, column_sq):
-    """:func:`column_distances` into a caller-owned (H, W) float64 array."""
+def column_distances_into(passable, height, width, border_obstacle, column_distance):
+    """:func:`column_distances` into a caller-owned (H, W) array."""
     stride = width + 2
     far = float(height + width + 2)  # beyond any in-map distance: "no obstacle"
     last = np.empty(width, dtype=np.float64)  # row of the last obstacle seen, per column
@@ -260,7 +267,7 @@ def column_distances_into(passable, height, width, border_obstacle, column_sq):
     # Branch-free rows on unsigned indices, as in prepare_into: vectorised.
     for y in range(height):
         base = unsigned((y + 1) * stride + 1)
-        row = column_sq[y]
+        row = column_distance[y]
         for x in range(width):
             free = passable[base + unsigned(x)] != 0
             seen = last[x] if free else float(y)
@@ -269,13 +276,13 @@ def column_distances_into(passable, height, width, border_obstacle, column_sq):
     last[:] = float(height) if border_obstacle else float(height) + far
     for y in range(height - 1, -1, -1):
         base = unsigned((y + 1) * stride + 1)
-        row = column_sq[y]
+        row = column_distance[y]
         for x in range(width):
             free = passable[base + unsigned(x)] != 0
             seen = last[x] if free else float(y)
             last[x] = seen
-            d = min(row[x], seen - y)
-            row[x] = d * d if d < far else np.inf
+            d = min(float(row[x]), seen - y)
+            row[x] = d if d < far else np.inf
 
 
 @functools.lru_cache(maxsize=4)

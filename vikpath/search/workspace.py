@@ -13,8 +13,12 @@ import threading
 import numpy as np
 from numba import njit
 
-#: Generations count up to this, then the stamps are cleared and they start again.
-GENERATION_LIMIT = np.iinfo(np.int32).max
+from .grid import column_dtype
+
+#: Generations count up to this, then the stamps are cleared and they start
+#: again. A stamp is two bytes a cell: clearing them once in 65,535 queries
+#: costs less than two more bytes a cell of every map would.
+GENERATION_LIMIT = np.iinfo(np.uint16).max
 _STATE_LIMIT = np.iinfo(np.int32).max  # states are int32 indices
 
 
@@ -38,7 +42,7 @@ class SearchWorkspace:
         self._allocate(capacity)
 
     def map_buffers(self, height: int, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(passable, enter_cost, column_sq)`` scratch for one (H, W) map:
+        """``(passable, enter_cost, column_distance)`` scratch for one (H, W) map:
         flat padded uint8 and float64 arrays whose padding ring is zero and
         stays so (callers write the map's own cells only, as
         :func:`vikpath.search.grid.prepare_into` does), and an (H, W) float64
@@ -47,15 +51,19 @@ class SearchWorkspace:
         if self._buffers_shape != (height, width):
             size = (height + 2) * (width + 2)
             self._buffers = (np.zeros(size, dtype=np.uint8), np.zeros(size, dtype=np.float64),
-                             np.empty((height, width), dtype=np.float64))
+                             np.empty((height, width), dtype=column_dtype(height, width)))
             self._buffers_shape = (height, width)
         return self._buffers
 
     def _allocate(self, capacity: int) -> None:
         self.capacity = capacity
         self.g = np.empty(capacity, dtype=np.float64)
+        # VikPath's search keeps a state's parent as one byte (a move or a
+        # heading: search.astar._search_kernel); the baselines' searches a
+        # cell index. Pages of either that a search never writes take no memory.
+        self.parent_move = np.empty(capacity, dtype=np.uint8)
         self.parent = np.empty(capacity, dtype=np.int32)
-        self.stamp = np.zeros(capacity, dtype=np.int32)
+        self.stamp = np.zeros(capacity, dtype=np.uint16)
         self.heap_position = np.empty(capacity, dtype=np.int32)
         self.heap_items = np.empty(capacity, dtype=np.int32)
         self.heap_keys = np.empty(capacity, dtype=np.float64)
@@ -69,8 +77,8 @@ class SearchWorkspace:
             _check_room(n_states)
             self._allocate(n_states)
         self.generation += 1
-        if self.generation == GENERATION_LIMIT:
-            self.stamp.fill(0)
+        if self.generation >= GENERATION_LIMIT:
+            clear_stamps(self.stamp)
             self.generation = 1
         return self.generation
 
@@ -94,10 +102,20 @@ def next_generation(generation, stamp):
     :meth:`SearchWorkspace.begin` does it in Python): the stamps are cleared
     when the counter would overflow."""
     generation += 1
-    if generation == GENERATION_LIMIT:
-        stamp[:] = 0
+    if generation >= GENERATION_LIMIT:
+        clear_stamps(stamp)
         generation = 1
     return generation
+
+
+@njit(cache=True, nogil=True)
+def clear_stamps(stamp):
+    """Every stamp back to 0 ("not seen"), writing only those that are not:
+    the stamps past a search's cells were never written, and a page that is
+    only read takes no memory."""
+    for i in range(stamp.shape[0]):
+        if stamp[i] != 0:
+            stamp[i] = 0
 
 
 _local = threading.local()
