@@ -59,13 +59,14 @@ import vikpath  # noqa: E402
 from vikpath.planner import Planner  # noqa: E402
 from numba import njit  # noqa: E402
 from vikpath.search.astar import _search_kernel, search, search_states  # noqa: E402
-from vikpath.search.grid import STEP_LENGTH, TURN_ANGLE, prepare_grid  # noqa: E402
+from vikpath.search.grid import STEP_LENGTHS, TURN_ANGLE, prepare_grid  # noqa: E402
 from vikpath.search.workspace import SearchWorkspace  # noqa: E402
 
 W_O = 0.5
 W_S = 0.2
-TARGETS = {"plan full, no metrics": 1.0, "plan plain, no metrics": 0.6,
-           "plan full, metrics": 1.5, "Planner.plan full, metrics": 1.0}
+# issue 27's targets (benchmarks/guard.py fails beyond 1.5x each)
+TARGETS = {"plan full, no metrics": 0.9, "plan plain, no metrics": 0.6,
+           "plan full, metrics": 1.3, "Planner.plan full, metrics": 0.9}
 
 
 def best_of(call, repeats: int = 3) -> float:
@@ -132,12 +133,12 @@ def throughput(problems, passes: int) -> dict[str, float]:
 
 @njit(nogil=True)
 def _search_loop(passables, costs, starts, goals, row_stride, offsets, move_rows, move_cols, corner_b,
-                 turn_bound, g, parent, stamp, heap_items, heap_keys, heap_position):
+                 turn_bound, step_length, g, parent, stamp, heap_items, heap_keys, heap_position):
     """The full search (w_s = 0.2) of every query, one after another: the bare kernel."""
     expanded = 0
     for i in range(starts.shape[0]):
         goal_state, count = _search_kernel(
-            passables[i], costs[i], row_stride, offsets, move_rows, move_cols, move_cols, corner_b, STEP_LENGTH,
+            passables[i], costs[i], row_stride, offsets, move_rows, move_cols, move_cols, corner_b, step_length,
             TURN_ANGLE, turn_bound, starts[i], goals[i], 1.0, W_S, W_S, True, True, g, parent, stamp, i + 1,
             heap_items, heap_keys, heap_position)
         expanded += count
@@ -157,8 +158,8 @@ def kernel_scaling(problems, passes: int) -> float:
         ws = SearchWorkspace()
         ws.begin(search_states(passables.shape[1], 4, True))
         ws.stamp.fill(0)  # the loop numbers its queries' generations 1, 2, ...
-        _search_loop(passables, costs, starts, goals, *tables, ws.g, ws.parent_move, ws.stamp, ws.heap_items,
-                     ws.heap_keys, ws.heap_position)
+        _search_loop(passables, costs, starts, goals, *tables, STEP_LENGTHS[4], ws.g, ws.parent_move, ws.stamp,
+                     ws.heap_items, ws.heap_keys, ws.heap_position)
 
     one_thread()
     best_one = best_two = np.inf
