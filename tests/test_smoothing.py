@@ -54,6 +54,29 @@ def test_segment_clearance_equals_brute_force(seed):
                                                                              abs=1e-9)
 
 
+def test_segment_clearance_holds_where_the_sampling_slack_matters():
+    """A long, nearly vertical segment on a sparse map, where the nearest
+    obstacle lies beside a stretch whose samples round to cells more than a
+    quarter cell from the segment: found in a sweep of a million random
+    segments, the one kind that a slack without its sqrt(1/2) (a sample's
+    distance to its cell centre) gets wrong (3.6056 for 3.5969)."""
+    occupancy = np.zeros((81, 26), np.uint8)
+    for x, y in [(21, 1), (9, 3), (16, 34), (4, 43), (6, 48), (4, 62), (5, 72)]:
+        occupancy[y, x] = 1
+    distance = obstacle_distance(occupancy)
+    a, b = np.array([13, 77]), np.array([12, 5])
+    assert segment_clearance(a, b, occupancy, distance) == pytest.approx(brute_clearance(a, b, occupancy), abs=1e-9)
+    assert brute_clearance(a, b, occupancy) == pytest.approx(3.596875318, abs=1e-9)
+    # and a sweep of long segments on the sparse map it was cut from
+    rng = np.random.default_rng(16)
+    sparse = (rng.random((200, 200)) < 0.002).astype(np.uint8)
+    distance = obstacle_distance(sparse)
+    free = np.argwhere(sparse == 0)[:, ::-1]
+    for _ in range(400):
+        a, b = free[rng.integers(len(free))], free[rng.integers(len(free))]
+        assert segment_clearance(a, b, sparse, distance) == pytest.approx(brute_clearance(a, b, sparse), abs=1e-9)
+
+
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("radius", [0.0, 1.5, 2.5])
 def test_smoothed_paths_keep_their_clearance(seed, radius):
