@@ -240,6 +240,26 @@ def test_unknown_policy_and_scale_values_between(tmp_path):
         loaded.occupancy("maybe")
 
 
+@pytest.mark.parametrize("mode", ["scale", "raw"])
+def test_graded_cells_of_scale_and_raw_maps_are_unknown_under_infer(tmp_path, mode):
+    """A scale or raw map's values between free and occupied (1..99) are not
+    known to be free or occupied: with --unknown infer they are unknown
+    cells (hidden from the model, counted in settings), as -1 is."""
+    pixels = np.full((12, 16), 254 if mode == "scale" else 0, dtype=np.uint8)  # free (raw: 0 is free)
+    pixels[0, :] = pixels[-1, :] = 0 if mode == "scale" else 100                # occupied walls
+    pixels[4:8, 6:10] = 128 if mode == "scale" else 50                           # graded: neither
+    yaml_path = write_ros_map(tmp_path, pixels=pixels, mode=mode)
+    loaded = read_ros_map(yaml_path)
+    graded = (loaded.values > 0) & (loaded.values < 100)
+    assert graded.sum() == 16 and np.array_equal(graded, pixels == pixels[5, 7])
+    assert np.array_equal(loaded.observed(), ((loaded.values == 0) | (loaded.values == 100)).astype(np.uint8))
+    assert not loaded.observed()[graded].any()
+    outcome = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--start", "1,5",
+                                  "--goal", "14,5", "--cost", "geometric"])
+    assert outcome.exit_code == 0, outcome.output
+    assert json.loads(outcome.stdout)["settings"]["observed"]["unknown_cells"] == 16
+
+
 def test_yaml_syntax_the_reader_accepts(tmp_path):
     write_pgm(tmp_path / "a b.pgm", ALL_LEVELS)
     (tmp_path / "map.yml").write_text(
