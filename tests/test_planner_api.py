@@ -484,3 +484,22 @@ def test_the_compiled_clock_reads_the_monotonic_clock():
     first, second, _ = two_readings()
     after = time.monotonic_ns()
     assert before <= first <= second <= after
+
+
+def test_plan_many_counts_a_search_per_worker_against_max_memory():
+    """Each worker thread searches with its own workspace: two workers need
+    one search's states more than one worker does, and a limit between the
+    two refuses the two and plans with the one."""
+    from vikpath.errors import InputError
+    from vikpath.memory import STATE_BYTES, OPEN_LIST_BYTES, plan_bytes, search_states
+
+    occupancy = np.zeros((64, 64), np.uint8)
+    prob = np.zeros((64, 64))
+    starts, goals = np.array([[0, 0]] * 40), np.array([[63, 63]] * 40)
+    one = plan_bytes(64, 64, connectivity=4, directional=True)
+    states = search_states(64, 64, connectivity=4, directional=True)
+    assert one + 1024 < one + states * (STATE_BYTES + OPEN_LIST_BYTES)
+    with pytest.raises(InputError, match="needs about"):
+        vikpath.plan_many(occupancy, starts, goals, prob_map=prob, workers=2, max_memory=one + 1024)
+    results = vikpath.plan_many(occupancy, starts, goals, prob_map=prob, workers=1, max_memory=one + 1024)
+    assert all(result.found for result in results)
