@@ -188,6 +188,23 @@ def test_hidden_masks_are_seeded_per_map_and_keep_starts_and_goals():
     assert not np.array_equal(masks, hidden_masks(maps, tasks, (0.25, 0.3), seed=40))
 
 
+def test_hidden_masks_keep_every_start_and_goal_observed_at_a_high_ratio():
+    """x is the column and y the row: at 60-70 % hidden, 100 starts and goals
+    off the diagonal (on a square map, so that swapped coordinates still
+    index the map) must all stay observed."""
+    from vikpath.evaluate.runner import hidden_masks
+
+    rng = np.random.default_rng(39)
+    maps = np.zeros((4, 40, 40), dtype=np.uint8)
+    points = rng.integers(0, 40, size=(100, 4))
+    points = points[(points[:, 0] != points[:, 1]) & (points[:, 2] != points[:, 3])]
+    tasks = np.column_stack([rng.integers(0, 4, len(points)), points])
+    masks = hidden_masks(maps, tasks, (0.6, 0.7), seed=39)
+    assert 0.5 < 1 - masks.mean() < 0.7
+    for m, sx, sy, gx, gy in tasks:
+        assert masks[m, sy, sx] == 1 and masks[m, gy, gx] == 1
+
+
 def test_through_hidden_counts_paths_that_enter_a_hidden_obstacle():
     from vikpath.baselines.planners import Attempt
     from vikpath.evaluate.queries import _through
