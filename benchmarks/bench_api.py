@@ -54,10 +54,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import make_problems  # noqa: E402
+from numba import njit  # noqa: E402
 
 import vikpath  # noqa: E402
-from vikpath.planner import Planner  # noqa: E402
-from numba import njit  # noqa: E402
+from vikpath.planning.planner import Planner  # noqa: E402
 from vikpath.search.astar import _search_kernel, search, search_states  # noqa: E402
 from vikpath.search.grid import STEP_LENGTHS, TURN_ANGLE, prepare_grid  # noqa: E402
 from vikpath.search.workspace import SearchWorkspace  # noqa: E402

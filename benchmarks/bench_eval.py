@@ -25,7 +25,7 @@ import numpy as np
 
 from vikpath.baselines.planners import NON_LEARNED_PLANNERS
 from vikpath.data.synthetic import synthetic_maps
-from vikpath.store import write_map_store
+from vikpath.io.store import write_map_store
 
 TARGET_S = 5.0
 

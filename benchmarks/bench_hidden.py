@@ -40,7 +40,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from vikpath.costmaps import geometric_prob_map, proximity_target  # noqa: E402
+from vikpath.costs.costmaps import geometric_prob_map, proximity_target  # noqa: E402
 from vikpath.evaluate.aggregate import summarize  # noqa: E402
 from vikpath.evaluate.runner import hidden_masks, load_split_tasks, run_evaluation  # noqa: E402
 from vikpath.model.inference import load_model, normalise, predict_prob_maps  # noqa: E402

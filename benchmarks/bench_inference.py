@@ -194,7 +194,7 @@ print(json.dumps({"torch_imported": "torch" in sys.modules, "exit": code}), file
 TORCH_CHECK_API = r"""
 import json, sys
 import vikpath
-from vikpath.maps import load_map
+from vikpath.io.maps import load_map
 occupancy = load_map(sys.argv[1])
 result = vikpath.plan(occupancy, (2, 2), (61, 61))
 print(json.dumps({"torch_imported": "torch" in sys.modules, "found": bool(result.found)}))
@@ -309,7 +309,7 @@ def p_step(source: Path, out_dir: Path, numpy_sizes: list[int], torch_sizes: lis
 
 STORE_CHILD = r"""
 import json, sys, time
-from vikpath.store import read_maps, write_prob_store
+from vikpath.io.store import read_maps, write_prob_store
 from vikpath.model.inference import load_model, predict_prob_maps
 engine, source, out = sys.argv[1], sys.argv[2], sys.argv[3]
 maps = read_maps(source, "test")
@@ -486,7 +486,7 @@ def main() -> None:
         report["contention"]["3"] = monitor.lap()
 
         print("4/4 probmap on a store ...", file=sys.stderr, flush=True)
-        from vikpath.store import write_map_store
+        from vikpath.io.store import write_map_store
 
         rng = np.random.default_rng(SEED)
         maps = (rng.random((store_maps, 64, 64)) < 0.2).astype(np.uint8)

@@ -8,7 +8,7 @@ process, ``vikpath plan MAP --start 0,0 --goal N-1,N-1 --cost geometric``
 (4-connected, the turning term on: 5 states a cell), reading the child's peak
 resident memory from ``getrusage``. It reports bytes a cell above the peak
 of a 64 x 64 plan (the process itself: Python, numba, the kernels) and the
-ratio of :func:`vikpath.memory.plan_bytes` (the estimate the refusal uses)
+ratio of :func:`vikpath.core.memory.plan_bytes` (the estimate the refusal uses)
 to that: it should stay >= 1, never promising less than a plan takes. Then it
 times a refusal: the largest side with ``--max-memory`` set below its
 estimate (target, issue 20: exit 2 with the estimate within 5 s), and the
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vikpath.memory import plan_bytes
+from vikpath.core.memory import plan_bytes
 
 
 def run(command: list[str]) -> tuple[float, int, subprocess.CompletedProcess]:

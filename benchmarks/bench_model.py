@@ -30,7 +30,7 @@ sys.path.insert(0, str(REPO))
 def benchmark_maps(data: Path, count: int) -> tuple[np.ndarray, np.ndarray | None, str]:
     """(maps, tasks or None, description): MP test maps, or random maps."""
     if data.is_file():
-        from vikpath.store import read_maps, read_tasks
+        from vikpath.io.store import read_maps, read_tasks
 
         maps = read_maps(data, "test")[:count]
         try:

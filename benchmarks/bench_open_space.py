@@ -23,7 +23,7 @@ import numpy as np
 from scipy.ndimage import label
 
 import vikpath
-from vikpath.maps import load_map
+from vikpath.io.maps import load_map
 
 SUFFIXES = (".map", ".yaml", ".yml", ".png", ".pgm", ".npy")
 

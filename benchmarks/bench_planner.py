@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vikpath.costmaps import geometric_prob_map
+from vikpath.costs.costmaps import geometric_prob_map
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.search.astar import search
 from vikpath.search.grid import prepare_grid

@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def main() -> None:
     from vikpath.data.builders import PrepareOptions, prepare
-    from vikpath.store import SPLITS, read_maps
+    from vikpath.io.store import SPLITS, read_maps
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("name", nargs="?", default="mp")

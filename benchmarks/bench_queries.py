@@ -41,7 +41,7 @@ ENV = {key: value for key, value in os.environ.items() if key != "PYTHONUNBUFFER
 
 def write_map(folder: Path, map_path: Path | None, kind: str | None) -> tuple[Path, np.ndarray]:
     """The map file to plan on and its occupancy."""
-    from vikpath.maps import load_map
+    from vikpath.io.maps import load_map
 
     if kind is not None:
         from vikpath.data.synthetic import synthetic_map

@@ -7,7 +7,7 @@ On each 256x256 MovingAI street map (``DATA/street/*.map``, the primary set)
 and, as a second set, on a few 256x256 crops of the game maps
 (``DATA/game/*/*.map``), P of the bundled model (or ``--model``) is computed
 in several ways and compared with the target the model was trained to
-reproduce, R(I) (``vikpath.costmaps.proximity_target``):
+reproduce, R(I) (``vikpath.costs.costmaps.proximity_target``):
 
 - ``whole``: one forward pass over the whole map (attention over all
   patches, positional embedding resized), P = normalise(A);
@@ -50,11 +50,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from vikpath.costmaps import proximity_target  # noqa: E402
-from vikpath.maps import load_map  # noqa: E402
+from vikpath.costs.costmaps import proximity_target  # noqa: E402
+from vikpath.io.maps import load_map  # noqa: E402
 from vikpath.model.inference import load_model, normalise  # noqa: E402
-from vikpath.model.windows import (axis_weights, blended_scores, window_count,  # noqa: E402
-                                    window_starts)
+from vikpath.model.windows import axis_weights, blended_scores, window_count, window_starts  # noqa: E402
 
 WINDOW = 64
 SIDE = 256

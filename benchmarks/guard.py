@@ -20,7 +20,10 @@ The ratios, each measured interleaved with its peer:
    (``bench_api.one_call``: per map the best of 3, the calls taking turns
    going first; the median over the maps);
 2. ``vikpath.plan_many`` over a one-thread loop of ``vikpath.plan`` on the
-   same fresh maps and queries, metrics on (best of the passes);
+   same fresh maps and queries, metrics on (best of the passes), divided by
+   what a second thread gains a compiled loop in the same run
+   (:func:`two_thread_gain`): the issue's 1.8x on a machine whose second
+   core gives 2x, and no false alarm when another process holds it;
 3. the whole warm ``vikpath plan`` with the learned P over the same command
    with ``--cost geometric`` (examples/forest_64.png, numba's cache warm;
    medians of alternated runs);
@@ -37,20 +40,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
-from bench_api import W_O, W_S, one_call, throughput  # noqa: E402
+from bench_api import W_O, W_S, one_call  # noqa: E402
 from bench_planner import make_problems  # noqa: E402
 
 import vikpath  # noqa: E402
@@ -67,7 +73,8 @@ TARGETS = {
     "plan plain, no metrics / pyastar2d": (0.6, "at most", "x"),
     "plan full, metrics / pyastar2d": (1.3, "at most", "x"),
     "Planner.plan full, metrics / pyastar2d": (0.9, "at most", "x"),
-    "plan_many / loop of plan": (1.8, "at least", "x"),
+    # the issue's plan_many >= 1.8x a loop, on a machine where a second thread gains 2x
+    "plan_many / loop, per 2nd-thread gain": (0.9, "at least", "x"),
     "warm vikpath plan, learned / geometric": (1.15, "at most", "x"),
     "vikpath probmap / bare numpy engine": (0.7, "at least", "x"),
     "cold first plan, geometric": (15.0, "at most", " s"),
@@ -75,6 +82,8 @@ TARGETS = {
 }
 
 PLAN = ["plan", str(REPO / "examples" / "forest_64.png"), "--start", "2,2", "--goal", "61,61"]
+#: Figures printed beside the ratios (not checked): the raw plan_many gain and its peer.
+NOTES: dict[str, float] = {}
 CLI = [sys.executable, "-m", "vikpath.cli"]
 
 #: The bare engine's side of 4: the maps of the store through the numpy
@@ -116,9 +125,70 @@ def api_ratios(n_maps: int, n_batch: int, passes: int) -> dict[str, float]:
     figures = {f"{name} / pyastar2d": medians[name] / reference
                for name in ("plan full, no metrics", "plan plain, no metrics", "plan full, metrics",
                             "Planner.plan full, metrics")}
-    rates = throughput(make_problems(64, n_batch, seed=1012), passes)
-    figures["plan_many / loop of plan"] = rates["plan_many"] / rates["loop of plan"]
+    batch = make_problems(64, n_batch, seed=1012)
+    gain, scaling = plan_many_gain(batch, passes)
+    figures["plan_many / loop, per 2nd-thread gain"] = gain / max(scaling, 1.0)
+    NOTES["plan_many / loop of plan"] = gain
+    NOTES["a second thread's gain, compiled spin loop"] = scaling
     return figures
+
+
+@njit(nogil=True, cache=True)
+def _spin(n: int) -> float:
+    """Work with no memory traffic and no GIL: what a core does alone."""
+    total = 0.0
+    for i in range(n):
+        total += math.sqrt(i + 1.0)
+    return total
+
+
+def two_thread_gain(passes: int, n: int = 20_000_000) -> float:
+    """What a second thread gains right now: two threads of :func:`_spin`
+    over one, each doing the one's work (2 on a quiet two-core machine, 1
+    when another process holds the second core). Best of ``passes``."""
+    _spin(10)  # compiled (or loaded from the cache) before the clock starts
+    best_one = best_two = math.inf
+    for _ in range(passes):
+        began = time.perf_counter()
+        _spin(n)
+        best_one = min(best_one, time.perf_counter() - began)
+        threads = [threading.Thread(target=_spin, args=(n,)) for _ in range(2)]
+        began = time.perf_counter()
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        best_two = min(best_two, time.perf_counter() - began)
+    return 2 * best_one / best_two
+
+
+def plan_many_gain(problems, passes: int) -> tuple[float, float]:
+    """2: ``plan_many`` over a one-thread loop of ``plan`` (metrics on, the
+    same fresh maps), and beside it in each pass what a second thread gains
+    right now (:func:`two_thread_gain`): about 2 on a quiet two-core machine,
+    where plan_many / loop is 2 to 2.7; with the other core busy both fall
+    towards 1 (beside a test run: plan_many / loop 1.08x), so the guard holds
+    plan_many to what the machine offers, not to a core it lacks. The pass
+    whose ratio of the two is best counts (a regression spoils every pass,
+    a busy moment one)."""
+    maps = np.stack([p[0] for p in problems])
+    probs = np.stack([p[1] for p in problems])
+    starts = np.array([p[2] for p in problems])
+    goals = np.array([p[3] for p in problems])
+    vikpath.plan_many(maps[:64], starts[:64], goals[:64], prob_map=probs[:64])  # the pool's threads
+    best = (0.0, 1.0, 1.0)
+    for _ in range(passes):
+        began = time.perf_counter()
+        for i in range(len(problems)):
+            vikpath.plan(maps[i], problems[i][2], problems[i][3], prob_map=probs[i])
+        loop_s = time.perf_counter() - began
+        began = time.perf_counter()
+        vikpath.plan_many(maps, starts, goals, prob_map=probs)
+        gain = loop_s / (time.perf_counter() - began)
+        scaling = two_thread_gain(1)
+        if gain / max(scaling, 1.0) > best[0]:
+            best = (gain / max(scaling, 1.0), gain, scaling)
+    return best[1], best[2]
 
 
 def warm_plan_ratio(rounds: int) -> float:
@@ -135,7 +205,7 @@ def warm_plan_ratio(rounds: int) -> float:
 def probmap_ratio(folder: Path, n_maps: int, rounds: int) -> float:
     """4: vikpath probmap's maps/s over the bare engine's."""
     from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
-    from vikpath.store import write_map_store
+    from vikpath.io.store import write_map_store
 
     rng = np.random.default_rng(39)
     maps = np.stack([synthetic_map(SYNTHETIC_KINDS[i % len(SYNTHETIC_KINDS)], 64, 64, rng=rng)
@@ -176,7 +246,7 @@ def main() -> int:
     notes = {}
     with tempfile.TemporaryDirectory(prefix="vikpath-guard-") as name:
         folder = Path(name)
-        parts = [("api", lambda: figures.update(api_ratios(n_maps=100, n_batch=400, passes=3))),
+        parts = [("api", lambda: figures.update(api_ratios(n_maps=100, n_batch=400, passes=5))),
                  ("warm plan", lambda: figures.update(
                      {"warm vikpath plan, learned / geometric": warm_plan_ratio(rounds=3)})),
                  ("probmap", lambda: figures.update(
@@ -198,8 +268,10 @@ def main() -> int:
         bad = value > limit if direction == "at most" else value < limit
         failed += bad
         sign = "<=" if direction == "at most" else ">="
-        print(f"{'FAIL' if bad else 'ok  '} {name:<42} {value:7.2f}{unit}  target {sign} {target:g}{unit}, "
+        print(f"{'FAIL' if bad else 'ok  '} {name:<44} {value:7.2f}{unit}  target {sign} {target:g}{unit}, "
               f"fails {'above' if direction == 'at most' else 'below'} {limit:.2f}{unit}")
+    for name, value in NOTES.items():
+        print(f"     ({name}: {value:.2f}x)")
     if "import numba s" in notes:
         print(f"     (peer of the cold start: python -c 'import numba' {notes['import numba s']:.2f} s)")
     spent = ", ".join(f"{name[:-2]} {seconds:.0f} s" for name, seconds in notes.items()
@@ -207,7 +279,7 @@ def main() -> int:
     print(f"guard: {len(figures) - failed} of {len(figures)} within their limits "
           f"in {time.perf_counter() - began:.0f} s ({spent})")
     if args.json:
-        args.json.write_text(json.dumps({"figures": figures, "notes": notes, "margin": MARGIN}, indent=2))
+        args.json.write_text(json.dumps({"figures": figures, "notes": {**notes, **NOTES}, "margin": MARGIN}, indent=2))
     return 1 if failed else 0
 
 

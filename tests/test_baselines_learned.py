@@ -7,23 +7,26 @@ from collections import deque
 
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from reference import allowed, reachable
 from typer.testing import CliRunner
 
-from reference import allowed, reachable
 from vikpath.baselines.bbastar import load_encoder
-from vikpath.baselines.bbastar_training import blackbox_gradient, save_weights as save_bb, train_bbastar
+from vikpath.baselines.bbastar_training import blackbox_gradient, train_bbastar
+from vikpath.baselines.bbastar_training import save_weights as save_bb
 from vikpath.baselines.planners import MapContext, make_planner
-from vikpath.baselines.sail import (SailWeights, _priority, greedy_search, load_weights, node_features,
-                                    obstacle_features)
-from vikpath.baselines.sail_training import _network, cost_to_go, save_weights as save_sail, train_sail
-from vikpath.cli import app
-from vikpath.costmaps import obstacle_distance
-from vikpath.errors import InputError
+from vikpath.baselines.sail import SailWeights, _priority, greedy_search, load_weights, node_features, obstacle_features
+from vikpath.baselines.sail_training import _network, cost_to_go, train_sail
+from vikpath.baselines.sail_training import save_weights as save_sail
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.costs.costmaps import obstacle_distance
+from vikpath.io.store import write_map_store
 from vikpath.search.grid import prepare_grid
 from vikpath.search.workspace import SearchWorkspace
-from vikpath.store import write_map_store
 
 
 def random_tasks(n_maps=6, side=16, seed=1):

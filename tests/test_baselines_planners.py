@@ -6,17 +6,17 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
-
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from reference import allowed, bfs_length, euclidean_distance, optimal_cost, reachable
+
 from vikpath.baselines.apf import repulsive_potential
-from vikpath.baselines.planners import (PLANNERS, MapContext, make_planner, parse_overrides,
-                                        parse_planner_list)
-from vikpath.costmaps import obstacle_distance
-from vikpath.errors import InputError
-from vikpath.search.fdw import dynamic_weighted_search
+from vikpath.baselines.fdw import dynamic_weighted_search
+from vikpath.baselines.jps import jump_point_search, padded_distance
+from vikpath.baselines.planners import PLANNERS, MapContext, make_planner, parse_overrides, parse_planner_list
+from vikpath.core.errors import InputError
+from vikpath.costs.costmaps import obstacle_distance
 from vikpath.search.grid import prepare_grid
-from vikpath.search.jps import jump_point_search, padded_distance
 
 
 def context_for(occupancy, learned_p=None):

@@ -9,8 +9,8 @@ from scipy.ndimage import distance_transform_edt
 from typer.testing import CliRunner
 
 import vikpath
-from vikpath.cli import app
-from vikpath.costmaps import geometric_prob_map, obstacle_distance, proximity_target
+from vikpath.cli.app import app
+from vikpath.costs.costmaps import geometric_prob_map, obstacle_distance, proximity_target
 
 runner = CliRunner()
 
@@ -74,7 +74,7 @@ def test_learned_p_sees_the_wall(monkeypatch):
 
     monkeypatch.setattr(inference, "predict_prob_maps", fake_predict)
     planner = vikpath.Planner(EDGE, border="obstacle")
-    pad = vikpath.planner.LEARNED_BORDER_WIDTH
+    pad = vikpath.core.defaults.LEARNED_BORDER_WIDTH
     np.testing.assert_array_equal(seen[-1], np.pad(EDGE, pad, constant_values=1))
     np.testing.assert_array_equal(planner.prob_map, EDGE * 0.5)
 
@@ -101,7 +101,7 @@ def test_plan_many_and_the_cli_take_the_border(tmp_path):
 
 def test_eval_with_a_walled_border(tmp_path):
     from vikpath.evaluate.runner import run_evaluation
-    from vikpath.store import write_map_store
+    from vikpath.io.store import write_map_store
 
     maps = np.stack([EDGE, EDGE])
     tasks = np.array([[0, 0, 1, 19, 1], [1, 0, 0, 19, 0]])

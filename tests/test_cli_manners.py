@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 import vikpath
 from vikpath.baselines.planners import PLANNERS
-from vikpath.cli import PAPER_TABLES, PLANNER_NAMES, app
+from vikpath.cli.app import PAPER_TABLES, PLANNER_NAMES, app
 from vikpath.evaluate.paper import ALL_TABLES
 
 runner = CliRunner()
@@ -24,12 +24,12 @@ def test_bare_command_and_help_print_the_usage_and_succeed(arguments):
 
 def test_version():
     result = runner.invoke(app, ["--version"])
-    assert result.exit_code == 0 and result.output.strip() == f"vikpath {vikpath.__version__}"
+    assert result.exit_code == 0 and result.output.strip() == f"vikpath {vikpath.core.version.__version__}"
 
 
 def test_version_from_the_installed_script():
     done = subprocess.run([sys.executable, "-m", "vikpath.cli", "--version"], capture_output=True, text=True)
-    assert done.returncode == 0 and done.stdout.strip() == f"vikpath {vikpath.__version__}"
+    assert done.returncode == 0 and done.stdout.strip() == f"vikpath {vikpath.core.version.__version__}"
 
 
 @pytest.mark.parametrize("command", ["plan", "eval", "probmap", "prepare", "train", "inspect"])

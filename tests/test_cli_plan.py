@@ -10,8 +10,8 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.store import write_map_store, write_prob_store
+from vikpath.cli.app import app
+from vikpath.io.store import write_map_store, write_prob_store
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO = Path(__file__).resolve().parents[1]
@@ -135,7 +135,7 @@ def test_cost_from_a_p_store_and_npy(tmp_path, png):
 
 
 def test_cost_target_is_r_of_i(tmp_path):
-    from vikpath.costmaps import proximity_target
+    from vikpath.costs.costmaps import proximity_target
 
     np.save(tmp_path / "map.npy", OCCUPANCY)
     np.save(tmp_path / "target.npy", proximity_target(OCCUPANCY))
@@ -232,10 +232,10 @@ def test_the_geometric_path_imports_neither_torch_nor_scipy_linalg(png):
 
 
 def test_skipping_numba_blas_probe_leaves_blas_for_code_that_needs_it():
-    """After vikpath.startup's skip, numba still compiles np.dot with BLAS
+    """After vikpath.commands.startup's skip, numba still compiles np.dot with BLAS
     (importing scipy.linalg then, not before)."""
     code = ("import sys\n"
-            "from vikpath.startup import skip_numba_blas_probe\n"
+            "from vikpath.commands.startup import skip_numba_blas_probe\n"
             "skip_numba_blas_probe()\n"
             "import numpy as np, numba\n"
             "before = 'scipy.linalg' in sys.modules\n"
@@ -250,7 +250,7 @@ def test_skipping_numba_blas_probe_leaves_blas_for_code_that_needs_it():
 def test_a_p_store_of_one_map_serves_that_map_and_no_other(tmp_path, png):
     """Replanning on a big map: P computed once (`vikpath probmap MAP`), then
     `plan MAP --cost P.h5` with no index."""
-    from vikpath.costmaps import geometric_prob_map
+    from vikpath.costs.costmaps import geometric_prob_map
 
     write_prob_store(tmp_path / "P.h5", {"test": geometric_prob_map(OCCUPANCY)[None]})
     result = run(png, "--start", "0,0", "--goal", "7,0", "--cost", tmp_path / "P.h5")

@@ -2,13 +2,13 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from reference import euclidean_distance
 from scipy import ndimage
 
-from reference import euclidean_distance
-from vikpath.costmaps import (dilate, geometric_prob_map, obstacle_distance,
-                              proximity_target)
+from vikpath.costs.costmaps import dilate, geometric_prob_map, obstacle_distance, proximity_target
 
 grids = st.tuples(st.integers(1, 24), st.integers(1, 24)).flatmap(
     lambda shape: arrays(np.uint8, shape, elements=st.integers(0, 1)))
@@ -81,7 +81,7 @@ def test_cost_stack_equals_the_one_map_functions(border):
     """The compiled stack form (plan_many's threads use it) gives, value for
     value, geometric_prob_map and proximity_target map by map; a map that is
     not 0/1 gets zeros; maps of any numeric dtype."""
-    from vikpath.costmaps import cost_stack, geometric_prob_map, obstacle_distance, proximity_target
+    from vikpath.costs.costmaps import cost_stack, geometric_prob_map, obstacle_distance, proximity_target
 
     rng = np.random.default_rng(61)
     maps = (rng.random((12, 17, 23)) < rng.uniform(0, 0.5, (12, 1, 1))).astype(np.uint8)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from vikpath.core.errors import InputError
 from vikpath.data.augment import Augmentation, apply, augment_all, augmentations, translation_offsets
-from vikpath.errors import InputError
 
 
 def test_rotation_and_mirror_match_numpy():

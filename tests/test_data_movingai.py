@@ -6,11 +6,11 @@ import pytest
 from data_reference import assert_tasks_valid
 from scipy import ndimage
 
+from vikpath.core.errors import InputError
 from vikpath.data.builders import PrepareOptions, prepare
 from vikpath.data.movingai import good_crop, random_crops, read_movingai_scen
-from vikpath.errors import InputError
-from vikpath.maps import read_movingai_map
-from vikpath.store import read_attributes, read_maps, read_tasks
+from vikpath.io.maps import read_movingai_map
+from vikpath.io.store import read_attributes, read_maps, read_tasks
 
 
 def write_map(path, grid, *, header=True, newline="\n"):

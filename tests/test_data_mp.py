@@ -6,14 +6,13 @@ import pytest
 from data_reference import assert_tasks_valid
 from PIL import Image
 
+from vikpath.core.errors import InputError
 from vikpath.data.augment import apply, augmentations
 from vikpath.data.builders import PrepareOptions, prepare
-from vikpath.data.mp_original import (MP_TYPES, mp_png_paths, otsu_threshold, read_mp_originals,
-                                      resize_like_neural_astar)
+from vikpath.data.mp_original import MP_TYPES, mp_png_paths, otsu_threshold, read_mp_originals, resize_like_neural_astar
 from vikpath.data.neural_astar import read_neural_astar
 from vikpath.data.transpath import read_transpath_xml, tile_2x2
-from vikpath.errors import InputError
-from vikpath.store import read_attributes, read_maps, read_tasks
+from vikpath.io.store import read_attributes, read_maps, read_tasks
 
 FAST = dict(progress=False)
 
@@ -112,7 +111,7 @@ def test_same_seed_same_file_and_interrupted_run_leaves_nothing(tmp_path, monkey
     first, second = tmp_path / "a.h5", tmp_path / "b.h5"
     prepare("bf", source, first, options, **FAST)
 
-    import vikpath.store as store
+    import vikpath.io.store as store
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

@@ -11,8 +11,8 @@ from data_reference import assert_tasks_valid
 from PIL import Image
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.store import read_attributes, read_maps, read_tasks
+from vikpath.cli.app import app
+from vikpath.io.store import read_attributes, read_maps, read_tasks
 
 runner = CliRunner()
 
@@ -123,7 +123,7 @@ def test_download_checks_the_checksum(tmp_path, monkeypatch):
 
 
 def test_inspect_a_p_store_and_a_broken_image(tmp_path):
-    from vikpath.store import write_prob_store
+    from vikpath.io.store import write_prob_store
 
     path = tmp_path / "p.h5"
     write_prob_store(path, {"test": np.full((3, 4, 4), 0.5)})

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from vikpath.core.errors import InputError
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map, synthetic_maps
-from vikpath.errors import InputError
 
 
 @pytest.mark.parametrize("kind", SYNTHETIC_KINDS)
@@ -104,8 +104,8 @@ def test_all_kinds_cycle_in_synthetic_maps():
 def test_prepare_synthetic_takes_the_new_kinds_and_all(tmp_path):
     from typer.testing import CliRunner
 
-    from vikpath.cli import app
-    from vikpath.store import read_attributes, read_maps
+    from vikpath.cli.app import app
+    from vikpath.io.store import read_attributes, read_maps
 
     out = tmp_path / "mix.h5"
     result = CliRunner().invoke(app, ["prepare", "synthetic", "--out", str(out), "--kinds", "all",

@@ -6,10 +6,10 @@ import pytest
 from data_reference import assert_tasks_valid, plain_bfs
 from scipy import ndimage
 
+from vikpath.core.errors import InputError
 from vikpath.data.components import bfs_steps, label_free_regions
 from vikpath.data.synthetic import synthetic_maps
 from vikpath.data.tasks import sample_tasks
-from vikpath.errors import InputError
 
 
 def random_grids(count, seed=0):

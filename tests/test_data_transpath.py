@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from data_reference import assert_tasks_valid
 
+from vikpath.core.errors import InputError
 from vikpath.data.builders import PrepareOptions, prepare
 from vikpath.data.transpath import read_transpath_split, read_transpath_xml
-from vikpath.errors import InputError
-from vikpath.store import read_maps, read_tasks
+from vikpath.io.store import read_maps, read_tasks
 
 
 def test_real_xml_examples(shared_data):

@@ -11,13 +11,12 @@ from typer.testing import CliRunner
 
 import vikpath
 from vikpath.baselines.planners import MapContext, make_planner
-from vikpath.cli import app
-from vikpath.costmaps import geometric_prob_map, obstacle_distance
-from vikpath.evaluate.figures import (COLUMNS, GAP, LABEL_HEIGHT, NO_PATH_TEXT, TEXT_KEY,
-                                      figure_scale)
+from vikpath.cli.app import app
+from vikpath.costs.costmaps import geometric_prob_map, obstacle_distance
+from vikpath.evaluate.figures import COLUMNS, GAP, LABEL_HEIGHT, NO_PATH_TEXT, TEXT_KEY, figure_scale
 from vikpath.evaluate.runner import run_evaluation
-from vikpath.render import GOAL_COLOUR, MAX_FREE_GREY, PATH_COLOUR, START_COLOUR
-from vikpath.store import write_map_store, write_prob_store
+from vikpath.io.render import GOAL_COLOUR, MAX_FREE_GREY, PATH_COLOUR, START_COLOUR
+from vikpath.io.store import write_map_store, write_prob_store
 
 SIDE = 16
 SCALE = 8  # figure_scale for 16x16 maps (checked below)

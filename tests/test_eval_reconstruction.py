@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.costmaps import proximity_target
-from vikpath.errors import InputError
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.costs.costmaps import proximity_target
 from vikpath.evaluate.reconstruction import markdown_table, score_models
-from vikpath.store import write_map_store
+from vikpath.io.store import write_map_store
 
 
 def _micro_model(path, backbone: str, seed: int):

@@ -8,18 +8,18 @@ import json
 
 import numpy as np
 import pytest
+from reference import bfs_length
 from typer.testing import CliRunner
 
-from reference import bfs_length
-from vikpath import __version__
-from vikpath.cli import app
-from vikpath.costmaps import geometric_prob_map
-from vikpath.errors import InputError
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.core.version import __version__
+from vikpath.costs.costmaps import geometric_prob_map
 from vikpath.evaluate.aggregate import rank, summarize
 from vikpath.evaluate.results_file import read_csv
 from vikpath.evaluate.runner import ShardSpec, run_evaluation
 from vikpath.evaluate.tables import latex_table, markdown_table
-from vikpath.store import write_map_store, write_prob_store
+from vikpath.io.store import write_map_store, write_prob_store
 
 NON_LEARNED = ["astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar"]
 

@@ -13,21 +13,29 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from PIL import Image
 from typer.testing import CliRunner
 
 import vikpath
-from vikpath.cli import app
-from vikpath.errors import InputError
-from vikpath.memory import check_plan_memory, parse_size, plan_bytes
-from vikpath.query_stream import parse_query
-from vikpath.rosmap import read_ros_yaml
-from vikpath.store import (atomic_path, read_map, read_maps, read_prob_maps, read_tasks, remove_stale_temps,
-                           write_map_store, write_prob_store)
-from vikpath.values import parse_int, parse_real
-
 from conftest import MICRO_MODEL
+from vikpath.cli.app import app
+from vikpath.commands.plan_stream import parse_query
+from vikpath.core.errors import InputError
+from vikpath.core.memory import check_plan_memory, parse_size, plan_bytes
+from vikpath.core.numbers import parse_int, parse_real
+from vikpath.io.rosmap import read_ros_yaml
+from vikpath.io.store import (
+    atomic_path,
+    read_map,
+    read_maps,
+    read_prob_maps,
+    read_tasks,
+    remove_stale_temps,
+    write_map_store,
+    write_prob_store,
+)
 
 runner = CliRunner()
 FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -501,11 +509,11 @@ def test_damaged_images_are_one_line(tmp_path):
 
 
 def test_an_image_above_the_size_rule_is_refused_from_its_header(tmp_path, monkeypatch):
-    from vikpath import imagefile
+    from vikpath.io import images
 
     path = tmp_path / "big.png"
     Image.new("1", (300, 200), 1).save(path)
-    monkeypatch.setattr(imagefile, "MAX_IMAGE_PIXELS", 300 * 200 - 1)
+    monkeypatch.setattr(images, "MAX_IMAGE_PIXELS", 300 * 200 - 1)
     result = runner.invoke(app, ["plan", str(path), "--start", "0,0", "--goal", "5,5", "--cost", "geometric"])
     assert_one_line_refusal(result, "300x200 pixels, more than vikpath reads")
 

@@ -1,7 +1,8 @@
 """The open list (4-ary heap plus stack) against a plain dict of keys (pop = the smallest)."""
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vikpath.search.heap import heap_pop, heap_push_or_decrease, open_pop, open_push
 

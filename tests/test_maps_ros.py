@@ -8,15 +8,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.errors import InputError
-from vikpath.maps import load_map
-from vikpath.rosmap import MapGeometry, cell_to_world, read_ros_map, read_ros_yaml, world_to_cell
-from vikpath.store import read_maps
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.io.maps import load_map
+from vikpath.io.rosmap import MapGeometry, cell_to_world, read_ros_map, read_ros_yaml, world_to_cell
+from vikpath.io.store import read_maps
 
 runner = CliRunner()
 
@@ -330,7 +331,6 @@ def test_yaw_is_refused():
 # --- vikpath plan MAP.yaml ------------------------------------------------------------------
 
 from test_cli_plan import assert_bad_input, run  # noqa: E402  (the plan command's test helpers)
-
 
 
 def check_world_path(answer, loaded, start, goal):

@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
-
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from reference import euclidean_distance
-from vikpath.metrics import exploration_reduction, path_metrics
+
+from vikpath.search.path_metrics import exploration_reduction, path_metrics
 
 
 @st.composite

@@ -8,15 +8,15 @@ import sys
 import h5py
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.errors import InputError
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.io.store import write_map_store
 from vikpath.model import inference
 from vikpath.model.checkpoint import read_checkpoint, save_checkpoint
-from vikpath.store import write_map_store
-
 
 
 @pytest.mark.parametrize("shape", [(16, 16), (64, 64), (37, 50), (5, 130), (3, 3)])
@@ -101,7 +101,7 @@ def test_the_bundled_model_ships_and_predicts():
     assert "optimizer_state" not in saved and saved["preset"] == "general"
     assert (path.parent / "MODEL_CARD.md").is_file()
     # a wall: P is high on and near it and low far from it, and close to R(I)
-    from vikpath import costmaps
+    from vikpath.costs import costmaps
 
     occupancy = np.zeros((64, 64), dtype=np.uint8)
     occupancy[:, 30:34] = 1

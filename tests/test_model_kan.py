@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from scipy.interpolate import BSpline
 

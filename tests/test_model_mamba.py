@@ -9,20 +9,20 @@ from dataclasses import replace
 import h5py
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
+from test_model_training import MICRO, MICRO_TRAIN, random_maps
 from typer.testing import CliRunner
 
-from vikpath.cli import app
-from vikpath.errors import InputError
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.io.store import write_map_store
 from vikpath.model import mamba, training
 from vikpath.model.checkpoint import read_checkpoint, save_checkpoint
 from vikpath.model.inference import load_model, predict_prob_maps
 from vikpath.model.mamba import BiMamba, VisionMamba, selective_scan
 from vikpath.model.network import ProbabilityMapNetwork
 from vikpath.model.presets import Preset, get_preset
-from vikpath.store import write_map_store
-
-from test_model_training import MICRO, MICRO_TRAIN, random_maps
 
 MAMBA = replace(MICRO, backbone="mamba")
 

@@ -6,10 +6,12 @@ import math
 
 import numpy as np
 import pytest
-torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
-from hypothesis import given, settings, strategies as st
 
-from vikpath.errors import InputError
+torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vikpath.core.errors import InputError
 from vikpath.model import inference, numpy_layers
 from vikpath.model.checkpoint import save_checkpoint
 from vikpath.model.network import ProbabilityMapNetwork

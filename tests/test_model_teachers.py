@@ -1,9 +1,10 @@
 """ViT-B/16 teacher and VGG16: torchvision key names, loading, clear errors."""
 
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 
-from vikpath.errors import InputError
+from vikpath.core.errors import InputError
 from vikpath.model import teachers
 from vikpath.model.training import prepare_teachers
 

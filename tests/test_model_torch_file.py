@@ -9,11 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vikpath.errors import InputError
+from vikpath.core.errors import InputError
 from vikpath.model.torch_file import read_torch_file
 
 REPO = Path(__file__).resolve().parents[1]

@@ -6,20 +6,20 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
 torch = pytest.importorskip("torch", reason="needs torch (the train extra; .ci/run installs the CPU build)")
 from scipy import ndimage
 from skimage.metrics import peak_signal_noise_ratio, structural_similarity
+from test_model_teachers import SMALL_VGG, SMALL_VIT, random_state, torchvision_vgg16_shapes, torchvision_vit_shapes
 
-from vikpath import costmaps
-from vikpath.errors import InputError
+from vikpath.core.errors import InputError
+from vikpath.costs import costmaps
+from vikpath.io.store import write_map_store
 from vikpath.model import losses, training
 from vikpath.model.checkpoint import read_checkpoint
 from vikpath.model.masking import group_mask, group_masks
 from vikpath.model.network import ProbabilityMapNetwork
 from vikpath.model.presets import ModelConfig, Preset, TrainConfig, get_preset
-from vikpath.store import write_map_store
-
-from test_model_teachers import SMALL_VGG, SMALL_VIT, random_state, torchvision_vgg16_shapes, torchvision_vit_shapes
 
 MICRO = ModelConfig(image_size=16, patch_size=4, dim=16, depth=2, heads=2, head_hidden=32, head_out=16,
                     conv_channels=(8, 4, 3), student_dim=32)

@@ -3,13 +3,20 @@ weights, exactness for local score functions, and no seams with the real model."
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
-from vikpath.errors import InputError
+from vikpath.core.errors import InputError
 from vikpath.model import inference
-from vikpath.model.windows import (axis_weights, blended_scores, default_margin, default_overlap, window_count,
-                                   window_starts)
+from vikpath.model.windows import (
+    axis_weights,
+    blended_scores,
+    default_margin,
+    default_overlap,
+    window_count,
+    window_starts,
+)
 
 
 @settings(max_examples=200, deadline=None)

@@ -1,4 +1,4 @@
-"""Partly observed maps (vikpath.observed): the visibility mask from the
+"""Partly observed maps (vikpath.costs.observed): the visibility mask from the
 model's input to the search, the command line and ``eval --hide``.
 
 References: R(I) of the whole map (the bounds must hold it), brute-force
@@ -11,21 +11,22 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from PIL import Image
 from typer.testing import CliRunner
 
 import vikpath
-from vikpath.cli import app
-from vikpath.costmaps import geometric_prob_map, proximity_target
-from vikpath.errors import InputError
+from conftest import write_ros_map
+from vikpath.cli.app import app
+from vikpath.core.arrays import check_visible
+from vikpath.core.errors import InputError
+from vikpath.costs.costmaps import geometric_prob_map, proximity_target
+from vikpath.costs.observed import inferred_obstacles, obstacle_threshold
 from vikpath.model import inference
 from vikpath.model.masking import group_mask
 from vikpath.model.windows import blended_scores
-from vikpath.observed import check_visible, inferred_obstacles, obstacle_threshold
-from vikpath.planner import Planner
-
-from conftest import write_ros_map
+from vikpath.planning.planner import Planner
 
 runner = CliRunner()
 
@@ -219,7 +220,7 @@ def test_through_hidden_counts_paths_that_enter_a_hidden_obstacle():
 
 def _store_with_a_hidden_wall(tmp_path):
     """64 x 64 maps with a wall between start and goal, and its store."""
-    from vikpath.store import write_map_store
+    from vikpath.io.store import write_map_store
 
     maps = np.zeros((4, 64, 64), dtype=np.uint8)
     maps[:, 10:54, 30:33] = 1
@@ -328,7 +329,7 @@ def test_ros_unknown_infer_plans_in_metres_and_renders_inferred_cells(tmp_path):
     assert answer["settings"]["observed"]["unknown_cells"] == int((image == 205).sum())
     assert answer["path_world"][-1] == [3.55, 1.55]
     rendered = np.asarray(Image.open(tmp_path / "out.png").convert("RGB"))
-    from vikpath.render import INFERRED_OBSTACLE_COLOUR, UNKNOWN_COLOUR
+    from vikpath.io.render import INFERRED_OBSTACLE_COLOUR, UNKNOWN_COLOUR
 
     colours = {tuple(c) for c in rendered.reshape(-1, 3)}
     assert (answer["settings"]["observed"]["inferred_obstacles"] > 0) == (INFERRED_OBSTACLE_COLOUR in colours)
@@ -437,7 +438,7 @@ def test_the_last_resort_goes_through_inferred_obstacles_when_they_wall_the_goal
 
 
 def test_a_clearance_with_a_mask_bounds_p_by_its_own_rings():
-    from vikpath.costmaps import ring_weights_reaching
+    from vikpath.costs.costmaps import ring_weights_reaching
 
     occupancy, visible = _city_like(7)
     planner = Planner(occupancy, visible=visible, clearance=10)
@@ -489,7 +490,7 @@ def test_a_real_nav2_map_with_its_unknown_space(shared_data, tmp_path):
     observed = answer["settings"]["observed"]
     assert observed["unknown_cells"] > 100_000 and observed["inferred_obstacles"] > 0
     assert answer["metrics"]["min_clearance_m"] >= 0.1
-    from vikpath.render import INFERRED_OBSTACLE_COLOUR
+    from vikpath.io.render import INFERRED_OBSTACLE_COLOUR
 
     rendered = np.asarray(Image.open(tmp_path / "tb3.png").convert("RGB"))
     assert (rendered == INFERRED_OBSTACLE_COLOUR).all(axis=2).any()
@@ -540,7 +541,7 @@ def test_world_refusals_on_inferred_obstacles_are_in_metres(tmp_path):
     planner = Planner((image == 0).astype(np.uint8), visible=(image != 205).astype(np.uint8))
     rows, cols = np.nonzero(planner.inferred)
     assert rows.size, "the model should wall in the unknown beside the outer wall"
-    from vikpath.rosmap import cell_to_world, read_ros_map
+    from vikpath.io.rosmap import cell_to_world, read_ros_map
 
     x, y = cell_to_world(read_ros_map(yaml_path).geometry, int(cols[0]), int(rows[0]))
     outcome = runner.invoke(app, ["plan", str(yaml_path), "--unknown", "infer", "--world", "--start", "0.5,1.5",
@@ -571,7 +572,7 @@ def test_plan_many_takes_a_mask_per_map_and_agrees_with_plan():
 def test_eval_hide_figures_show_the_hidden_obstacles(tmp_path):
     """With --hide the figure draws the whole map with its unknown cells
     blue and the obstacles hidden in them light blue; without, neither."""
-    from vikpath.render import HIDDEN_OBSTACLE_COLOUR
+    from vikpath.io.render import HIDDEN_OBSTACLE_COLOUR
 
     store = _store_with_a_hidden_wall(tmp_path)
     for options, expected in ((["--hide", "0.5"], True), ([], False)):

@@ -42,8 +42,8 @@ def test_the_planner_sees_the_zeros():
 
 # --- --clearance: where P reaches 0 ----------------------------------------------------------
 
-from vikpath.costmaps import geometric_prob_map, proximity_target, ring_weights_reaching  # noqa: E402
-from vikpath.errors import InputError  # noqa: E402
+from vikpath.core.errors import InputError  # noqa: E402
+from vikpath.costs.costmaps import geometric_prob_map, proximity_target, ring_weights_reaching  # noqa: E402
 from vikpath.model.inference import resampled_prob_map  # noqa: E402
 
 

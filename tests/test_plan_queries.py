@@ -15,14 +15,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
+from test_cli_plan import OCCUPANCY, assert_bad_input, run
 from typer.testing import CliRunner
 
-from test_cli_plan import OCCUPANCY, assert_bad_input, run
-from vikpath.cli import app
+from vikpath.cli.app import app
+from vikpath.commands.plan_stream import parse_query, read_batches
+from vikpath.core.errors import InputError
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
-from vikpath.errors import InputError
-from vikpath.query_stream import parse_query, read_batches
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO = Path(__file__).resolve().parents[1]

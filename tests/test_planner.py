@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from reference import euclidean_distance, optimal_cost
 
 import vikpath
-from reference import euclidean_distance, optimal_cost
-from vikpath.costmaps import geometric_prob_map
+from vikpath.costs.costmaps import geometric_prob_map
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 
@@ -46,7 +46,7 @@ def test_geometric_cost_is_optimal_and_equals_passing_the_map(corridor):
 
 
 def test_target_cost_is_r_of_i_and_equals_passing_it(corridor):
-    from vikpath.costmaps import proximity_target
+    from vikpath.costs.costmaps import proximity_target
 
     result = vikpath.plan(corridor, (0, 6), (11, 6), prob_map="target")
     same = vikpath.plan(corridor, (0, 6), (11, 6), prob_map=proximity_target(corridor))

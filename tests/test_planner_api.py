@@ -12,10 +12,10 @@ import pytest
 from scipy.ndimage import distance_transform_edt
 
 import vikpath
-from vikpath.costmaps import obstacle_distance
-from vikpath.metrics import exploration_reduction, path_clearance, path_metrics
+from vikpath.costs.costmaps import obstacle_distance
 from vikpath.search.astar import search
 from vikpath.search.grid import column_distances, prepare_grid
+from vikpath.search.path_metrics import exploration_reduction, path_clearance, path_metrics
 
 TIMINGS = ("search_latency_ms", "prob_map_ms")
 
@@ -245,7 +245,7 @@ def test_planner_plan_many_equals_its_own_plan(options, with_metrics):
 
 
 def test_shared_chunks_come_in_order_from_both_threads():
-    from vikpath.batch import _SharedChunks
+    from vikpath.planning.chunks import _SharedChunks
 
     threads = set()
 
@@ -260,7 +260,7 @@ def test_shared_chunks_come_in_order_from_both_threads():
 
 
 def test_shared_chunks_raise_an_error_in_its_place_and_stop_when_left():
-    from vikpath.batch import _SharedChunks
+    from vikpath.planning.chunks import _SharedChunks
 
     def run(bounds):
         if bounds[0] == 5:
@@ -490,8 +490,8 @@ def test_plan_many_counts_a_search_per_worker_against_max_memory():
     """Each worker thread searches with its own workspace: two workers need
     one search's states more than one worker does, and a limit between the
     two refuses the two and plans with the one."""
-    from vikpath.errors import InputError
-    from vikpath.memory import STATE_BYTES, OPEN_LIST_BYTES, plan_bytes, search_states
+    from vikpath.core.errors import InputError
+    from vikpath.core.memory import OPEN_LIST_BYTES, STATE_BYTES, plan_bytes, search_states
 
     occupancy = np.zeros((64, 64), np.uint8)
     prob = np.zeros((64, 64))

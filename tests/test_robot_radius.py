@@ -10,11 +10,10 @@ from scipy.ndimage import distance_transform_edt
 from typer.testing import CliRunner
 
 import vikpath
-from vikpath.cli import app
-from vikpath.costmaps import geometric_prob_map
-from vikpath.errors import InputError
-
 from conftest import write_ros_map
+from vikpath.cli.app import app
+from vikpath.core.errors import InputError
+from vikpath.costs.costmaps import geometric_prob_map
 
 runner = CliRunner()
 
@@ -104,7 +103,7 @@ def test_metres_on_a_ros_map_and_cells_elsewhere(tmp_path):
 
 @pytest.mark.parametrize("name", ["depot", "tb3_sandbox"])
 def test_the_shared_nav2_maps_keep_a_quarter_metre(shared_data, name):
-    from vikpath.rosmap import read_ros_map
+    from vikpath.io.rosmap import read_ros_map
 
     path = shared_data / "ros" / f"{name}.yaml"
     ros_map = read_ros_map(path)

@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
-
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from reference import allowed, optimal_cost, path_cost, reachable, turn_angle
+
 from vikpath.search.astar import goal_sector, search
 from vikpath.search.grid import MOVES, TURN_BOUND, prepare_grid
 from vikpath.search.workspace import GENERATION_LIMIT, SearchWorkspace
@@ -166,7 +167,7 @@ def test_each_speed_up_keeps_the_cost_and_expands_fewer_states(connectivity, spe
 def test_workspace_reuse_gives_the_same_answers_as_a_fresh_one():
     rng = np.random.default_rng(7)
     shared = SearchWorkspace()
-    for trial in range(30):
+    for _ in range(30):
         side = int(rng.integers(2, 30))
         occupancy = (rng.random((side, side + 3)) < 0.3).astype(np.uint8)
         free = np.argwhere(occupancy == 0)

@@ -11,11 +11,10 @@ from scipy.spatial import cKDTree
 from typer.testing import CliRunner
 
 import vikpath
-from vikpath.cli import app
-from vikpath.costmaps import obstacle_distance
-from vikpath.smoothing import segment_clearance, smooth_path
-
 from conftest import write_ros_map
+from vikpath.cli.app import app
+from vikpath.costs.costmaps import obstacle_distance
+from vikpath.planning.smoothing import segment_clearance, smooth_path
 
 runner = CliRunner()
 
@@ -141,7 +140,7 @@ def test_the_command_line_gives_waypoints_and_headings(tmp_path):
 
 @pytest.mark.parametrize("name", ["depot", "tb3_sandbox"])
 def test_smoothed_paths_on_the_shared_nav2_maps_keep_a_quarter_metre(shared_data, name):
-    from vikpath.rosmap import read_ros_map
+    from vikpath.io.rosmap import read_ros_map
 
     ros_map = read_ros_map(shared_data / "ros" / f"{name}.yaml")
     occupancy = ros_map.occupancy("obstacle")

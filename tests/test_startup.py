@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from vikpath import startup
+from vikpath.commands import startup
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -4,10 +4,20 @@ import h5py
 import numpy as np
 import pytest
 
-from vikpath.errors import InputError
-from vikpath.store import (FORMAT_VERSION, MAP_FORMAT, atomic_path, read_attributes, read_map,
-                           read_maps, read_prob_map, read_prob_maps, read_tasks, write_map_store,
-                           write_prob_store)
+from vikpath.core.errors import InputError
+from vikpath.io.store import (
+    FORMAT_VERSION,
+    MAP_FORMAT,
+    atomic_path,
+    read_attributes,
+    read_map,
+    read_maps,
+    read_prob_map,
+    read_prob_maps,
+    read_tasks,
+    write_map_store,
+    write_prob_store,
+)
 
 
 def test_round_trip_layout_and_attributes(tmp_path):

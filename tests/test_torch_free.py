@@ -11,10 +11,9 @@ import sys
 import textwrap
 
 import pytest
-
-from vikpath.store import write_map_store
-
 from test_eval_runner import random_store
+
+from vikpath.io.store import write_map_store
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
 REPO_EXAMPLE = "examples/forest_64.png"
@@ -27,7 +26,7 @@ def run_cli_in_child(args: list[str], *, block_torch: bool = False, cwd=None) ->
         import json, sys
         if {block_torch!r}:
             sys.modules["torch"] = None          # as if torch were not installed
-        from vikpath.cli import main
+        from vikpath.cli.app import main
         sys.argv = ["vikpath"] + {args!r}
         code = 0
         try:

@@ -10,19 +10,16 @@ and an obstacle- and smoothness-aware weighted A*).
 The planner is imported on first use, so ``import vikpath`` stays cheap.
 """
 
-__version__ = "0.1.0"
+from .core.version import __version__
 
-__all__ = ["plan", "plan_many", "Planner", "PlanResult", "InputError", "__version__"]
+__all__ = ["plan", "plan_many", "Planner", "PlanResult", "InputError", "__version__"]  # noqa: F822 (__getattr__)
 
 
 def __getattr__(name):
-    if name in ("plan", "Planner", "PlanResult"):
-        from . import planner
-        return getattr(planner, name)
-    if name == "plan_many":
-        from .batch import plan_many
-        return plan_many
+    if name in ("plan", "plan_many", "Planner", "PlanResult"):
+        from .planning import api  # puts the four on this package (api._register_on_package)
+        return getattr(api, name)
     if name == "InputError":
-        from .errors import InputError
+        from .core.errors import InputError
         return InputError
     raise AttributeError(f"module 'vikpath' has no attribute {name!r}")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 from .bundled import BBASTAR_WEIGHTS, weights_path
 
 WEIGHTS_FORMAT = "vikpath-bbastar"

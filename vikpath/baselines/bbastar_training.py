@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from .. import __version__
+from ..core.version import __version__
 from ..search.astar import search
 from ..search.grid import prepare_grid
 from ..search.workspace import SearchWorkspace
@@ -113,7 +113,7 @@ def train_bbastar(maps: np.ndarray, tasks: np.ndarray, *, epochs: int = 8, batch
 def save_weights(path, state_dict: dict, settings: dict) -> None:
     import torch
 
-    from ..store import atomic_path
+    from ..io.store import atomic_path
 
     with atomic_path(path) as tmp:
         torch.save({"format": WEIGHTS_FORMAT, "format_version": 1, "state_dict": state_dict,

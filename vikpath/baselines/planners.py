@@ -28,23 +28,24 @@ Names (see docs/baselines.md for sources and reconstructions):
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from ..costmaps import geometric_prob_map, obstacle_distance, proximity_target
-from ..errors import InputError
-from ..observed import with_inferred_obstacles
-from ..planner import MAX_WEIGHT
+from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, MAX_WEIGHT
+from ..core.errors import InputError
+from ..core.numbers import check_int, check_real, parse_int, parse_real
+from ..costs.costmaps import geometric_prob_map, obstacle_distance, proximity_target
+from ..costs.observed import with_inferred_obstacles
 from ..search.astar import search
-from ..search.fdw import dynamic_weighted_search
 from ..search.grid import prepare_grid
-from ..search.jps import jump_point_search, padded_distance
-from ..values import check_int, check_real, parse_int, parse_real
 from .apf import repulsive_potential
 from .bundled import BBASTAR_WEIGHTS, SAIL_WEIGHTS, weights_path
+from .fdw import dynamic_weighted_search
+from .jps import jump_point_search, padded_distance
+from .names import PLANNER_NAMES
 
 
 @dataclass
@@ -242,13 +243,13 @@ class VikPath(Baseline):
     with the model not told which cells are unknown (elsewhere the learned
     P). On a partly observed map the learned P (at ``w_o`` > 0) makes the
     unknown cells it is sure of obstacles, as ``vikpath plan`` does
-    (:mod:`vikpath.observed`), with its last resort.
+    (:mod:`vikpath.costs.observed`), with its last resort.
     ``robot_radius`` (cells, default 0): cells closer than that to an
     obstacle are not entered, as ``vikpath plan --robot-radius`` does; a
     task whose start or goal lies among them counts as not found."""
 
     name = "vikpath"
-    defaults = {"w_h": 1.0, "w_o": 0.5, "w_s": 0.2, "p": "learned", "robot_radius": 0.0}
+    defaults = {"w_h": DEFAULT_W_H, "w_o": DEFAULT_W_O, "w_s": DEFAULT_W_S, "p": "learned", "robot_radius": 0.0}
     needs_learned_p = True
     description = "VikPath: step 1 + w_o*P + w_s*turn angle, f = g + w_h*h, learned P"
 
@@ -403,12 +404,14 @@ class BBAStar(LearnedBaseline):
         return query
 
 
-#: Every planner, in the order tables list them (the paper's column order).
+#: Every planner, in the order tables list them (:data:`~.names.PLANNER_NAMES`).
 PLANNERS: dict[str, type[Baseline]] = {
-    cls.name: cls for cls in (AStar, WeightedAStar, JpsSafe, Sail, BBAStar, FdwAStar, ApfAStar, VikPath,
-                              VikPathTarget, VikPathGeometric, VikPathBlind, VikPathNoProximity,
-                              VikPathNoSmoothing, ImprovedAStar)
+    cls.name: cls for cls in sorted((AStar, WeightedAStar, JpsSafe, Sail, BBAStar, FdwAStar, ApfAStar, VikPath,
+                                     VikPathTarget, VikPathGeometric, VikPathBlind, VikPathNoProximity,
+                                     VikPathNoSmoothing, ImprovedAStar), key=lambda cls: PLANNER_NAMES.index(cls.name))
 }
+if tuple(PLANNERS) != PLANNER_NAMES:  # a planner without a name there, or a name without a planner
+    raise ImportError(f"baselines.names.PLANNER_NAMES {PLANNER_NAMES} does not name the planners {tuple(PLANNERS)}")
 
 #: The planners of the paper's Table 1 that we have, and those of Table 3.
 TABLE1_PLANNERS = ("wastar", "jps-safe", "sail", "bbastar", "fdw-astar", "apf-astar", "vikpath")

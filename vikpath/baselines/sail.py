@@ -26,13 +26,13 @@ import numpy as np
 from numba import njit
 from scipy import ndimage
 
-from ..errors import InputError
+from ..core.errors import InputError
 from ..model.torch_file import read_torch_file
-from .bundled import SAIL_WEIGHTS, weights_path
 from ..search.astar import trace_path
 from ..search.grid import SearchGrid
 from ..search.heap import heap_pop, heap_push_or_decrease, heap_start
 from ..search.workspace import SearchWorkspace, default_workspace
+from .bundled import SAIL_WEIGHTS, weights_path
 
 N_FEATURES = 17
 N_OBSTACLE_FEATURES = 9
@@ -188,7 +188,7 @@ class SailWeights:
         self.settings = settings
 
     @classmethod
-    def zeros(cls) -> "SailWeights":
+    def zeros(cls) -> SailWeights:
         """An untrained MLP (every estimate 0): for roll-ins that use the oracle."""
         sizes = (N_FEATURES, *HIDDEN, 1)
         return cls([(np.zeros((a, b)), np.zeros(b)) for a, b in zip(sizes[:-1], sizes[1:])], {})

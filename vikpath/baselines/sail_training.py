@@ -23,8 +23,8 @@ import time
 import numpy as np
 from numba import njit
 
-from .. import __version__
-from ..errors import InputError
+from ..core.errors import InputError
+from ..core.version import __version__
 from ..search.grid import prepare_grid
 from ..search.workspace import SearchWorkspace
 from .sail import HIDDEN, N_FEATURES, WEIGHTS_FORMAT, SailWeights, greedy_search, node_features, obstacle_features
@@ -160,7 +160,7 @@ def train_sail(maps: np.ndarray, tasks: np.ndarray, *, rounds: int = 3, epochs: 
 def save_weights(path, state_dict: dict, settings: dict) -> None:
     import torch
 
-    from ..store import atomic_path
+    from ..io.store import atomic_path
 
     with atomic_path(path) as tmp:
         torch.save({"format": WEIGHTS_FORMAT, "format_version": 1, "state_dict": state_dict,

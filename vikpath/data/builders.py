@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..store import SPLITS
+from ..core.errors import InputError
+from ..io.store import SPLITS
 from .augment import augment_all, augmentations
 from .progress import build_progress
 from .tasks import NEURAL_ASTAR_MIN_FRACTION, sample_tasks
@@ -84,8 +84,8 @@ def prepare(name: str, source: Path | None, out: Path, options: PrepareOptions, 
             command: str = "", progress: bool = True) -> dict:
     """Build data set ``name`` from ``source`` into the map store ``out``;
     returns a summary (maps and tasks per split)."""
-    from .. import __version__
-    from ..store import write_map_store
+    from ..core.version import __version__
+    from ..io.store import write_map_store
 
     if name not in BUILDERS:
         raise InputError(f"unknown data set {name!r}; use one of {', '.join(BUILDERS)}")
@@ -155,7 +155,7 @@ def _check_options(options: PrepareOptions) -> None:
     if options.size is not None and options.size > MAX_SIZE:
         raise InputError(f"--size must be at most {MAX_SIZE}, got {options.size}")
     if options.size is not None and options.maps is not None:
-        from ..memory import available_bytes, format_size
+        from ..core.memory import available_bytes, format_size
 
         need, available = options.maps * options.size ** 2 * 3, available_bytes()
         if available is not None and need > available:
@@ -375,8 +375,8 @@ def build_tmp(source, options: PrepareOptions, bars) -> Originals:
 def _crops(name: str, label: str, source, options: PrepareOptions, bars) -> Originals:
     """City / Game: 64×64 crops of MovingAI maps; whole source maps go to one
     split (crops of one map overlap), by default all to test."""
+    from ..io.maps import read_movingai_map
     from .movingai import map_files, random_crops
-    from ..maps import read_movingai_map
 
     source = _need_folder(source, name, f"a folder of MovingAI {label} .map files")
     files = map_files(source)
@@ -512,7 +512,7 @@ def build_transpath(source, options: PrepareOptions, bars) -> Originals:
         grids, rows = [], []
         for path in files:
             sample = read_transpath_xml(path)
-            for index, grid in enumerate(grids):
+            for index, grid in enumerate(grids):  # noqa: B007 (index is the match after the break)
                 if np.array_equal(grid, sample.occupancy):
                     break
             else:
@@ -537,10 +537,10 @@ def build_files(source, options: PrepareOptions, bars) -> Originals:
     """Plain files: a folder of images, an .npy stack, same-sized MovingAI
     .map files (tasks from their .scen files when there are any), or
     same-sized ROS maps (.yaml + image, unknown cells as obstacles)."""
+    from ..io.maps import ROS_SUFFIXES, read_movingai_map
+    from ..io.rosmap import read_ros_map
     from .images import image_files, read_image_folder, read_npy_stack, ros_map_files
     from .movingai import map_files, read_movingai_scen, scenario_tasks
-    from ..maps import ROS_SUFFIXES, read_movingai_map
-    from ..rosmap import read_ros_map
 
     source = _need_folder(source, "files", "a folder of images, .map or ROS .yaml files, or an .npy stack")
     rng = np.random.default_rng([options.seed, 5])

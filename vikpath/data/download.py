@@ -22,8 +22,8 @@ import zipfile
 from pathlib import Path
 from typing import NamedTuple
 
-from ..errors import InputError
-from ..store import file_sha256
+from ..core.errors import InputError
+from ..io.store import file_sha256
 from .mp_original import MP_TYPES
 
 TIMEOUT_S = 20

@@ -1,8 +1,8 @@
 """Maps from plain files: a folder of images, an ``.npy`` stack, a folder
 of same-sized MovingAI ``.map`` files (with ``.scen`` tasks if present), or
-a folder of same-sized ROS maps (``.yaml`` + image, :mod:`vikpath.rosmap`).
+a folder of same-sized ROS maps (``.yaml`` + image, :mod:`vikpath.io.rosmap`).
 
-Images follow :func:`vikpath.maps.read_image` (grey level below the
+Images follow :func:`vikpath.io.maps.read_image` (grey level below the
 threshold = obstacle); a stack is (N, H, W) of 0/1 with 1 = obstacle.
 """
 
@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..maps import load_numpy, read_image
+from ..core.errors import InputError
+from ..io.maps import load_numpy, read_image
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".pgm")
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..store import MAP_FORMAT, PROB_FORMAT, open_store, read_attributes
+from ..core.errors import InputError
+from ..io.store import MAP_FORMAT, PROB_FORMAT, open_store, read_attributes
 
 
 def _spread(values: np.ndarray) -> dict:
@@ -92,7 +92,7 @@ def format_summary(summary: dict) -> str:
 
 def render_maps(path: str | Path, folder: str | Path, *, split: str = "test", count: int = 4) -> list[Path]:
     """PNGs of the first ``count`` maps of ``split``, each with its first task."""
-    from ..render import render_path, save_png
+    from ..io.render import render_path, save_png
 
     if count < 1:
         raise InputError(f"--count must be >= 1, got {count}")

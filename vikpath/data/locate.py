@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 # data set -> sub-folders of the shared public data it can be built from, best first
 SHARED_SUBFOLDERS = {

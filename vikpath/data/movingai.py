@@ -1,7 +1,7 @@
 """MovingAI benchmark files: ``.map`` grids and ``.scen`` scenarios, and
 64×64 crops of big maps (the City and Game sets of the paper).
 
-``.map`` reading is :func:`vikpath.maps.read_movingai_map` ('.', 'G', 'S'
+``.map`` reading is :func:`vikpath.io.maps.read_movingai_map` ('.', 'G', 'S'
 passable; '@', 'O', 'T', 'W' blocked; CRLF and a missing header are fine).
 A ``.scen`` file is ``version 1`` and then one tab-separated line per task:
 bucket, map file, map width, map height, start x, start y, goal x, goal y,
@@ -15,9 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import InputError
-from ..values import parse_int, parse_real
-from ..maps import read_movingai_map
+from ..core.errors import InputError
+from ..core.numbers import parse_int, parse_real
+from ..io.maps import read_movingai_map
 from .components import label_free_regions
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 MP_TYPES = ("alternating_gaps", "bugtrap_forest", "forest", "gaps_and_forest",
             "mazes", "multiple_bugtraps", "shifting_gaps", "single_bugtrap")
@@ -44,7 +44,7 @@ def resize_like_neural_astar(path: Path, size: int) -> np.ndarray:
     """Occupancy (size, size) uint8, 1 = obstacle, from one MP PNG."""
     from PIL import Image
 
-    from ..imagefile import open_image
+    from ..io.images import open_image
 
     with open_image(path, str(path)) as image:
         if image.width != image.height:  # MP maps are 201x201; resizing would distort

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 _KEYS = {"train": ("arr_0", "arr_1"), "val": ("arr_4", "arr_5"), "test": ("arr_8", "arr_9")}
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 SYNTHETIC_KINDS = ("forest", "bugtraps", "gaps", "maze")
 """The MP-like kinds: the default of :func:`synthetic_maps` and ``vikpath prepare synthetic``."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..errors import InputError
+from ..core.errors import InputError
 from .components import bfs_steps, label_free_regions
 
 NEURAL_ASTAR_MIN_FRACTION = 0.55

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..baselines.planners import MapContext
-from ..costmaps import obstacle_distance
+from ..costs.costmaps import obstacle_distance
 
 #: A drive that has replanned this often is stopped (it counts as not reaching the goal).
 MAX_REPLANS = 200

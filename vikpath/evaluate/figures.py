@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 #: Panels per row at most.
 COLUMNS = 4
@@ -105,7 +105,7 @@ def render_figure(query: FigureQuery, p_lines: tuple[str, str], *,
     """The figure of one query as an RGB uint8 array."""
     from PIL import Image, ImageDraw, ImageFont
 
-    from ..render import render_path
+    from ..io.render import render_path
 
     occupancy = np.asarray(query.occupancy)
     scale = scale or figure_scale(occupancy.shape)
@@ -158,7 +158,7 @@ def write_figures(queries: list[FigureQuery], folder, settings: dict, *,
     with the settings in its text chunk. Returns the paths written."""
     from PIL import Image, PngImagePlugin
 
-    from ..store import atomic_path
+    from ..io.store import atomic_path
 
     folder = Path(folder)
     first, second = p_label(settings)

@@ -9,14 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 
 def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
                     border: str = "free", visible: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """P from the Vision Kansformer (``None`` = the bundled model) and how long
     it took. ``border="obstacle"``: each map inside a ring of
-    :data:`~vikpath.planner.LEARNED_BORDER_WIDTH` obstacle cells, P cropped.
+    :data:`~vikpath.core.defaults.LEARNED_BORDER_WIDTH` obstacle cells, P cropped.
     ``visible``: the maps' visibility masks, told to the model."""
     try:
         from ..model.inference import load_model, model_attributes, predict_prob_maps
@@ -28,7 +28,7 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
     model = load_model(model_path)
     began = time.perf_counter()
     if border == "obstacle":
-        from ..planner import LEARNED_BORDER_WIDTH as pad
+        from ..core.defaults import LEARNED_BORDER_WIDTH as pad
 
         walled = np.pad(maps, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
         mask = None if visible is None else np.pad(visible, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..baselines.planners import AStar, MapContext, make_planner
-from ..costmaps import obstacle_distance
-from ..metrics import PATH_METRICS, exploration_reduction, path_metrics
+from ..costs.costmaps import obstacle_distance
+from ..search.path_metrics import PATH_METRICS, exploration_reduction, path_metrics
 
 #: The columns ``--hide`` and ``--sensor`` fill (NaN otherwise), which CSVs
 #: written before them lack.

@@ -22,15 +22,15 @@ kept in :data:`PAPER_TABLE4` for comparison.
 from __future__ import annotations
 
 import os
-
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, jsonout
-from ..errors import InputError
-from ..store import atomic_path, check_writable, file_sha256, read_maps
+from ..core.errors import InputError
+from ..core.version import __version__
+from ..io import strict_json
+from ..io.store import atomic_path, check_writable, file_sha256, read_maps
 
 #: The paper's Table 4 (MSE, PSNR dB, SSIM), by data set and backbone.
 PAPER_TABLE4 = {
@@ -190,7 +190,7 @@ def reconstruction_command(data, model_paths: list, *, split: str, limit: int, s
     if json_path is not None:
         document = {"settings": settings, "rows": [vars(row) for row in rows]}
         with atomic_path(json_path) as tmp:
-            Path(tmp).write_text(jsonout.dumps(document, indent=2))
+            Path(tmp).write_text(strict_json.dumps(document, indent=2))
     echo(f"{Path(data).name} [{split}], {settings['n_maps']} maps; masked: seed {seed}, "
          f"{settings['mask_ratio'][0]:.0%}-{settings['mask_ratio'][1]:.0%} of each map hidden")
     echo(table.rstrip("\n"))

@@ -15,10 +15,10 @@ import json
 import math
 from pathlib import Path
 
-from ..errors import InputError
-from .. import jsonout
-from ..store import atomic_path
-from ..values import is_integer, parse_int, parse_real
+from ..core.errors import InputError
+from ..core.numbers import is_integer, parse_int, parse_real
+from ..io import strict_json
+from ..io.store import atomic_path
 from .aggregate import summarize
 from .queries import HIDDEN_COLUMNS, ROW_COLUMNS
 from .runner import EvaluationResult
@@ -119,7 +119,7 @@ def summary_document(result: EvaluationResult) -> dict:
 
 def write_json(result: EvaluationResult, path) -> None:
     with atomic_path(path) as tmp:
-        Path(tmp).write_text(jsonout.dumps(summary_document(result), indent=2, sort_keys=True) + "\n")
+        Path(tmp).write_text(strict_json.dumps(summary_document(result), indent=2, sort_keys=True) + "\n")
 
 
 #: Settings that legitimately differ between shards of one evaluation.

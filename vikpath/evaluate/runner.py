@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import __version__
 from ..baselines.planners import LearnedBaseline, make_planner
-from ..errors import InputError
-from ..store import file_sha256, read_attributes, read_maps, read_tasks
-from ..values import parse_int
+from ..core.errors import InputError
+from ..core.numbers import parse_int
+from ..core.version import __version__
+from ..io.store import file_sha256, read_attributes, read_maps, read_tasks
 from .exploration import MIN_SENSOR_RADIUS
 from .figures import FigureQuery
 from .learned_p import model_prob_maps
@@ -56,7 +56,7 @@ class ShardSpec:
     count: int
 
     @classmethod
-    def parse(cls, text: str) -> "ShardSpec":
+    def parse(cls, text: str) -> ShardSpec:
         left, sep, right = text.partition("/")
         try:
             index, count = parse_int(left, "--shard"), parse_int(right, "--shard")
@@ -107,7 +107,7 @@ def check_tasks(tasks: np.ndarray, maps: np.ndarray, where: str) -> None:
 
 def load_prob_store(path, split: str, maps: np.ndarray) -> np.ndarray:
     """The split's P from a P store, checked against the maps."""
-    from ..store import read_prob_maps
+    from ..io.store import read_prob_maps
 
     prob = read_prob_maps(path, split)
     if prob.shape != maps.shape:
@@ -198,7 +198,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     (:mod:`vikpath.evaluate.exploration`): ``reached``, ``driven_ratio``
     and ``replans``.
     """
-    from ..costmaps import check_border
+    from ..costs.costmaps import check_border
 
     check_border(border)
     overrides = overrides or {}
@@ -295,7 +295,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
 def _figure_query(task, task_row, maps, prob, names, paths, border: str = "free", visible=None) -> FigureQuery:
     """One figure query: its map, the P the evaluation used (the geometric P
     when it had no learned P, as the planners' metrics), and every path."""
-    from ..costmaps import geometric_prob_map
+    from ..costs.costmaps import geometric_prob_map
 
     m, sx, sy, gx, gy = (int(v) for v in task_row)
     p = geometric_prob_map(maps[m], border=border) if prob is None else prob[m].astype(np.float64)
@@ -309,7 +309,7 @@ def _learned_p(probmap_path, model_path, use_model, split, maps, *, needed: bool
     if probmap_path is not None and use_model:
         raise InputError("give either --probmap or --model, not both")
     if probmap_path == "geometric":  # a stand-in for the learned P, labelled as such
-        from ..costmaps import geometric_prob_map
+        from ..costs.costmaps import geometric_prob_map
 
         prob = np.stack([geometric_prob_map(m, border=border) for m in maps]).astype(np.float32)
         return prob, {"source": "geometric stand-in (not a learned P)", "file": None,

@@ -18,8 +18,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import InputError
-from ..store import atomic_path
+from ..core.errors import InputError
+from ..io.store import atomic_path
 
 MODEL_FORMAT = "vikpath-model"
 MODEL_FORMAT_VERSION = 1

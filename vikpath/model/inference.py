@@ -30,10 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..costmaps import DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, dilate, proximity_target, ring_weights_reaching
-from ..errors import InputError
-from ..observed import check_visible
-from ..store import file_sha256
+from ..core.arrays import check_visible
+from ..core.errors import InputError
+from ..costs.costmaps import DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, dilate, proximity_target, ring_weights_reaching
+from ..io.store import file_sha256
 from .checkpoint import read_checkpoint, read_model_arrays
 from .numpy_network import NumpyNetwork, torch_only_reason
 from .presets import ModelConfig

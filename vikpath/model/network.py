@@ -16,7 +16,7 @@ Two options of ours (``ModelConfig``; both off in the paper's form):
 beside Î = I ⊙ M, so a masked cell no longer looks exactly like a free one
 (as MAE's mask tokens tell its decoder which patches are hidden); at
 inference M is all ones, or on a partly observed map its visibility mask
-(``vikpath.observed``). ``head_skip`` feeds the input to the head's first
+(``vikpath.costs.observed``). ``head_skip`` feeds the input to the head's first
 convolution (``head.ReconstructionHead``).
 """
 

@@ -11,7 +11,7 @@ kernel runs on its caller's thread and releases the GIL (``nogil``), so
 ``numpy_network`` can run two chunks of maps at once.
 
 No kernel here calls ``np.dot``: inside numba that needs scipy's BLAS, which
-the command line keeps out of its start-up (see ``vikpath.startup``).
+the command line keeps out of its start-up (see ``vikpath.commands.startup``).
 """
 
 from __future__ import annotations

@@ -30,9 +30,18 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..errors import InputError
-from .numpy_layers import (GELU, NO_ACTIVATION, KANWeights, conv3x3, gelu_, layer_norm, linear, resize_table,
-                           self_attention)
+from ..core.errors import InputError
+from .numpy_layers import (
+    GELU,
+    NO_ACTIVATION,
+    KANWeights,
+    conv3x3,
+    gelu_,
+    layer_norm,
+    linear,
+    resize_table,
+    self_attention,
+)
 from .presets import ModelConfig
 
 #: Maps per pass through the network (see ``NumpyNetwork.scores``).

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
 
-from ..errors import InputError
-from ..values import is_integer
+from ..core.errors import InputError
+from ..core.numbers import is_integer
 
 #: The encoder backbones ``ModelConfig.backbone`` can name (Table 4).
 BACKBONES = ("kansformer", "vit", "mamba")
@@ -48,7 +48,7 @@ class ModelConfig:
         return values
 
     @classmethod
-    def from_dict(cls, values: dict) -> "ModelConfig":
+    def from_dict(cls, values: dict) -> ModelConfig:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
@@ -128,7 +128,7 @@ class TrainConfig:
         return values
 
     @classmethod
-    def from_dict(cls, values: dict) -> "TrainConfig":
+    def from_dict(cls, values: dict) -> TrainConfig:
         values = dict(values)
         for key in ("mask_ratio", "mask_group"):
             if key in values:

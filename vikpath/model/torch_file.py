@@ -27,25 +27,25 @@ admits only plain tensors (of the dtypes numpy has), numbers, strings, bytes,
 lists, tuples, sets, dicts and ``OrderedDict``; any other pickled class or
 function is refused before it is looked up, so reading a file never runs code
 from it. Files this reader cannot handle (the pre-1.6 format, bfloat16
-tensors, tensor subclasses, ...) raise :class:`~vikpath.errors.InputError`
+tensors, tensor subclasses, ...) raise :class:`~vikpath.core.errors.InputError`
 saying that loading them needs torch.
 """
 
 from __future__ import annotations
 
-import _compat_pickle
+import _compat_pickle  # noqa: PLC2701 (pickle's own table of Python 2 names, what torch files may use)
 import collections
 import io
 import os
 import pickle
 import zipfile
-from _codecs import encode as _codecs_encode
+from _codecs import encode as _codecs_encode  # noqa: PLC2701 (the function a pickle names for bytes)
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 __all__ = ["read_torch_file"]
 
@@ -276,7 +276,7 @@ def read_torch_file(path: str | os.PathLike, *, what: str = "a torch file") -> A
     Tensors become owned, C-contiguous, writeable numpy arrays of the same
     dtype and shape (0-d tensors 0-d arrays, ``torch.Size`` a tuple); dicts,
     lists, tuples, numbers and strings come back as they were saved. Every
-    failure is an :class:`~vikpath.errors.InputError` of one line naming the
+    failure is an :class:`~vikpath.core.errors.InputError` of one line naming the
     file and the reason: "PATH cannot be read as WHAT: REASON".
     """
     path = Path(path)

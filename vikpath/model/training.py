@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .. import costmaps
-from ..errors import InputError
-from ..store import check_writable, read_maps
+from ..core.errors import InputError
+from ..costs import costmaps
+from ..io.store import check_writable, read_maps
 from . import distributed, losses, teachers
 from .checkpoint import last_checkpoint_path, read_checkpoint, save_checkpoint
 from .masking import group_masks
@@ -44,6 +44,11 @@ from .network import ProbabilityMapNetwork
 from .presets import ModelConfig, Preset, TrainConfig
 
 TEACHER_MODES = ("auto", "imagenet", "none")
+
+
+def set_torch_threads(threads: int) -> None:
+    """Run torch's CPU work on ``threads`` threads (``vikpath train --threads``)."""
+    torch.set_num_threads(threads)
 
 
 class TrainingStopped(RuntimeError):
@@ -241,7 +246,8 @@ def update_kan_grids(network: ProbabilityMapNetwork, occupancy: torch.Tensor) ->
     batch (eq. adaptive_grid), layer by layer from the input side."""
     for layer in network.kan_layers():
         seen = []
-        handle = layer.register_forward_pre_hook(lambda module, args: seen.append(args[0].detach()))
+        # the hook is removed below, in this iteration: it sees this iteration's list
+        handle = layer.register_forward_pre_hook(lambda module, args: seen.append(args[0].detach()))  # noqa: B023
         try:
             network(occupancy)
         finally:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 #: The defaults as fractions: cells shared by neighbouring windows, per cell
 #: of window, and cells next to an inner edge that never count, per cell of
@@ -104,9 +104,9 @@ def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap
     total = np.zeros((height, width), dtype=np.float32)
     for begin in range(0, len(places), batch_size):
         chunk = places[begin:begin + batch_size]
-        def cut(planes):
+        def cut(planes):  # used at once, on this iteration's chunk
             return np.stack([planes[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w]
-                             for r, c in chunk]).astype(np.float32)
+                             for r, c in chunk]).astype(np.float32)  # noqa: B023
 
         scores = score_windows(cut(occupancy), None if visible is None else cut(visible))
         for (r, c), score in zip(chunk, scores):

@@ -1,7 +1,7 @@
 """A monotonic clock that compiled code can read: :func:`monotonic_ns`.
 
 Numba has no clock of its own, and a kernel that runs many queries in one
-call (:mod:`vikpath.batch`) still has to report each query's search time.
+call (:mod:`vikpath.planning.chunks`) still has to report each query's search time.
 The clock is the C library's ``clock_gettime`` on ``CLOCK_MONOTONIC``, the
 clock :func:`time.monotonic_ns` reads on Linux and macOS, called by symbol
 name, so the kernels that use it stay cacheable (a ctypes function pointer

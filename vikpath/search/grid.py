@@ -147,7 +147,7 @@ class SearchGrid:
 
 
 @functools.lru_cache(maxsize=64)
-def _move_tables(connectivity: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def move_tables(connectivity: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(offsets, move_rows, move_cols, corner_b)`` for a padded row of
     ``stride`` cells (read-only: shared by every grid of that width)."""
     moves = MOVES[:connectivity]
@@ -163,7 +163,7 @@ def grid_from_padded(height: int, width: int, connectivity: int, passable: np.nd
     """A :class:`SearchGrid` around flat padded ``passable`` and ``enter_cost``
     arrays that are already laid out (as :func:`prepare_grid` or
     :func:`prepare_checked` make them)."""
-    offsets, move_rows, move_cols, corner_b = _move_tables(connectivity, width + 2)
+    offsets, move_rows, move_cols, corner_b = move_tables(connectivity, width + 2)
     return SearchGrid(height, width, connectivity, passable, enter_cost, offsets, move_rows,
                       move_cols, corner_b)
 
@@ -224,8 +224,8 @@ def prepare_checked(occupancy, prob_map, w_o):
     cells of ``occupancy`` are neither 0 nor 1; ``bad_prob``, how many
     values of P are outside [0, 1] or NaN (the caller refuses the map on
     either, and names the fault with
-    :func:`vikpath.occupancy.validate_occupancy` or
-    :func:`vikpath.planner.validate_prob_map`; the arrays then mean
+    :func:`vikpath.core.arrays.validate_occupancy` or
+    :func:`vikpath.core.arrays.validate_prob_map`; the arrays then mean
     nothing); ``passable`` and ``enter_cost`` (``w_o * P``), flat and
     padded as :func:`prepare_grid` makes them.
     """
@@ -249,7 +249,7 @@ def column_distances(passable, height, width, border_obstacle):
     ``column_distance`` (H, W) (:func:`column_dtype`), the distance from
     each cell to the nearest obstacle *in its own column* (inf if none), the
     first pass of an exact Euclidean distance transform, which
-    :func:`vikpath.metrics.path_clearance` finishes at the cells of a path
+    :func:`vikpath.search.path_metrics.path_clearance` finishes at the cells of a path
     only; with ``border_obstacle`` the rows just above and below the map
     count as obstacles."""
     column_distance = np.empty((height, width), dtype=column_dtype(height, width))

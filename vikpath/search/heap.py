@@ -47,7 +47,6 @@ from numba import njit
 
 from .indexing import unsigned
 
-
 # Sifting moves a "hole" instead of swapping: entries on the way shift by one
 # slot and the moving entry is written once, at its final slot.
 #

@@ -71,7 +71,7 @@ class SearchWorkspace:
 
     def begin(self, n_states: int) -> int:
         """Make room for ``n_states`` states and return a fresh generation.
-        Growing is refused (:class:`~vikpath.errors.InputError`) when the
+        Growing is refused (:class:`~vikpath.core.errors.InputError`) when the
         states could not be indexed or would not fit in the memory available."""
         if n_states > self.capacity:
             _check_room(n_states)
@@ -84,8 +84,8 @@ class SearchWorkspace:
 
 
 def _check_room(n_states: int) -> None:
-    from ..errors import InputError
-    from ..memory import OPEN_LIST_BYTES, STATE_BYTES, available_bytes, format_size
+    from ..core.errors import InputError
+    from ..core.memory import OPEN_LIST_BYTES, STATE_BYTES, available_bytes, format_size
 
     if n_states > _STATE_LIMIT:
         raise InputError(f"map too large for one search: {n_states:,} states (at most {_STATE_LIMIT:,})")

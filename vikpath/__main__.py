@@ -1,0 +1,5 @@
+"""``python -m vikpath``: the ``vikpath`` command."""
+
+from .cli.app import main
+
+main()

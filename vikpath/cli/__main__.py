@@ -1,0 +1,5 @@
+"""``python -m vikpath.cli``: the ``vikpath`` command."""
+
+from .app import main
+
+main()

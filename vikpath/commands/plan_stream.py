@@ -1,0 +1,254 @@
+"""``vikpath plan MAP --queries FILE|-``: many queries on one map, answered as they come.
+
+The map and P are prepared once (one :class:`~vikpath.planning.planner.Planner`);
+then the query lines ``sx,sy,gx,gy`` (cells, or metres with ``--world``)
+are read as they come: every line already there is read at once (one read,
+never waiting for more) and the batch is planned on both cores
+(:meth:`Planner.plan_many <vikpath.planning.planner.Planner.plan_many>`, in chunks),
+each answer written and flushed as soon as it and those before it are done.
+So a file of queries keeps both cores busy, and the command still works as
+a co-process: write a line to its stdin, read the answer from its stdout.
+
+Lines: blank lines and lines whose first non-blank character is ``#`` are
+skipped; a ``# comment`` may end a query line; line numbers count every
+line, 1-based. Answers, in input order:
+
+- ``json``: one object a line (JSON Lines), what ``vikpath plan --format
+  json`` prints for that query plus ``"line": N``; a bad line gets
+  ``{"line": N, "error": "..."}`` and the stream goes on;
+- ``csv``/``text``: a block per query line, ``# line N`` and then what
+  ``vikpath plan --format csv|text`` prints for that query (for csv the
+  ``x,y`` header and the path; nothing under it when there is no path or
+  the line is bad); the message for a bad line or a missing path goes to
+  stderr as ``vikpath: line N: message``.
+
+Exit status: 2 if any line was bad, else 1 if any query found no path, else 0.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO, TextIO
+
+from ..core.errors import InputError
+from ..core.numbers import parse_int, parse_real
+from ..io import strict_json
+from ..planning.planner import Planner
+from .plan import PlanMap, PlanReport, check_options, load_plan_map, make_planner
+
+FIELDS = ("sx", "sy", "gx", "gy")
+FORMATS = ("json", "csv", "text")
+NO_PATH = "no path between start and goal"
+EXIT_OK, EXIT_NO_PATH, EXIT_BAD_LINE = 0, 1, 2
+#: The most bytes read from the query source at once (~4,000 lines).
+READ_BYTES = 1 << 16
+
+def parse_query(text: str, *, world: bool = False):
+    """One query line -> ``((sx, sy), (gx, gy))``: integer cells, or float
+    metres with ``world``; ``None`` for a blank or comment line; an
+    :class:`InputError` for anything else.
+
+    >>> parse_query("3,4, 10,12  # across the room")
+    ((3, 4), (10, 12))
+    >>> parse_query("   # a comment") is None, parse_query("") is None
+    (True, True)
+    >>> parse_query("1.5,2,3,4", world=True)
+    ((1.5, 2.0), (3.0, 4.0))
+    """
+    body = text.split("#", 1)[0].strip()
+    if not body:
+        return None
+    parts = [part.strip() for part in body.split(",")]
+    if len(parts) != len(FIELDS):
+        raise InputError(f"expected {len(FIELDS)} comma-separated values sx,sy,gx,gy, got {len(parts)}")
+    values = []
+    for name, part in zip(FIELDS, parts):
+        try:
+            values.append(parse_real(part, name) if world else parse_int(part, name))
+        except InputError as error:
+            unit = "in metres (map frame)" if world else "as integers (cells)"
+            raise InputError(f"{error}; expected sx,sy,gx,gy {unit}") from None
+    return (values[0], values[1]), (values[2], values[3])
+
+
+def _line_text(raw: bytes) -> str:
+    # Bytes that are not UTF-8 become U+FFFD, which no query accepts.
+    return raw.decode("utf-8", "replace").rstrip("\r")
+
+
+def read_batches(binary: BinaryIO) -> Iterator[list[str]]:
+    """The lines of ``binary`` as text, in batches: each batch is the complete
+    lines of one read of what has arrived (up to :data:`READ_BYTES`; a read
+    waits only while nothing has), so a co-process that writes one line gets
+    it in a batch of its own at once."""
+    # read1: what is there, without waiting to fill the size asked for (a raw
+    # stream's read does that too)
+    read = binary.read1 if hasattr(binary, "read1") else binary.read
+    pending: list[bytes] = []  # a line not yet ended, in pieces (so a long one costs no copying)
+    while data := read(READ_BYTES):
+        if b"\n" not in data:
+            pending.append(data)
+            continue
+        *lines, tail = b"".join([*pending, data]).split(b"\n")
+        pending = [tail] if tail else []
+        yield [_line_text(raw) for raw in lines]
+    if pending:
+        yield [_line_text(b"".join(pending))]
+
+
+@dataclass(frozen=True)
+class QueryAnswer:
+    """One query line's outcome: its report, or the message saying why the line is bad."""
+
+    line: int
+    report: PlanReport | None = None
+    error: str | None = None
+
+
+def _one_line(message) -> str:
+    return " ".join(str(message).split())
+
+
+def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[str]], *,
+                   workers: int | None = None, smooth: bool = False) -> Iterator[list[QueryAnswer]]:
+    """Plan each query of ``batches`` (lists of lines, see :func:`read_batches`)
+    on ``planner``, lazily, in order, each batch's queries on ``workers``
+    threads (default: up to 2 cores); blank and comment lines give nothing,
+    bad lines a :class:`QueryAnswer` with ``error``. The answers come in
+    groups: all that are ready before the next must be waited for."""
+    number = 0
+    for lines in batches:
+        entries: list[tuple[int, str | None]] = []  # per query line: its number, and what is wrong (None: to plan)
+        starts, goals = [], []
+        for text in lines:
+            number += 1
+            try:
+                query = parse_query(text, world=plan_map.world)
+                if query is None:
+                    continue
+                start, goal = plan_map.cell("start", query[0], planner), plan_map.cell("goal", query[1], planner)
+            except InputError as error:
+                entries.append((number, _one_line(error)))
+                continue
+            entries.append((number, None))
+            starts.append(start)
+            goals.append(goal)
+        chunks = planner.chunks(starts, goals, workers=workers) if starts else iter(())
+        results: Iterator = iter(())  # of the chunk in hand
+        group: list[QueryAnswer] = []
+        for line, error in entries:
+            if error is None:
+                result = next(results, None)
+                if result is None:  # hand over what is ready, then wait for the next chunk
+                    if group:
+                        yield group
+                        group = []
+                    results = iter(next(chunks))
+                    result = next(results)
+                error = result.error
+            if error is not None:
+                group.append(QueryAnswer(line, error=error))
+            else:
+                group.append(QueryAnswer(line, PlanReport.of(result, plan_map, planner, smooth=smooth)))
+        if group:
+            yield group
+
+
+def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "json", *,
+                  out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Write the groups of answers as they come (see the module doc), each
+    group in one write and flushed (what is on stdout before a message on
+    stderr is flushed before it); the exit status."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    bad = no_path = False
+    pending: list[str] = []
+
+    def emit() -> None:  # the answers gathered so far, in one write
+        out.write("".join(pending))
+        out.flush()
+        pending.clear()
+
+    def say(message: str) -> None:  # on stderr, after the answers before it
+        emit()
+        err.write(f"vikpath: {message}\n")
+        err.flush()
+
+    try:
+        for group in groups:
+            for answer in group:
+                if answer.error is not None:
+                    bad = True
+                    if output_format == "json":
+                        pending.append(strict_json.dumps({"line": answer.line, "error": answer.error}) + "\n")
+                    else:
+                        say(f"line {answer.line}: {answer.error}")
+                        pending.append(f"# line {answer.line}\n")
+                    continue
+                report = answer.report
+                found = report.result.found
+                no_path = no_path or not found
+                if output_format == "json":
+                    pending.append(strict_json.dumps({"line": answer.line, **report.to_dict()}) + "\n")
+                    continue
+                if not found:
+                    say(f"line {answer.line}: {NO_PATH}")
+                block = [f"# line {answer.line}"]
+                if found and output_format == "csv":
+                    block.append(report.csv_header())
+                block.extend(report.path_lines())
+                pending.append("\n".join(block) + "\n")
+            emit()
+    except BrokenPipeError:
+        # the reader went away (``| head``): stop quietly, and keep Python's
+        # final flush of stdout from failing again
+        with contextlib.suppress(AttributeError, OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), out.fileno())
+    return EXIT_BAD_LINE if bad else EXIT_NO_PATH if no_path else EXIT_OK
+
+
+@contextlib.contextmanager
+def open_queries(spec: str) -> Iterator[BinaryIO]:
+    """The query source: ``-`` for stdin (left open), else a file."""
+    if spec == "-":
+        yield sys.stdin.buffer
+        return
+    path = Path(spec)
+    if not path.is_file():
+        raise InputError(f"--queries: no such file: {spec}")
+    with path.open("rb") as handle:
+        yield handle
+
+
+def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", cost: str = "model",
+                   model: Path | None = None, w_h: float, w_o: float, w_s: float, connectivity: int,
+                   invert: bool = False, threshold: int = 128, unknown: str | None = None,
+                   world: bool = False, border: str = "free", workers: int | None = None,
+                   max_memory: int | None = None, robot_radius: float | None = None, smooth: bool = False,
+                   clearance: float | None = None, visible: str | None = None,
+                   out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
+    every query line of ``queries`` on ``workers`` threads (default: up to 2
+    cores); the exit status (see the module doc).
+    Errors before the first query (options, files, the map, P) are
+    :class:`InputError` as for one query."""
+    if output_format not in FORMATS:
+        raise InputError(f"bad format {output_format!r}: expected json, csv or text")
+    if map_spec == "-" and queries == "-":
+        raise InputError("MAP and --queries cannot both be - (stdin): give one of them as a file")
+    check_options(cost=cost, model=model, unknown=unknown, border=border)
+    if workers is not None and workers < 1:
+        raise InputError(f"bad --workers {workers}: expected a number of threads >= 1")
+    with open_queries(queries) as source:
+        plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
+                                 robot_radius=robot_radius, reach=clearance, visible=visible)
+        planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
+                               connectivity=connectivity, border=border, max_memory=max_memory)
+        answers = answer_queries(plan_map, planner, read_batches(source), workers=workers, smooth=smooth)
+        with contextlib.closing(answers):
+            return write_answers(answers, output_format, out=out, err=err)

@@ -1,0 +1,3 @@
+"""vikpath's version, recorded in every output it writes."""
+
+__version__ = "0.1.0"

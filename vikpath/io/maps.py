@@ -1,0 +1,262 @@
+"""Reading occupancy maps (1 = obstacle, 0 = free) from the formats users have.
+
+A *map spec* names one map:
+
+- ``map.png`` / ``.jpg`` / any image Pillow reads: dark pixels are obstacles
+  (grey level below ``threshold``); ``invert`` makes light pixels obstacles;
+- ``-``: an image on standard input;
+- ``maps.npy`` / ``maps.npz``: a 2-D array of 0/1, or ``maps.npy:INDEX`` for
+  one map of an (N, H, W) stack; an ``.npz`` holds one array or one named
+  ``occupancy``;
+- ``map.map``: a MovingAI benchmark map ('.', 'G', 'S' passable; '@', 'O',
+  'T', 'W' blocked; with or without the ``type/height/width/map`` header);
+- ``store.h5:INDEX`` or ``store.h5:SPLIT/INDEX``: a map from a vikpath map
+  store (split ``test`` unless named);
+- ``map.yaml`` / ``.yml``: a ROS ``map_server`` map (YAML + PGM/PNG), read as
+  Nav2 reads it (:mod:`vikpath.io.rosmap`); its own ``negate`` and thresholds
+  decide what is an obstacle, and ``unknown`` says what its unknown cells are.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import sys
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.arrays import validate_occupancy
+from ..core.errors import InputError
+from ..core.numbers import parse_int, shown
+
+HDF5_SUFFIXES = (".h5", ".hdf5")
+ROS_SUFFIXES = (".yaml", ".yml")
+_INDEXED = re.compile(r"^(?P<path>.+?\.(?:h5|hdf5|npy|npz))(?::(?P<index>[^:]+))?$", re.IGNORECASE)
+
+MOVINGAI_PASSABLE = frozenset(".GS")
+MOVINGAI_BLOCKED = frozenset("@OTW")
+
+
+@dataclass(frozen=True)
+class MapSpec:
+    """A parsed map spec: a file, and for stores and stacks a split and index."""
+
+    path: str
+    split: str | None = None
+    index: int | None = None
+
+    @classmethod
+    def parse(cls, spec: str, *, default_split: str = "test") -> MapSpec:
+        if spec == "-":
+            return cls("-")
+        match = _INDEXED.match(spec)
+        if not match or match["index"] is None:
+            return cls(spec)
+        path, selector = match["path"], match["index"]
+        store = path.lower().endswith(HDF5_SUFFIXES)
+        split = default_split if store else None
+        if "/" in selector:
+            split, selector = selector.split("/", 1)
+            if not store:
+                raise InputError(f"{shown(spec, 80)}: a split names part of a map store (.h5); "
+                                 f"a .npy/.npz stack takes {path}:INDEX")
+            if not split:
+                raise InputError(f"{shown(spec, 80)}: the split before '/' is empty (train, val or test)")
+        try:
+            index = parse_int(selector, "index")
+        except InputError:
+            raise InputError(f"bad index {shown(selector)} in {shown(spec, 80)}: expected an integer") from None
+        return cls(path, split, index)
+
+
+def is_ros_map(spec: str) -> bool:
+    """Whether ``spec`` names a ROS map (its YAML file)."""
+    return Path(spec).suffix.lower() in ROS_SUFFIXES
+
+
+def load_map(spec: str, *, invert: bool = False, threshold: int = 128,
+             unknown: str = "obstacle") -> np.ndarray:
+    """The occupancy map (H, W) uint8 that ``spec`` names (see the module doc).
+    ``unknown`` (``"obstacle"`` or ``"free"``) is for ROS maps' unknown cells."""
+    parsed = MapSpec.parse(spec)
+    suffix = Path(parsed.path).suffix.lower()
+    if parsed.path != "-" and not Path(parsed.path).is_file():
+        raise InputError(f"no such file: {parsed.path}")
+    if suffix in HDF5_SUFFIXES:
+        from .store import read_map
+
+        occupancy = read_map(parsed.path, parsed.split or "test",
+                             0 if parsed.index is None else parsed.index)
+    elif suffix in (".npy", ".npz"):
+        occupancy = read_array(parsed)
+    elif suffix == ".map":
+        occupancy = read_movingai_map(parsed.path)
+    elif suffix in ROS_SUFFIXES:
+        occupancy = read_ros(parsed.path, invert=invert, threshold=threshold).occupancy(unknown)
+    else:
+        occupancy = read_image(parsed.path, invert=invert, threshold=threshold)
+    return _checked(occupancy, spec)
+
+
+def read_visible(spec: str, shape: tuple[int, int]) -> np.ndarray:
+    """The visibility mask ``spec`` names (``--visible``), uint8 of ``shape``,
+    1 = observed, 0 = unknown: an image, whose light pixels (grey >= 128)
+    are observed and dark ones unknown, or a ``.npy``/``.npz`` array of 0/1
+    (``FILE.npy:INDEX`` for one mask of a stack)."""
+    from ..core.arrays import check_visible
+
+    parsed = MapSpec.parse(spec)
+    suffix = Path(parsed.path).suffix.lower()
+    if not Path(parsed.path).is_file():
+        raise InputError(f"--visible: no such file: {parsed.path}")
+    if suffix in (".npy", ".npz"):
+        mask = read_array(parsed, what="masks", key="visible")
+    elif suffix in HDF5_SUFFIXES + ROS_SUFFIXES + (".map",):
+        raise InputError(f"--visible {spec}: expected an image or a .npy/.npz array of 0/1 (1 = observed)")
+    else:
+        mask = 1 - read_image(parsed.path)  # light pixels observed
+    return check_visible(mask, shape, name=f"--visible {spec}")
+
+
+def read_ros(path: str, *, invert: bool = False, threshold: int = 128):
+    """The :class:`vikpath.io.rosmap.RosMap` at ``path``; the image options are
+    refused, because the map's YAML (``negate``, the thresholds) decides."""
+    from .rosmap import read_ros_map
+
+    if invert or threshold != 128:
+        raise InputError(f"{path}: --invert and --threshold do not apply to a ROS map "
+                         "(its YAML's negate, occupied_thresh and free_thresh decide)")
+    return read_ros_map(path)
+
+
+def _checked(occupancy: np.ndarray, spec: str) -> np.ndarray:
+    try:
+        return validate_occupancy(occupancy)
+    except InputError as error:
+        raise InputError(f"{spec}: {error}") from None
+
+
+def read_image(path: str, *, invert: bool = False, threshold: int = 128) -> np.ndarray:
+    """Occupancy from an image: grey level < ``threshold`` is an obstacle
+    (>= when ``invert``). ``path`` ``-`` reads standard input."""
+    from .images import open_image
+
+    if not 0 <= threshold <= 255:
+        raise InputError(f"threshold must be in 0..255, got {threshold}")
+    source = io.BytesIO(sys.stdin.buffer.read()) if path == "-" else path
+    name = "standard input" if path == "-" else path
+    with open_image(source, name) as image:
+        grey = np.asarray(image.convert("L"))
+    obstacle = grey >= threshold if invert else grey < threshold
+    return obstacle.view(np.uint8)  # bools are 0/1 bytes: no copy
+
+
+def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> np.ndarray:
+    """One 2-D array from a ``.npy``/``.npz`` spec: the file's array, or
+    ``[INDEX]`` of an (N, H, W) stack; an ``.npz`` holds one array or one named
+    ``key``. ``what`` names the stack's items in error messages."""
+    loaded = load_numpy(spec.path)
+    if isinstance(loaded, np.lib.npyio.NpzFile):
+        with loaded:
+            keys = list(loaded.keys())
+            chosen = key if key in keys else (keys[0] if len(keys) == 1 else None)
+            if chosen is None:
+                raise InputError(f"{spec.path} holds {len(keys)} arrays ({', '.join(keys[:6])}); "
+                                 f"name the one to use {key!r} or keep one array")
+            try:
+                array = loaded[chosen]
+            except MemoryError:
+                raise InputError(f"cannot read {spec.path}: its array {chosen!r} is larger than the memory "
+                                 "available") from None
+            except (OSError, ValueError, EOFError, TypeError, zipfile.BadZipFile) as error:
+                raise InputError(f"cannot read {spec.path}: its array {chosen!r} is damaged "
+                                 f"({' '.join(str(error).split())})") from None
+            if not isinstance(array, np.ndarray):
+                raise InputError(f"{spec.path}: {chosen!r} is not a numpy array")
+    else:
+        array = loaded
+    if array.ndim == 3:
+        if spec.index is None:
+            raise InputError(f"{spec.path} holds {array.shape[0]} {what}; pick one with "
+                             f"{spec.path}:INDEX")
+        if not 0 <= spec.index < array.shape[0]:
+            raise InputError(f"{spec.path}: index {spec.index} out of range "
+                             f"(it holds {array.shape[0]} {what})")
+        return array[spec.index]
+    if spec.index is not None:
+        raise InputError(f"{spec.path} holds a single array; drop ':{spec.index}'")
+    return array
+
+
+def load_numpy(path) -> np.ndarray | np.lib.npyio.NpzFile:
+    """``np.load`` of a ``.npy``/``.npz`` file, refusing pickles, damaged
+    files and headers that promise more data than the file holds (which
+    would otherwise ask for the memory first and fail after)."""
+    try:
+        if str(path).lower().endswith(".npy"):
+            # memory-mapped first: the header's shape is checked against the
+            # file's size before anything is read
+            return np.array(np.load(path, allow_pickle=False, mmap_mode="r"))
+        return np.load(path, allow_pickle=False)
+    except MemoryError:
+        raise InputError(f"cannot read {path}: its array is larger than the memory available") from None
+    except (OSError, ValueError, EOFError, TypeError) as error:
+        reason = " ".join(str(error).split())
+        if "mmap length is greater than file size" in reason:
+            reason = "the file is shorter than its header says (truncated?)"
+        raise InputError(f"cannot read {path} as a numpy file: {reason}") from None
+
+
+def read_movingai_map(path: str) -> np.ndarray:
+    """Occupancy from a MovingAI ``.map`` file (CRLF and a missing header are fine).
+
+    >>> import tempfile, os
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".map", delete=False) as f:
+    ...     _ = f.write("type octile\\r\\nheight 2\\r\\nwidth 3\\r\\nmap\\r\\n.@.\\r\\nT..\\r\\n")
+    >>> read_movingai_map(f.name).tolist()
+    [[0, 1, 0], [1, 0, 0]]
+    >>> os.unlink(f.name)
+    """
+    try:
+        text = Path(path).read_text(encoding="ascii")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not a MovingAI map (non-ASCII byte at offset {error.start})") from None
+    except OSError as error:
+        raise InputError(f"cannot read {path}: {error}") from None
+    lines = text.splitlines()
+    header: dict[str, str] = {}
+    first_row = 0
+    for number, line in enumerate(lines):
+        word = line.strip().split(" ", 1)
+        if word[0] == "map":
+            first_row = number + 1
+            break
+        if word[0] in ("type", "height", "width") and len(word) == 2:
+            header[word[0]] = word[1].strip()
+            continue
+        if header:
+            raise InputError(f"{path}:{number + 1}: expected a header line or 'map', got {line!r}")
+        break  # no header: the grid starts at the first line
+    rows = [line.rstrip() for line in lines[first_row:]]
+    while rows and not rows[-1]:
+        rows.pop()
+    if not rows:
+        raise InputError(f"{path}: the map has no rows")
+    width = len(rows[0])
+    allowed = MOVINGAI_PASSABLE | MOVINGAI_BLOCKED
+    for offset, row in enumerate(rows):
+        line_number = first_row + offset + 1
+        if len(row) != width:
+            raise InputError(f"{path}:{line_number}: row has {len(row)} cells, expected {width}")
+        bad = set(row) - allowed
+        if bad:
+            raise InputError(f"{path}:{line_number}: unknown map character {sorted(bad)[0]!r}")
+    for key, actual in (("height", len(rows)), ("width", width)):
+        if key in header and header[key] != str(actual):
+            raise InputError(f"{path}: header says {key} {header[key]}, the grid has {actual}")
+    # one byte per cell: fast for the 1024x1024 maps of MovingAI's street set
+    grid = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(len(rows), width)
+    return np.isin(grid, [ord(c) for c in MOVINGAI_BLOCKED]).astype(np.uint8)

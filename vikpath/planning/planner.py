@@ -1,0 +1,464 @@
+"""VikPath's planner: the public entry point for planning on one map.
+
+:class:`Planner` does the per-map work once (validation, P, the search
+layout, the first pass of the obstacle distance); :meth:`Planner.plan`
+answers queries on it. :func:`plan` is the one-call form of both, and
+:func:`vikpath.planning.api.plan_many` runs many queries on every core.
+
+The per-map work of an array P is one compiled call
+(:func:`vikpath.search.grid.prepare_checked`: check the map and P, lay out
+the padded grid); a query is one more
+(:func:`vikpath.search.query.plan_query`: the search and its path, timed,
+and with the metrics the path metrics and the standard A* they compare
+with), after one per map for what the metrics need of it
+(:func:`vikpath.search.grid.column_distances`, the first pass of the
+obstacle distance: the second is done at the path's cells only).
+
+Coordinates are ``(x, y)``: x = column, y = row, origin top-left. Occupancy is
+1 = obstacle, 0 = free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import replace
+
+import numpy as np
+
+from ..core.arrays import KERNEL_DTYPES, check_visible, prob_array, validate_occupancy, validate_prob_map
+from ..core.defaults import (
+    DEFAULT_CONNECTIVITY,
+    DEFAULT_W_H,
+    DEFAULT_W_O,
+    DEFAULT_W_S,
+    GEOMETRIC,
+    MAX_WEIGHT,
+    TARGET,
+    check_connectivity,
+    check_weight,
+    prob_source,
+)
+from ..core.errors import InputError
+from ..core.memory import check_plan_memory
+from ..core.numbers import check_int, check_real, whole_number
+from ..costs.costmaps import (
+    DEFAULT_CLEARANCE_RADIUS,
+    DEFAULT_RING_WEIGHTS,
+    check_border,
+    geometric_prob_map,
+    obstacle_distance,
+    proximity_target,
+    ring_weights_reaching,
+)
+from ..costs.observed import with_inferred_obstacles
+from ..model.prob_maps import learned_prob_map
+from ..search.astar import load_kernels, search_query, search_states, state_slots
+from ..search.grid import STEP_LENGTHS, TURN_ANGLE, column_distances, grid_from_padded, prepare_checked, zero_cost
+from ..search.query import plan_query
+from ..search.workspace import SearchWorkspace, default_workspace
+from .chunks import ChunkSearch, check_points, check_workers, chunk_runner, integer_points, points_of, run_chunks
+from .result import PlanResult, plan_settings, query_result
+
+#: The integer types a point's coordinates may have on the fast path.
+_PLAIN_INTEGERS = frozenset({int, np.int64, np.int32, np.intp, np.int16, np.int8,
+                             np.uint64, np.uint32, np.uint16, np.uint8})
+
+
+def plain_point(point, height: int, width: int):
+    """``point`` as ``(x, y)`` of Python ints when it is a tuple or list of
+    two integers (Python's or numpy's, not bools) or an integer array of
+    two, inside a ``width`` x ``height`` map; else None (then
+    :func:`_check_point` decides, and names what is wrong)."""
+    kind = type(point)
+    if kind is tuple or kind is list:
+        if len(point) != 2:
+            return None
+        x, y = point
+        if type(x) not in _PLAIN_INTEGERS or type(y) not in _PLAIN_INTEGERS:
+            return None
+        x, y = int(x), int(y)
+    elif kind is np.ndarray and point.shape == (2,) and point.dtype.kind in "iu":
+        x, y = int(point[0]), int(point[1])
+    else:
+        return None
+    if 0 <= x < width and 0 <= y < height:
+        return x, y
+    return None
+
+
+def plain_weight(value):
+    """``value`` as a float when it is a Python int or float in
+    [0, :data:`MAX_WEIGHT`], else None (then :func:`check_weight` decides)."""
+    if type(value) is float or type(value) is int:
+        if 0.0 <= value <= MAX_WEIGHT:
+            return float(value)
+    return None
+
+
+def _check_point(name: str, point, occupancy: np.ndarray, inferred: np.ndarray | None = None,
+                 prob: np.ndarray | None = None) -> tuple[int, int]:
+    """``point`` as ``(x, y)`` of a free cell of ``occupancy``, or
+    :class:`InputError` naming what is wrong; ``inferred`` (with its ``prob``):
+    the unknown cells P makes obstacles, named as such."""
+    try:
+        x, y = (whole_number(value) for value in point)
+    except (TypeError, ValueError):  # not a pair
+        x = y = None
+    if x is None or y is None:
+        raise InputError(f"{name} must be a pair of integers (x, y), got {point!r}")
+    height, width = occupancy.shape
+    if not (0 <= x < width and 0 <= y < height):
+        raise InputError(f"{name} ({x}, {y}) is outside the {width}x{height} map "
+                         f"(x in 0..{width - 1}, y in 0..{height - 1})")
+    if inferred is not None and inferred[y, x]:
+        raise InputError(f"{name} ({x}, {y}) is an unknown cell that P makes an obstacle "
+                         f"(P {prob[y, x]:.3f}); give a point P leaves free, or a map that observes it")
+    if occupancy[y, x]:
+        raise InputError(f"{name} ({x}, {y}) is on an obstacle")
+    return x, y
+
+
+def _raw_occupancy(occupancy) -> tuple[np.ndarray, bool]:
+    """``occupancy`` as an array the compiled pass can check, and whether it
+    is already known to be valid (an unusual dtype goes through
+    :func:`validate_occupancy`, which refuses it or makes it uint8)."""
+    array = np.asarray(occupancy)
+    if array.ndim == 2 and array.size and array.dtype in KERNEL_DTYPES:
+        return (array.view(np.uint8) if array.dtype == np.bool_ else array), False
+    return validate_occupancy(array), True
+
+
+class Planner:
+    """VikPath's obstacle- and smoothness-aware weighted A* on one map.
+
+    ``prob_map``, the obstacle probability map P:
+
+    - ``None`` (the default): the learned P from ``model``, a trained Vision
+      Kansformer file, or the model bundled with vikpath when ``model`` is
+      ``None`` too;
+    - ``"geometric"``: the analytic P from the obstacle distance
+      (:func:`vikpath.costs.costmaps.geometric_prob_map`; no torch involved);
+    - ``"target"``: R(I), the proximity target the model is trained on;
+    - an array of the map's shape with values in [0, 1].
+
+    Move cost ``d_step + w_o·P(next) + w_s·turn angle``; priority
+    ``g + w_h·h`` with h the paper's h0 (Manhattan for 4-connected, octile
+    for 8-connected) plus, by default, a lower bound on the turning still needed.
+    ``prune_dominated=False`` and ``turn_aware_heuristic=False`` turn off
+    the two exact speed-ups of :mod:`vikpath.search.astar` (both off:
+    Algorithm 1 as printed, with the paper's h0; same cost, more states
+    expanded).
+
+    ``border``: what lies outside the map. ``"free"`` (the default, the
+    paper's convention, which R(I) and training assume) or ``"obstacle"``
+    for a map whose edge is a wall: then the outside counts as obstacle for
+    the obstacle distance, the geometric P, R(I), the metrics and the learned
+    P (see :data:`LEARNED_BORDER_WIDTH`). An array P is used as given.
+
+    ``workspace``: the search's scratch arrays (default: the process-wide
+    one). A Planner is not thread-safe unless each thread plans with its own
+    workspace (:meth:`plan` takes one per call).
+
+    ``robot_radius``: the robot's radius in cells (default none: a point).
+    Cells whose centre is closer than this to an obstacle cell's centre
+    (Euclidean) cannot be entered; a start or goal among them is refused,
+    naming its distance to the nearest obstacle. P and the metrics still see
+    the map's own obstacles; the metrics' ``min_clearance`` is then at least
+    the radius.
+
+    ``clearance``: the distance in cells at which the P vikpath makes
+    reaches 0 (default: the paper's, 6 cells for the geometric P, R(I)'s 5
+    dilation steps for R(I) and the learned P). The geometric P and R(I)
+    take it directly; the learned P is inferred on the map resampled so that
+    the model's reach spans it, then interpolated back (cheaper on fine
+    maps: a clearance of 15 cells infers on a ninth of the cells).
+
+    ``visible``: for a partly observed map, its visibility mask (the map's
+    shape, 1 = observed, 0 = unknown; default: all observed). What the
+    occupancy says of an unknown cell is ignored. The learned P is inferred
+    there (told which cells are unknown) and the search may enter an
+    unknown cell unless P makes it an inferred obstacle; the geometric P and
+    R(I) are of the observed map. :mod:`vikpath.costs.observed` has the rules;
+    ``settings["observed"]`` counts the unknown cells and the inferred
+    obstacles, and :attr:`inferred` holds the latter.
+
+    ``max_memory``: bytes the planner may use (default: what the machine has
+    available now). A map whose estimated need is larger
+    (:func:`vikpath.core.memory.plan_bytes`, about 79 bytes a cell 4-connected
+    and 134 8-connected with the turning term) is refused with the estimate
+    before anything is allocated.
+    """
+
+    def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
+                 w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
+                 connectivity: int = DEFAULT_CONNECTIVITY, prune_dominated: bool = True,
+                 turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
+                 border: str = "free", max_memory: int | None = None,
+                 robot_radius: float | None = None, clearance: float | None = None,
+                 visible=None) -> None:
+        raw, checked = _raw_occupancy(occupancy)
+        if visible is not None:
+            visible = check_visible(visible, raw.shape)
+            if visible.all():
+                visible = None  # nothing unknown: the plain map
+            else:
+                raw = (validate_occupancy(raw) if not checked else raw) * visible  # unknown cells read free
+                checked = True
+        self.robot_radius = 0.0 if robot_radius is None else check_real(
+            robot_radius, "robot_radius", low=0.0, high=float(sum(raw.shape)))
+        self.clearance = None if clearance is None else check_real(
+            clearance, "clearance", low=1.0, high=float(max(raw.shape)))
+        connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
+            raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
+            max_memory=max_memory)
+        self.border = border
+        self._walled = check_border(border)
+        self.connectivity = connectivity
+        self.prune_dominated = bool(prune_dominated)
+        self.turn_aware_heuristic = bool(turn_aware_heuristic)
+        self.prob_map_ms = 0.0  # time to infer a learned P (not part of the search latency)
+        self._distance = None
+        self._max_memory = max_memory
+        # R(I)'s rings at this clearance: R(I) as a P, and the rule for P's obstacles in unknown space
+        self._rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
+        if model is not None and prob_map is not None:
+            raise InputError("give either prob_map or model, not both")
+        if isinstance(prob_map, str) or prob_map is None:
+            if prob_map not in (GEOMETRIC, TARGET, None):
+                raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, "
+                                 f"got {prob_map!r}")
+            raw = validate_occupancy(raw) if not checked else raw  # P is made from it
+            checked = True
+            if prob_map == GEOMETRIC:
+                distance = obstacle_distance(raw, border=border)
+                prob = geometric_prob_map(raw, distance=distance, radius=self.clearance or DEFAULT_CLEARANCE_RADIUS)
+                if self.robot_radius > 0:  # the zone needs it too; otherwise not kept, 8 bytes a cell
+                    self._distance = distance
+                self.cost_source = prob_map
+            elif prob_map == TARGET:
+                prob = proximity_target(raw, border=border, ring_weights=self._rings).astype(np.float64)
+                self.cost_source = prob_map
+            else:
+                learned, self.cost_source, self.prob_map_ms = learned_prob_map(
+                    raw, model, border=border, clearance=self.clearance, visible=visible)
+                prob = validate_prob_map(learned, raw.shape)
+        else:
+            if self.clearance is not None:
+                raise InputError("clearance sets where the P vikpath makes reaches 0: it does not apply "
+                                 "to a prob_map array (make that P with the clearance you want)")
+            prob = prob_array(prob_map)
+            if prob.shape != raw.shape:
+                raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
+            self.cost_source = "prob_map"
+        #: the unknown cells P makes obstacles (bool, the map's shape), or None
+        self.inferred = None
+        self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
+        if visible is not None:
+            threshold = None
+            if prob_map is None or not isinstance(prob_map, str):  # a P that infers: the model's or given
+                self._observed = raw  # a bad P is refused below
+                raw, self.inferred, threshold = with_inferred_obstacles(raw, prob, visible, self._rings)
+            observed_settings = {"unknown_cells": int(visible.size - np.count_nonzero(visible)),
+                                 "inferred_obstacles": 0 if self.inferred is None else int(self.inferred.sum()),
+                                 "obstacle_threshold": threshold}
+        bad, bad_prob, passable, enter_cost = prepare_checked(raw, prob, self.w_o)
+        if bad:
+            validate_occupancy(raw)  # raises, naming the first bad value
+        if bad_prob:
+            validate_prob_map(prob, raw.shape)  # raises, with the count or the range
+        self.occupancy = raw if raw.dtype == np.uint8 else raw.astype(np.uint8)  # 0/1 by now
+        self.occupancy = np.ascontiguousarray(self.occupancy)
+        self.prob_map = np.ascontiguousarray(prob)
+        height, width = self.occupancy.shape
+        self._height, self._width = height, width
+        self._obstacle_passable = passable  # the map's own obstacles: the metrics' clearance
+        if self.robot_radius > 0:  # self.distance is kept for the start and goal messages
+            passable = passable.copy()
+            passable.reshape(height + 2, width + 2)[1:-1, 1:-1][self.distance < self.robot_radius] = 0
+        self._grid = grid_from_padded(height, width, connectivity, passable, enter_cost)
+        grid = self._grid
+        directional = self.w_s > 0.0
+        n_slots = state_slots(connectivity, directional)
+        self._n_states = search_states(grid.passable.shape[0], connectivity, directional)
+        # plan_query's arguments, laid out once per map
+        self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
+                            grid.move_cols, grid.corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE,
+                            grid.turn_bound, n_slots)
+        self._search_settings = (self.w_h, self.w_s, self.w_s if self.turn_aware_heuristic else 0.0,
+                                 directional, self.prune_dominated)
+        # What the metrics need of the map; the column distances are made on
+        # the first query that asks for metrics.
+        self._metrics_map = (self._walled, self.prob_map, zero_cost(grid.passable.shape[0]))
+        self._column_sq = None
+        self._workspace = workspace
+        self._settings = plan_settings(self.w_h, self.w_o, self.w_s, self.connectivity, self.cost_source, border,
+                                       prune_dominated=self.prune_dominated,
+                                       turn_aware_heuristic=self.turn_aware_heuristic)
+        if self.robot_radius > 0:
+            self._settings["robot_radius"] = self.robot_radius
+        if self.clearance is not None:
+            self._settings["clearance"] = self.clearance
+        if visible is not None:
+            self._settings["observed"] = observed_settings
+        load_kernels()  # keep numba's one-off loading out of the first latency
+
+    @property
+    def settings(self) -> dict:
+        return dict(self._settings)
+
+    @property
+    def distance(self) -> np.ndarray:
+        """The exact obstacle distance of every cell (with this planner's
+        border), made on first use: the metrics need it only at a path's
+        cells and work it out there."""
+        if self._distance is None:
+            self._distance = obstacle_distance(self.occupancy, border=self.border)
+        return self._distance
+
+    def _column_distances(self) -> np.ndarray:
+        """The map's column distances the metrics start from, made on first use."""
+        if self._column_sq is None:
+            grid = self._grid
+            self._column_sq = column_distances(self._obstacle_passable, grid.height, grid.width, self._walled)
+        return self._column_sq
+
+    def plan(self, start, goal, *, with_metrics: bool = True,
+             workspace: SearchWorkspace | None = None) -> PlanResult:
+        """Plan from ``start`` to ``goal`` (``(x, y)`` each, free cells of the map).
+
+        ``with_metrics=False`` skips the path metrics and the standard A*
+        they compare with (``metrics`` then holds the timings only).
+        ``workspace``: scratch arrays for this call (one per thread when
+        threads share a Planner); default: the planner's.
+
+        On a partly observed map, when the unknown cells P makes obstacles
+        leave no way to the goal, the search runs again with them passable
+        at the cost P gives (the last resort of a robot that must explore);
+        ``settings["observed"]["through_inferred_obstacles"]`` then says so.
+        """
+        result = self._plan(start, goal, with_metrics, workspace)
+        if result.found or self.inferred is None or not self.inferred.any():
+            return result
+        # P's obstacles leave no way: the last resort takes them as passable at their cost
+        if self._through_inferred is None:
+            self._through_inferred = Planner(
+                self._observed, prob_map=self.prob_map, w_h=self.w_h, w_o=self.w_o, w_s=self.w_s,
+                connectivity=self.connectivity, prune_dominated=self.prune_dominated,
+                turn_aware_heuristic=self.turn_aware_heuristic, border=self.border,
+                robot_radius=self.robot_radius or None, workspace=self._workspace, max_memory=self._max_memory)
+        last_resort = self._through_inferred._plan(start, goal, with_metrics, workspace)
+        if not last_resort.found:
+            return result
+        settings = dict(self._settings, observed=dict(self._settings["observed"], through_inferred_obstacles=True))
+        return replace(last_resort, settings=settings)
+
+    def _plan(self, start, goal, with_metrics: bool, workspace: SearchWorkspace | None) -> PlanResult:
+        """:meth:`plan` on this planner's own map."""
+        stride = self._width + 2
+        passable = self._grid.passable
+        start_cell = self._cell("start", start, passable, stride)
+        goal_cell = self._cell("goal", goal, passable, stride)
+        ws = workspace or self._workspace or default_workspace()
+        metrics = (self._column_distances(), True, *self._metrics_map) if with_metrics else None
+        return answer_query(self._search_map, start_cell, goal_cell, self._search_settings, self._n_states, ws,
+                       metrics, self.prob_map_ms, self._settings.copy())
+
+    def _cell(self, name: str, point, passable: np.ndarray, stride: int) -> int:
+        """``point`` as a padded flat cell the search may start or end in, or
+        :class:`InputError` naming what is wrong with it."""
+        plain = plain_point(point, self._height, self._width)
+        if plain is None or not passable[(plain[1] + 1) * stride + plain[0] + 1]:
+            # raises, or a point of another type
+            plain = _check_point(name, point, self.occupancy, self.inferred, self.prob_map)
+            cell = (plain[1] + 1) * stride + plain[0] + 1
+            if not passable[cell]:  # free, but too close for the robot
+                x, y = plain
+                raise InputError(f"{name} ({x}, {y}) is {self.distance[y, x]:.3g} cells from the nearest "
+                                 f"obstacle, closer than the robot radius {self.robot_radius:g}")
+            return cell
+        return (plain[1] + 1) * stride + plain[0] + 1
+
+    def plan_many(self, starts, goals, *, with_metrics: bool = True,
+                  workers: int | None = None) -> list[PlanResult]:
+        """:meth:`plan` for query i from ``starts[i]`` to ``goals[i]``, for every
+        i, on every core: ``starts``, ``goals`` (N, 2) arrays of ``(x, y)``,
+        ``workers`` threads (default: up to 2 cores). The map is laid out
+        once, here, and shared by the threads. Returns one
+        :class:`PlanResult` per query, in query order; a query :meth:`plan`
+        would refuse gets a result with its message in ``error`` and the
+        rest go on (as :func:`vikpath.plan_many`, which this is for one map).
+        """
+        chunks = self.chunks(starts, goals, with_metrics=with_metrics, workers=workers)
+        return [result for chunk in chunks for result in chunk]
+
+    def chunks(self, starts, goals, *, with_metrics: bool = True,
+               workers: int | None = None) -> Iterator[list[PlanResult]]:
+        """:meth:`plan_many`, lazily: the results chunk by chunk, in query
+        order, each chunk as soon as it is done, while the threads plan the
+        chunks after it (the query stream writes each chunk's answers as
+        they come). The chunk engine (:mod:`vikpath.planning.chunks`) runs
+        the queries on this planner's own padded grid, laid out once and
+        shared by the threads read only."""
+        starts = check_points("starts", starts, None)
+        goals = check_points("goals", goals, len(starts))
+        workers = check_workers(workers)
+        points = points_of(starts, goals)
+        grid = self._grid
+        column_distance = np.zeros((1, 1), dtype=np.float32)  # unused without the metrics (column_dtype's)
+        if with_metrics:
+            column_distance = self._column_distances()
+
+        def plan_alone(i: int) -> PlanResult:
+            # this thread's workspace, not one the Planner may have been given: threads run this at once
+            return self.plan(*points(i), with_metrics=with_metrics, workspace=default_workspace())
+
+        search = ChunkSearch(self.w_h, self.w_o, self.w_s, self._search_settings[2], self.connectivity,
+                             self.prune_dominated, self._walled, self.occupancy.shape)
+        run = chunk_runner(
+            search, chunk_maps=lambda first, stop: (self.occupancy[None], self.prob_map[None],
+                                                    np.zeros(stop - first, dtype=np.int64)),
+            start_xy=integer_points(starts), goal_xy=integer_points(goals),
+            prepared=(grid.passable, grid.enter_cost, column_distance), zero=self._metrics_map[2],
+            with_metrics=with_metrics, plan_alone=plan_alone, settings=self._settings,
+            prob_map_ms=self.prob_map_ms)
+        return run_chunks(run, len(starts), workers, self.occupancy.size)
+
+
+def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
+                          w_s=DEFAULT_W_S, connectivity=DEFAULT_CONNECTIVITY,
+                          max_memory: int | None = None) -> tuple[int, float, float, float]:
+    """What :class:`Planner` checks of its options before it makes anything:
+    the connectivity, the weights, and whether a map of ``shape`` fits in
+    memory (``max_memory``, or what is available). Returns ``(connectivity,
+    w_h, w_o, w_s)``; :class:`InputError` for the first that is wrong. The
+    command line calls it before its notices, so a refusal is its one line."""
+    connectivity = check_connectivity(connectivity)
+    weights = tuple(check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
+    check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=prob_source(prob_map),
+                      max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
+    return (connectivity, *weights)
+
+
+def answer_query(search_map: tuple, start_cell: int, goal_cell: int, search_settings: tuple, n_states: int,
+            ws: SearchWorkspace, metrics: tuple | None, prob_map_ms: float, settings: dict) -> PlanResult:
+    """The one place a query runs the compiled search, for :meth:`Planner.plan`
+    and :func:`plan`: ``search_map`` and ``search_settings`` as
+    :meth:`Planner.__init__` lays them out (the arguments of
+    :func:`~vikpath.search.astar.search_query` before and after the two
+    cells), ``n_states`` the states the workspace must hold; ``metrics``:
+    None for none, or ``(column_sq, columns_ready, border_obstacle,
+    prob_map, zero_cost)`` for :func:`~vikpath.search.query.plan_query`."""
+    generation = ws.begin(n_states)
+    if metrics is None:
+        expanded, cost, path, latency_ns, length, ws.generation = search_query(
+            *search_map, start_cell, goal_cell, *search_settings, ws.g, ws.parent_move, ws.stamp,
+            generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+        return query_result(expanded, cost, path, latency_ns, length, None, 0, math.inf, False,
+                             prob_map_ms, settings)
+    expanded, cost, path, latency_ns, length, values, reference_expanded, shortest, ws.generation = plan_query(
+        *search_map, start_cell, goal_cell, *search_settings, *metrics, ws.g, ws.parent_move, ws.stamp,
+        generation, ws.heap_items, ws.heap_keys, ws.heap_position)
+    return query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
+                         True, prob_map_ms, settings)
+
