@@ -5,7 +5,7 @@ import pytest
 from scipy import ndimage
 
 from vikpath.core.errors import InputError
-from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map, synthetic_maps
+from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 
 
 @pytest.mark.parametrize("kind", SYNTHETIC_KINDS)
@@ -20,12 +20,17 @@ def test_each_kind_is_binary_with_one_connected_free_region(kind):
         assert regions == 1
 
 
+def _maps(n, seed, kinds=SYNTHETIC_KINDS):
+    """As ``vikpath prepare synthetic`` draws them: one generator, the kinds in turn."""
+    rng = np.random.default_rng(seed)
+    return np.stack([synthetic_map(kinds[i % len(kinds)], 32, 32, rng=rng) for i in range(n)])
+
+
 def test_same_seed_same_maps_and_kinds_cycle():
-    first = synthetic_maps(8, 32, 32, seed=7)
-    assert np.array_equal(first, synthetic_maps(8, 32, 32, seed=7))
-    assert not np.array_equal(first, synthetic_maps(8, 32, 32, seed=8))
-    assert synthetic_maps(0).shape == (0, 64, 64)
-    mazes = synthetic_maps(3, 32, 32, kinds=("maze",))
+    first = _maps(8, seed=7)
+    assert np.array_equal(first, _maps(8, seed=7))
+    assert not np.array_equal(first, _maps(8, seed=8))
+    mazes = _maps(3, seed=7, kinds=("maze",))
     assert all(m[0].all() for m in mazes)  # a maze has an outer wall
 
 
@@ -34,8 +39,6 @@ def test_bad_requests_are_input_errors():
         synthetic_map("lava", rng=np.random.default_rng())
     with pytest.raises(InputError, match="at least 8x8"):
         synthetic_map("forest", 4, 4, rng=np.random.default_rng())
-    with pytest.raises(InputError, match="-1"):
-        synthetic_maps(-1)
 
 
 # --- the kinds that imitate game and city maps --------------------------------
@@ -92,12 +95,12 @@ def test_kinds_have_their_character():
         assert horizontal.sum() + (walls[1:] & walls[:-1]).sum() >= 0.8 * walls.sum()
 
 
-def test_all_kinds_cycle_in_synthetic_maps():
-    maps = synthetic_maps(len(ALL_SYNTHETIC_KINDS) * 2, 32, 32, seed=39, kinds=ALL_SYNTHETIC_KINDS)
+def test_all_kinds_cycle_in_turn():
+    maps = _maps(len(ALL_SYNTHETIC_KINDS) * 2, seed=39, kinds=ALL_SYNTHETIC_KINDS)
     assert maps.shape == (20, 32, 32) and maps.dtype == np.uint8
-    assert np.array_equal(maps, synthetic_maps(20, 32, 32, seed=39, kinds=ALL_SYNTHETIC_KINDS))
+    assert np.array_equal(maps, _maps(20, seed=39, kinds=ALL_SYNTHETIC_KINDS))
     with pytest.raises(InputError, match="unknown synthetic kind 'lava'") as error:
-        synthetic_maps(2, kinds=("rooms", "lava"))
+        _maps(2, seed=39, kinds=("rooms", "lava"))
     assert "\n" not in str(error.value) and "rooms" in str(error.value)
 
 

@@ -8,7 +8,7 @@ from scipy import ndimage
 
 from vikpath.core.errors import InputError
 from vikpath.data.components import bfs_steps, label_free_regions
-from vikpath.data.synthetic import synthetic_maps
+from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.data.tasks import sample_tasks
 
 
@@ -45,7 +45,8 @@ def test_bfs_steps_match_plain_bfs(connectivity):
 
 
 def test_tasks_are_reachable_far_and_deterministic():
-    maps = synthetic_maps(12, 24, 24, seed=3)
+    rng = np.random.default_rng(3)
+    maps = np.stack([synthetic_map(SYNTHETIC_KINDS[i % 4], 24, 24, rng=rng) for i in range(12)])
     tasks = sample_tasks(maps, 3, seed=5, min_distance=4)
     assert tasks.shape == (36, 5)
     assert_tasks_valid(maps, tasks, min_distance=4)

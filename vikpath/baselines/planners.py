@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, MAX_WEIGHT
+from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, MAX_WEIGHT, check_connectivity
 from ..core.errors import InputError
 from ..core.numbers import check_int, check_real, parse_int, parse_real
 from ..costs.costmaps import geometric_prob_map, obstacle_distance, proximity_target
@@ -223,8 +223,7 @@ class FdwAStar(Baseline):
                    "f = g + (1 + epsilon*h/h_start)*h")
 
     def prepare(self, context):
-        if self.params["connectivity"] not in (4, 8):
-            raise InputError(f"fdw-astar.connectivity must be 4 or 8, got {self.params['connectivity']}")
+        check_connectivity(self.params["connectivity"], "fdw-astar.connectivity")
         grid = prepare_grid(context.occupancy, connectivity=self.params["connectivity"])
         epsilon = self.params["epsilon"]
 

@@ -16,7 +16,7 @@ from typer.core import TyperGroup
 
 from ..baselines.names import PLANNER_NAMES
 from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, parse_pair, parse_real
 from ..core.version import __version__
 from ..evaluate.paper import ALL_TABLES
@@ -41,11 +41,11 @@ class OneLineErrors(TyperGroup):
             status = super().main(*args, standalone_mode=False, **kwargs)
         except UsageError as error:
             command = error.ctx.command_path if error.ctx is not None else "vikpath"
-            typer.echo(f"vikpath: error: {' '.join(error.format_message().split())} "
+            typer.echo(f"vikpath: error: {one_line(error.format_message())} "
                        f"({command} -h for help)", err=True)
             sys.exit(EXIT_BAD_INPUT)
         except ClickException as error:
-            typer.echo(f"vikpath: error: {' '.join(error.format_message().split())}", err=True)
+            typer.echo(f"vikpath: error: {one_line(error.format_message())}", err=True)
             sys.exit(error.exit_code)
         except typer.Abort:
             typer.echo("vikpath: interrupted", err=True)

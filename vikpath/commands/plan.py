@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.defaults import GEOMETRIC, TARGET
 from ..core.errors import InputError
+from ..core.numbers import parse_pair
 from ..costs.costmaps import BORDERS
 from ..io.maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros, read_visible
 from ..io.rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
@@ -135,17 +136,18 @@ class PlanReport:
 
 
 def parse_metres(name: str, text: str) -> tuple[float, float]:
-    """``"1.0,2.5"`` -> ``(1.0, 2.5)`` metres; anything else is an :class:`InputError`."""
-    parts = text.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        x, y = float(parts[0]), float(parts[1])
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise ValueError
-    except ValueError:
-        raise InputError(f"bad {name} {text!r}: expected X,Y in metres (map frame), e.g. 1.0,2.5") from None
-    return x, y
+    """``"1.0,2.5"`` -> ``(1.0, 2.5)`` metres, by the strict number parser
+    every option and query line uses (:func:`vikpath.core.numbers.parse_pair`:
+    no ``1_0``, no full-width digits); anything else is an :class:`InputError`.
+
+    >>> parse_metres("--goal", "0.7,0.25")
+    (0.7, 0.25)
+    >>> parse_metres("--goal", "0_7,0.25")
+    Traceback (most recent call last):
+    ...
+    vikpath.core.errors.InputError: bad --goal '0_7,0.25': expected X,Y in metres (map frame), e.g. 1.0,2.5
+    """
+    return parse_pair(text, name, integers=False, example="1.0,2.5", unit="in metres (map frame)")
 
 
 def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, TextIO
 
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, parse_real
 from ..io import strict_json
 from ..planning.planner import Planner
@@ -111,7 +111,7 @@ class QueryAnswer:
 
 
 def _one_line(message) -> str:
-    return " ".join(str(message).split())
+    return one_line(message)
 
 
 def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[str]], *,

@@ -4,6 +4,8 @@ learned P, and the checks of those options."""
 
 from __future__ import annotations
 
+import os
+
 from .errors import InputError
 from .numbers import check_int, check_real
 
@@ -41,12 +43,26 @@ def check_weight(name: str, value) -> float:
     return check_real(value, name, low=0.0, high=MAX_WEIGHT)
 
 
-def check_connectivity(value) -> int:
-    """``connectivity`` as the int 4 or 8 (not 8.0, not True)."""
-    number = check_int(value, "connectivity")
+def check_connectivity(value, what: str = "connectivity") -> int:
+    """``value`` as the int 4 or 8 (not 8.0, not True); ``what`` names it in the message."""
+    number = check_int(value, what)
     if number not in CONNECTIVITIES:
-        raise InputError(f"connectivity must be 4 or 8, got {value!r}")
+        raise InputError(f"{what} must be 4 or 8, got {value!r}")
     return number
+
+
+def default_workers() -> int:
+    """Threads or processes when a call names none: up to two cores."""
+    return min(2, os.cpu_count() or 1)
+
+
+def check_workers(workers, what: str = "workers") -> int:
+    """``workers`` as an int >= 1, or :func:`default_workers` for None."""
+    if workers is None:
+        return default_workers()
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise InputError(f"{what} must be an integer >= 1, got {workers!r}")
+    return workers
 
 
 def prob_source(prob_map) -> str:

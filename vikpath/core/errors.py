@@ -1,4 +1,4 @@
-"""The one exception type for bad input from a user."""
+"""The one exception type for bad input from a user, and the one-line form of a message."""
 
 
 class InputError(ValueError):
@@ -8,3 +8,9 @@ class InputError(ValueError):
     the Python API lets it propagate (it is a ``ValueError``). Messages name
     the offending value or file.
     """
+
+
+def one_line(message) -> str:
+    """``message`` (any object's text) on one line, its runs of white space
+    one space each: how every error reaches a user."""
+    return " ".join(str(message).split())

@@ -102,18 +102,20 @@ def parse_real(text: str, what: str, *, low: float | None = None, high: float | 
     return number
 
 
-def parse_pair(text: str, what: str, *, integers: bool, example: str) -> tuple:
-    """``"X,Y"`` as two integers (cells) or two finite reals (metres)."""
+def parse_pair(text: str, what: str, *, integers: bool, example: str, unit: str | None = None) -> tuple:
+    """``"X,Y"`` as two integers (cells) or two finite reals (metres);
+    ``unit`` says what the two are in the message (default: "with two
+    integers" or "with two numbers")."""
     parts = text.split(",")
-    kind = "integers" if integers else "numbers"
+    kind = unit or ("with two integers" if integers else "with two numbers")
     if len(parts) != 2:
-        raise InputError(f"bad {what} {shown(text)}: expected X,Y with two {kind}, e.g. {example}")
+        raise InputError(f"bad {what} {shown(text)}: expected X,Y {kind}, e.g. {example}")
     parse = parse_int if integers else parse_real
     try:
         return tuple(parse(part, what) for part in parts)
     except InputError:
         too_long = integers and any(_integer_fault(part.strip()) == _TOO_LONG for part in parts)
-        reason = f"a coordinate has {_TOO_LONG}" if too_long else f"expected X,Y with two {kind}, e.g. {example}"
+        reason = f"a coordinate has {_TOO_LONG}" if too_long else f"expected X,Y {kind}, e.g. {example}"
         raise InputError(f"bad {what} {shown(text)}: {reason}") from None
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..core.arrays import validate_occupancy
+from ..core.defaults import check_connectivity
 from ..core.errors import InputError
 
 #: What lies outside the map: ``free`` (the default, the paper's convention)
@@ -96,11 +97,6 @@ def with_border(occupancy: np.ndarray, width: int = 1) -> np.ndarray:
     return np.pad(np.asarray(occupancy, dtype=np.uint8), width, constant_values=1)
 
 
-def _check_connectivity(connectivity: int) -> None:
-    if connectivity not in (4, 8):
-        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
-
-
 def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8) -> np.ndarray:
     """Binary dilation of the obstacles, ``iterations`` times, with the 3x3
     cross (``connectivity=4``) or square (8) structuring element.
@@ -110,7 +106,7 @@ def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8)
            [1, 1, 1],
            [0, 1, 0]])
     """
-    _check_connectivity(connectivity)
+    check_connectivity(connectivity)
     if iterations < 0:
         raise ValueError(f"iterations must be >= 0, got {iterations}")
     steps = _dilation_steps(validate_occupancy(occupancy), connectivity, iterations)
@@ -126,7 +122,7 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
     >>> proximity_target(np.array([[1, 0, 0, 0]]), ring_weights=(0.5, 0.25))
     array([[1.  , 0.5 , 0.25, 0.  ]], dtype=float32)
     """
-    _check_connectivity(connectivity)
+    check_connectivity(connectivity)
     rho = np.asarray(ring_weights, dtype=np.float64)
     if rho.ndim != 1 or np.any(rho < 0) or np.any(rho > 1) or np.any(np.diff(rho) > 0):
         raise ValueError(f"ring_weights must be non-increasing values in [0, 1], got {ring_weights!r}")

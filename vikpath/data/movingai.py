@@ -17,7 +17,6 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.numbers import parse_int, parse_real
-from ..io.maps import read_movingai_map
 from .components import label_free_regions
 
 
@@ -133,13 +132,3 @@ def random_crops(grids: list[np.ndarray], count: int, size: int, rng: np.random.
         if progress is not None:
             progress(1)
     return crops, origin
-
-
-def read_map_folder(folder: str | Path, progress=None) -> tuple[list[Path], list[np.ndarray]]:
-    files = map_files(folder)
-    grids = []
-    for path in files:
-        grids.append(read_movingai_map(str(path)))
-        if progress is not None:
-            progress(1)
-    return files, grids

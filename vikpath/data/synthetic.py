@@ -23,7 +23,7 @@ import numpy as np
 from ..core.errors import InputError
 
 SYNTHETIC_KINDS = ("forest", "bugtraps", "gaps", "maze")
-"""The MP-like kinds: the default of :func:`synthetic_maps` and ``vikpath prepare synthetic``."""
+"""The MP-like kinds: the default of ``vikpath prepare synthetic``."""
 ENVIRONMENT_KINDS = ("rooms", "corridors", "streets", "caves", "open", "mixed")
 """Kinds that imitate game and city maps (rooms, corridors, street grids, caves, open land)."""
 ALL_SYNTHETIC_KINDS = SYNTHETIC_KINDS + ENVIRONMENT_KINDS
@@ -42,24 +42,6 @@ def synthetic_map(kind: str, height: int = 64, width: int = 64, *,
         if (grid == 0).mean() >= 0.4:
             return grid
     return grid
-
-
-def synthetic_maps(n: int, height: int = 64, width: int = 64, *, seed: int = 39,
-                   kinds: tuple[str, ...] = SYNTHETIC_KINDS) -> np.ndarray:
-    """``n`` maps (n, height, width) uint8, cycling through ``kinds`` in turn;
-    the same seed gives the same maps."""
-    if n < 0:
-        raise InputError(f"number of maps must be >= 0, got {n}")
-    if not kinds:
-        raise InputError("no synthetic kinds given")
-    unknown = [kind for kind in kinds if kind not in _GENERATORS]
-    if unknown:
-        raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(ALL_SYNTHETIC_KINDS)}")
-    rng = np.random.default_rng(seed)
-    maps = np.empty((n, height, width), dtype=np.uint8)
-    for index in range(n):
-        maps[index] = synthetic_map(kinds[index % len(kinds)], height, width, rng=rng)
-    return maps
 
 
 def keep_largest_free_region(grid: np.ndarray) -> np.ndarray:
@@ -409,7 +391,9 @@ def _paint_corridor(grid: np.ndarray, y0: float, x0: float, y1: float, x1: float
         _paint_segment(grid, y0, x0, y1, x1, corridor + 0.5, 0)
 
 
-_BLOCK_SOLID, _BLOCK_COURTYARD, _BLOCK_PARK, _BLOCK_SPLIT, _BLOCK_L, _BLOCK_SQUARE = range(6)
+_BLOCK_SOLID, _BLOCK_COURTYARD, _BLOCK_PARK, _BLOCK_SPLIT, _BLOCK_L = range(5)
+#: The kinds of block: those above and an open square (np.select's default, empty).
+_BLOCK_KINDS = 6
 
 
 def _streets(height: int, width: int, rng: np.random.Generator) -> np.ndarray:
@@ -453,7 +437,7 @@ def _streets(height: int, width: int, rng: np.random.Generator) -> np.ndarray:
     in_u, block_u, lu, len_u, count_u = layout(u)
     in_v, block_v, lv, len_v, count_v = layout(v)
     shape = (count_u + 1, count_v + 1)
-    kind = rng.choice(6, size=shape, p=_block_mix(rng))
+    kind = rng.choice(_BLOCK_KINDS, size=shape, p=_block_mix(rng))
     setback = rng.integers(0, 3, size=shape) * (rng.random(shape) < 0.4)
     ring = rng.integers(2, 6, size=shape)
     split_at = rng.uniform(0.3, 0.7, size=shape)

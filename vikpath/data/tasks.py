@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..core.defaults import check_connectivity
 from ..core.errors import InputError
 from .components import bfs_steps, label_free_regions
 
@@ -37,8 +38,7 @@ def sample_tasks(maps: np.ndarray, per_map: int = 1, *, seed: int | list[int] = 
         raise InputError(f"maps must be (N, H, W), got shape {maps.shape}")
     if per_map < 0:
         raise InputError(f"tasks per map must be >= 0, got {per_map}")
-    if connectivity not in (4, 8):
-        raise InputError(f"connectivity must be 4 or 8, got {connectivity}")
+    check_connectivity(connectivity)
     if min_distance < 1:
         raise InputError(f"minimum task distance must be >= 1, got {min_distance}")
     if not 0.0 <= min_fraction <= 1.0:

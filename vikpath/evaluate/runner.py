@@ -19,13 +19,13 @@ Order of events in :func:`run_evaluation`:
 from __future__ import annotations
 
 import multiprocessing
-import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..baselines.planners import LearnedBaseline, make_planner
+from ..core.defaults import default_workers
 from ..core.errors import InputError
 from ..core.numbers import parse_int
 from ..core.version import __version__
@@ -278,7 +278,7 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     settings["skipped"] = warnings
 
     planner_specs = tuple((p.name, p.params) for p in planners)
-    workers = workers or min(2, os.cpu_count() or 1)
+    workers = workers or default_workers()
     settings["workers"] = workers
     n_chunks = 1 if workers == 1 else min(len(task_ids), workers * 16)
     figure_ids = [int(t) for t in task_ids[:max(figure_count, 0)]]

@@ -15,7 +15,7 @@ import threading
 import warnings
 from contextlib import contextmanager
 
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 
 #: The most pixels an image may have (read from its header first).
 MAX_IMAGE_PIXELS = 1 << 30
@@ -54,4 +54,4 @@ def open_image(source, name: str):
     except (OSError, ValueError, SyntaxError, EOFError, MemoryError) as error:
         # UnidentifiedImageError is an OSError; truncated data and bad headers
         # raise OSError, ValueError or SyntaxError depending on the format
-        raise InputError(f"cannot read {name} as an image: {' '.join(str(error).split())}") from None
+        raise InputError(f"cannot read {name} as an image: {one_line(error)}") from None

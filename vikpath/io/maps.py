@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.arrays import validate_occupancy
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, shown
 
 HDF5_SUFFIXES = (".h5", ".hdf5")
@@ -173,7 +173,7 @@ def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> 
                                  "available") from None
             except (OSError, ValueError, EOFError, TypeError, zipfile.BadZipFile) as error:
                 raise InputError(f"cannot read {spec.path}: its array {chosen!r} is damaged "
-                                 f"({' '.join(str(error).split())})") from None
+                                 f"({one_line(error)})") from None
             if not isinstance(array, np.ndarray):
                 raise InputError(f"{spec.path}: {chosen!r} is not a numpy array")
     else:
@@ -204,7 +204,7 @@ def load_numpy(path) -> np.ndarray | np.lib.npyio.NpzFile:
     except MemoryError:
         raise InputError(f"cannot read {path}: its array is larger than the memory available") from None
     except (OSError, ValueError, EOFError, TypeError) as error:
-        reason = " ".join(str(error).split())
+        reason = one_line(error)
         if "mmap length is greater than file size" in reason:
             reason = "the file is shorter than its header says (truncated?)"
         raise InputError(f"cannot read {path} as a numpy file: {reason}") from None

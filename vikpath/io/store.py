@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 from ..core.numbers import is_integer
 
 MAP_FORMAT = "vikpath-maps"
@@ -86,7 +86,7 @@ def _write_error(target: Path, error: OSError) -> InputError:
     """An error writing ``target`` (or its temporary file), naming ``target``."""
     if isinstance(error, FileExistsError) or (target.parent.exists() and not target.parent.is_dir()):
         return InputError(f"cannot write {target}: {target.parent} is not a folder")
-    reason = error.strerror or " ".join(str(error).split())
+    reason = error.strerror or one_line(error)
     return InputError(f"cannot write {target}: {reason}")
 
 
@@ -166,7 +166,7 @@ DATASET_RULES = {
 
 def _reason(error: BaseException) -> str:
     """A library error's message, on one line (h5py's can span several)."""
-    text = " ".join(str(error).split())
+    text = one_line(error)
     return text or type(error).__name__
 
 

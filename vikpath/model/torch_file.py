@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 
 __all__ = ["read_torch_file"]
 
@@ -293,5 +293,5 @@ def read_torch_file(path: str | os.PathLike, *, what: str = "a torch file") -> A
         reason = f"its data.pkl is damaged ({type(error).__name__}: {error})"
     except OSError as error:
         reason = f"it cannot be read ({error.strerror or error})"
-    reason = " ".join(reason.split())  # one line, whatever the underlying message
+    reason = one_line(reason)  # whatever the underlying message
     raise InputError(f"{path} cannot be read as {what}: {reason}")

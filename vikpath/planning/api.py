@@ -22,6 +22,7 @@ from ..core.defaults import (
     TARGET,
     check_connectivity,
     check_weight,
+    check_workers,
     prob_source,
 )
 from ..core.errors import InputError
@@ -32,7 +33,7 @@ from ..model.prob_maps import learned_prob_stack
 from ..search.astar import load_kernels, search_states, state_slots
 from ..search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, move_tables, prepare_into, zero_cost
 from ..search.workspace import default_workspace
-from .chunks import ChunkSearch, check_points, check_workers, chunk_runner, integer_points, points_of, run_chunks
+from .chunks import ChunkSearch, check_points, chunk_runner, integer_points, points_of, run_chunks
 from .planner import Planner, answer_query, plain_point, plain_weight
 from .result import PlanResult, plan_settings
 

@@ -34,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..core.errors import InputError
+from ..core.errors import InputError, one_line
 from ..search.astar import search_query, search_states, state_slots
 from ..search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, move_tables, prepare_into, zero_cost
 from ..search.query import NO_VALUES, plan_query
@@ -189,15 +189,7 @@ def integer_points(points: np.ndarray) -> np.ndarray:
 
 def error_result(message: str, settings: dict) -> PlanResult:
     inf = float("inf")
-    return PlanResult(False, None, inf, inf, 0, 0.0, {}, dict(settings), error=" ".join(message.split()))
-
-
-def check_workers(workers) -> int:
-    if workers is None:
-        return min(2, os.cpu_count() or 1)
-    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
-    return workers
+    return PlanResult(False, None, inf, inf, 0, 0.0, {}, dict(settings), error=one_line(message))
 
 
 def points_of(starts: np.ndarray, goals: np.ndarray):

@@ -37,6 +37,7 @@ from ..core.defaults import (
     TARGET,
     check_connectivity,
     check_weight,
+    check_workers,
     prob_source,
 )
 from ..core.errors import InputError
@@ -57,7 +58,7 @@ from ..search.astar import load_kernels, search_query, search_states, state_slot
 from ..search.grid import STEP_LENGTHS, TURN_ANGLE, column_distances, grid_from_padded, prepare_checked, zero_cost
 from ..search.query import plan_query
 from ..search.workspace import SearchWorkspace, default_workspace
-from .chunks import ChunkSearch, check_points, check_workers, chunk_runner, integer_points, points_of, run_chunks
+from .chunks import ChunkSearch, check_points, chunk_runner, integer_points, points_of, run_chunks
 from .result import PlanResult, plan_settings, query_result
 
 #: The integer types a point's coordinates may have on the fast path.
