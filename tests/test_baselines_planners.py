@@ -241,3 +241,64 @@ def test_repulsive_potential_matches_its_formula():
     d = np.array([0.0, 1.0, 1.5, 3.0, 3.5])
     expected = [0.5 * 4 * (1 / max(v, 1) - 1 / 3) ** 2 if v <= 3 else 0.0 for v in d]
     assert repulsive_potential(d).tolist() == pytest.approx(expected)
+
+
+# --- eval's vikpath planners are the shipped Planner ----------------------------------------
+
+def _eval_vs_plan_many_cases():
+    rng = np.random.default_rng(39)
+    maps = (rng.random((4, 24, 24)) < 0.07).astype(np.uint8)
+    visible = np.ones_like(maps)
+    visible[:, 6:14, 8:18] = 0  # a hidden rectangle in every map
+    tasks = []
+    for m, occupancy in enumerate(maps):
+        free = np.argwhere((occupancy == 0) & (visible[m] == 1))[:, ::-1]
+        for _ in range(6):
+            a, b = free[rng.integers(len(free))], free[rng.integers(len(free))]
+            tasks.append((m, tuple(int(v) for v in a), tuple(int(v) for v in b)))
+    return maps, visible, tasks
+
+
+@pytest.mark.parametrize("p", ["learned", "geometric", "target"])
+@pytest.mark.parametrize("radius", [0.0, 1.5])
+@pytest.mark.parametrize("hidden", [False, True])
+@pytest.mark.parametrize("border", ["free", "obstacle"])
+def test_eval_vikpath_plans_as_plan_many(p, radius, hidden, border):
+    """The vikpath row of eval runs what a user calls: per task the same
+    path and expansions as vikpath.plan_many with the same options, the
+    learned P made by eval's batch (evaluate/learned_p) and by plan_many's
+    own, with a robot radius, a visibility mask and each P source; a task
+    plan_many refuses (an endpoint in the robot's zone or on an inferred
+    obstacle) is not found in eval."""
+    from vikpath.evaluate.learned_p import model_prob_maps
+    from vikpath.planning.api import plan_many
+
+    maps, visible, tasks = _eval_vs_plan_many_cases()
+    masks = visible if hidden else None
+    observed = maps * visible if hidden else maps
+    learned = model_prob_maps(None, observed, border=border, visible=masks)[0] if p == "learned" else None
+    planner = make_planner("vikpath", p=p, robot_radius=radius)
+    prob = {"learned": None, "geometric": "geometric", "target": "target"}[p]
+    found = refused = 0
+    for m in range(len(maps)):
+        context = MapContext(observed[m], obstacle_distance(observed[m], border=border),
+                             None if learned is None else learned[m], border,
+                             visible=None if masks is None else masks[m])
+        query = planner.prepare(context)
+        mine = [(start, goal) for k, start, goal in tasks if k == m]
+        shipped = plan_many(observed[m], np.array([s for s, _ in mine]), np.array([g for _, g in mine]),
+                            prob_map=prob, robot_radius=radius or None, border=border, with_metrics=False,
+                            visible=None if masks is None else masks[m], workers=1)
+        for (start, goal), result in zip(mine, shipped):
+            attempt = query(start, goal)
+            if result.error is not None:
+                refused += 1
+                assert not attempt.found
+                continue
+            assert attempt.found == result.found and attempt.expanded == result.expanded
+            if result.found:
+                found += 1
+                assert np.array_equal(attempt.path, result.path)
+    assert found > 0
+    if radius:
+        assert refused > 0  # some endpoints lie in the robot's zone: both sides refuse them

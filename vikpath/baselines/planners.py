@@ -34,11 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, MAX_WEIGHT, check_connectivity
+from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, MAX_WEIGHT, TARGET, check_connectivity
 from ..core.errors import InputError
 from ..core.numbers import check_int, check_real, parse_int, parse_real
-from ..costs.costmaps import geometric_prob_map, obstacle_distance, proximity_target
-from ..costs.observed import with_inferred_obstacles
+from ..costs.costmaps import geometric_prob_map, proximity_target
+from ..planning.planner import Planner
 from ..search.astar import search
 from ..search.grid import prepare_grid
 from .apf import repulsive_potential
@@ -260,50 +260,38 @@ class VikPath(Baseline):
         self.needs_learned_p = self.params["p"] in ("learned", "blind") and self.params["w_o"] > 0
 
     def prepare(self, context):
-        if self.params["p"] == "geometric":
-            prob_map = context.geometric_p
-        elif self.params["p"] == "target":
-            prob_map = context.target_p
-        elif self.params["w_o"] == 0:
-            prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0
-        elif self.params["p"] == "blind" and context.blind_p is not None:
-            prob_map = context.blind_p
+        """The shipped :class:`~vikpath.planning.planner.Planner`, with the
+        options a user passes: the P named by ``p`` (the learned P the
+        evaluation made for the map in one batch, given as an array; the
+        geometric P or R(I) by name, as ``vikpath plan --cost`` makes them),
+        the visibility mask of a partly observed map (the learned P infers
+        the unknown cells it is sure of as obstacles and has its last
+        resort; "blind" is not told the mask), the robot radius, the border.
+        A task the Planner refuses (its start or goal too close to an
+        obstacle for the robot, or on an unknown cell P makes an obstacle)
+        counts as not found."""
+        p, w_o = self.params["p"], self.params["w_o"]
+        visible = context.visible
+        if p in ("geometric", "target"):
+            prob_map = GEOMETRIC if p == "geometric" else TARGET
+        elif w_o == 0:
+            prob_map = np.zeros(context.occupancy.shape)  # P is unused at w_o = 0: no model needed
+        elif p == "blind" and context.blind_p is not None:
+            prob_map, visible = context.blind_p, None  # the model's P of the observed map, not told
         elif context.learned_p is not None:
             prob_map = context.learned_p
         else:
             raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
-        search = self._search(context.occupancy, context.distance, prob_map)
-        if context.visible is None or self.params["p"] != "learned" or self.params["w_o"] == 0:
-            return search
-        # a partly observed map: P's obstacles in unknown space, as vikpath plan has them
-        occupancy, inferred, _ = with_inferred_obstacles(context.occupancy, prob_map, context.visible)
-        if not inferred.any():
-            return search
-        search_believed = self._search(occupancy, obstacle_distance(occupancy, border=context.border), prob_map)
+        planner = Planner(context.occupancy, prob_map=prob_map, w_h=self.params["w_h"], w_o=w_o,
+                          w_s=self.params["w_s"], border=context.border,
+                          robot_radius=self.params["robot_radius"] or None, visible=visible)
 
         def query(start, goal):
-            """A start or goal P makes an obstacle is not found; when P's obstacles leave
-            no way, the last resort takes them as passable at their cost."""
-            if inferred[start[1], start[0]] or inferred[goal[1], goal[0]]:
+            try:
+                result = planner.plan(start, goal, with_metrics=False)
+            except InputError:  # an endpoint the robot or P rules out
                 return Attempt(False, None, 0)
-            attempt = search_believed(start, goal)
-            return attempt if attempt.found else search(start, goal)
-        return query
-
-    def _search(self, occupancy, distance, prob_map):
-        """The search on ``occupancy``, kept ``robot_radius`` from its obstacles."""
-        radius = self.params["robot_radius"]
-        if radius <= 0:
-            return _cell_search(prepare_grid(occupancy, self.params["w_o"] * prob_map),
-                                self.params["w_h"], self.params["w_s"])
-        zone = distance < radius  # obstacles too (distance 0)
-        grid = prepare_grid(zone.astype(np.uint8), self.params["w_o"] * prob_map)
-        search_in_free_space = _cell_search(grid, self.params["w_h"], self.params["w_s"])
-
-        def query(start, goal):
-            if zone[start[1], start[0]] or zone[goal[1], goal[0]]:
-                return Attempt(False, None, 0)
-            return search_in_free_space(start, goal)
+            return Attempt(result.found, result.path, result.expanded)
         return query
 
 

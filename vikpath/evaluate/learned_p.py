@@ -19,7 +19,8 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
     :data:`~vikpath.core.defaults.LEARNED_BORDER_WIDTH` obstacle cells, P cropped.
     ``visible``: the maps' visibility masks, told to the model."""
     try:
-        from ..model.inference import load_model, model_attributes, predict_prob_maps
+        from ..model.inference import load_model, model_attributes
+        from ..model.prob_maps import predict_within_border
     except ImportError as error:
         raise InputError(f"the Vision Kansformer is not available here ({error}); "
                          "pass a P store with --probmap") from None
@@ -27,14 +28,7 @@ def model_prob_maps(model_path: str | None, maps: np.ndarray, *,
         raise InputError(f"--model: no such file: {model_path}")
     model = load_model(model_path)
     began = time.perf_counter()
-    if border == "obstacle":
-        from ..core.defaults import LEARNED_BORDER_WIDTH as pad
-
-        walled = np.pad(maps, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-        mask = None if visible is None else np.pad(visible, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-        prob = np.asarray(predict_prob_maps(model, walled, visible=mask), dtype=np.float32)[:, pad:-pad, pad:-pad]
-    else:
-        prob = np.asarray(predict_prob_maps(model, maps, visible=visible), dtype=np.float32)
+    prob = np.asarray(predict_within_border(model, maps, border=border, visible=visible), dtype=np.float32)
     elapsed_ms = (time.perf_counter() - began) * 1e3
     if prob.shape != maps.shape:
         raise InputError(f"the model returned P of shape {prob.shape} for maps of shape {maps.shape}")

@@ -11,7 +11,40 @@ import numpy as np
 from ..core.arrays import validate_occupancy
 from ..core.defaults import LEARNED_BORDER_WIDTH
 from ..core.errors import InputError
-from ..costs.costmaps import DEFAULT_TARGET_REACH, check_border, with_border
+from ..costs.costmaps import DEFAULT_TARGET_REACH, check_border
+
+
+def predict_within_border(network, maps: np.ndarray, *, border: str = "free", visible: np.ndarray | None = None,
+                          clearance: float | None = None) -> np.ndarray:
+    """P of one (H, W) map or an (N, H, W) stack from a loaded model
+    (:func:`vikpath.model.inference.load_model`): with ``border="obstacle"``
+    each map inside a ring of obstacle cells (:data:`LEARNED_BORDER_WIDTH`
+    wide, or ``clearance`` rounded up), P cropped back; ``visible`` the
+    maps' visibility masks, the ring observed; ``clearance`` (cells, one map):
+    P reaching 0 there (:func:`vikpath.model.inference.resampled_prob_map`).
+    The one place the learned P meets a border: the Planner, plan_many and
+    eval all come here."""
+    from .inference import predict_prob_maps, resampled_prob_map
+
+    def infer(grid, mask):
+        if clearance is None:
+            return predict_prob_maps(network, grid, visible=mask)
+        return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH, visible=mask)
+
+    if not check_border(border):
+        return infer(maps, visible)
+    pad = LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
+    ring = ((pad, pad),) * 2 if maps.ndim == 2 else ((0, 0), (pad, pad), (pad, pad))
+    mask = None if visible is None else np.pad(visible, ring, constant_values=1)
+    return infer(np.pad(maps, ring, constant_values=1), mask)[..., pad:-pad, pad:-pad]
+
+
+def model_label(network) -> str:
+    """What a result's settings call the model: its file's name and hash."""
+    from .inference import model_attributes
+
+    info = model_attributes(network)
+    return f"model {Path(info.get('model_path', 'model')).name} sha256:{info['model_sha256'][:12]}"
 
 
 def learned_prob_map(occupancy: np.ndarray, model=None, *, border: str = "free",
@@ -25,27 +58,12 @@ def learned_prob_map(occupancy: np.ndarray, model=None, *, border: str = "free",
     model's reach spans it (:func:`vikpath.model.inference.resampled_prob_map`).
     ``visible``: the map's visibility mask (:mod:`vikpath.costs.observed`); the
     border ring counts as observed. The model is loaded on first use and cached."""
-    from .inference import load_model, model_attributes, predict_prob_maps, resampled_prob_map
+    from .inference import load_model
 
     network = load_model(model)
-    walled = check_border(border)
     began = time.perf_counter()
-
-    def infer(grid, mask):
-        if clearance is None:
-            return predict_prob_maps(network, grid, visible=mask)
-        return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH, visible=mask)
-
-    if walled:
-        pad = LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
-        mask = None if visible is None else np.pad(visible, pad, constant_values=1)
-        prob_map = infer(with_border(occupancy, pad), mask)[pad:-pad, pad:-pad]
-    else:
-        prob_map = infer(occupancy, visible)
-    elapsed_ms = (time.perf_counter() - began) * 1e3
-    info = model_attributes(network)
-    name = Path(info.get("model_path", "model")).name
-    return prob_map, f"model {name} sha256:{info['model_sha256'][:12]}", elapsed_ms
+    prob_map = predict_within_border(network, occupancy, border=border, visible=visible, clearance=clearance)
+    return prob_map, model_label(network), (time.perf_counter() - began) * 1e3
 
 
 def learned_prob_stack(occupancy: np.ndarray, model, border: str, visible: np.ndarray | None = None
@@ -53,10 +71,7 @@ def learned_prob_stack(occupancy: np.ndarray, model, border: str, visible: np.nd
     """The learned P of every valid map of a stack in one batch: ``(P, label,
     ms per map, errors)`` with ``errors[i]`` the message for a bad map i (its
     P is then zeros and unused); ``visible``: the maps' visibility masks."""
-    import time
-    from pathlib import Path
-
-    from .inference import load_model, model_attributes, predict_prob_maps
+    from .inference import load_model
 
     errors: list[str | None] = []
     maps = np.zeros(occupancy.shape, dtype=np.uint8)
@@ -71,17 +86,7 @@ def learned_prob_stack(occupancy: np.ndarray, model, border: str, visible: np.nd
     prob = np.zeros(occupancy.shape, dtype=np.float64)
     began = time.perf_counter()
     if good:
-        batch = maps[good]
-        masks = None if visible is None else visible[good]
-        if check_border(border):
-            pad = LEARNED_BORDER_WIDTH
-            batch = np.pad(batch, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-            masks = None if masks is None else np.pad(masks, ((0, 0), (pad, pad), (pad, pad)), constant_values=1)
-            prob[good] = predict_prob_maps(network, batch, visible=masks)[:, pad:-pad, pad:-pad]
-        else:
-            prob[good] = predict_prob_maps(network, batch, visible=masks)
+        prob[good] = predict_within_border(network, maps[good], border=border,
+                                           visible=None if visible is None else visible[good])
     elapsed_ms = (time.perf_counter() - began) * 1e3 / max(len(good), 1)
-    info = model_attributes(network)
-    label = f"model {Path(info.get('model_path', 'model')).name} sha256:{info['model_sha256'][:12]}"
-    return prob, label, elapsed_ms, errors
-
+    return prob, model_label(network), elapsed_ms, errors

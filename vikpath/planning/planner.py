@@ -338,8 +338,14 @@ class Planner:
         at the cost P gives (the last resort of a robot that must explore);
         ``settings["observed"]["through_inferred_obstacles"]`` then says so.
         """
-        result = self._plan(start, goal, with_metrics, workspace)
-        if result.found or self.inferred is None or not self.inferred.any():
+        return self._or_last_resort(self._plan(start, goal, with_metrics, workspace), start, goal,
+                                    with_metrics, workspace)
+
+    def _or_last_resort(self, result: PlanResult, start, goal, with_metrics: bool,
+                        workspace: SearchWorkspace | None) -> PlanResult:
+        """``result``, or where it found no path because the unknown cells P
+        makes obstacles leave no way, the search through them (see :meth:`plan`)."""
+        if result.found or result.error is not None or self.inferred is None or not self.inferred.any():
             return result
         # P's obstacles leave no way: the last resort takes them as passable at their cost
         if self._through_inferred is None:
@@ -423,7 +429,13 @@ class Planner:
             prepared=(grid.passable, grid.enter_cost, column_distance), zero=self._metrics_map[2],
             with_metrics=with_metrics, plan_alone=plan_alone, settings=self._settings,
             prob_map_ms=self.prob_map_ms)
-        return run_chunks(run, len(starts), workers, self.occupancy.size)
+        chunks = run_chunks(run, len(starts), workers, self.occupancy.size)
+        if self.inferred is None or not self.inferred.any():
+            return chunks
+        # the compiled chunks search the believed map only: a query they find no way for takes
+        # the last resort here, as plan() does (this thread's workspace)
+        return ([self._or_last_resort(result, *points(first + k), with_metrics, default_workspace())
+                 for k, result in enumerate(chunk)] for first, chunk in _numbered(chunks))
 
 
 def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
@@ -463,3 +475,10 @@ def answer_query(search_map: tuple, start_cell: int, goal_cell: int, search_sett
     return query_result(expanded, cost, path, latency_ns, length, values, reference_expanded, shortest,
                          True, prob_map_ms, settings)
 
+
+def _numbered(chunks: Iterator[list[PlanResult]]) -> Iterator[tuple[int, list[PlanResult]]]:
+    """Each chunk of results with the index of its first query."""
+    first = 0
+    for chunk in chunks:
+        yield first, chunk
+        first += len(chunk)
