@@ -11,7 +11,7 @@ import sys
 import textwrap
 
 import pytest
-from test_eval_runner import random_store
+from support import random_store
 
 from vikpath.io.store import write_map_store
 from vikpath.model.inference import BUNDLED_MODEL_NAME

@@ -26,6 +26,7 @@ from ..search.astar import search
 from ..search.grid import prepare_grid
 from ..search.workspace import SearchWorkspace
 from .bbastar import CHANNELS, HEURISTIC_WEIGHT, WEIGHTS_FORMAT, encoder, query_inputs
+from .bundled import save_trained_weights
 
 LAMBDA = 20.0
 
@@ -111,10 +112,4 @@ def train_bbastar(maps: np.ndarray, tasks: np.ndarray, *, epochs: int = 8, batch
 
 
 def save_weights(path, state_dict: dict, settings: dict) -> None:
-    import torch
-
-    from ..io.store import atomic_path
-
-    with atomic_path(path) as tmp:
-        torch.save({"format": WEIGHTS_FORMAT, "format_version": 1, "state_dict": state_dict,
-                    "settings": settings}, tmp)
+    save_trained_weights(path, WEIGHTS_FORMAT, state_dict, settings)

@@ -27,6 +27,7 @@ from ..core.errors import InputError
 from ..core.version import __version__
 from ..search.grid import prepare_grid
 from ..search.workspace import SearchWorkspace
+from .bundled import save_trained_weights
 from .sail import HIDDEN, N_FEATURES, WEIGHTS_FORMAT, SailWeights, greedy_search, node_features, obstacle_features
 
 
@@ -158,10 +159,4 @@ def train_sail(maps: np.ndarray, tasks: np.ndarray, *, rounds: int = 3, epochs: 
 
 
 def save_weights(path, state_dict: dict, settings: dict) -> None:
-    import torch
-
-    from ..io.store import atomic_path
-
-    with atomic_path(path) as tmp:
-        torch.save({"format": WEIGHTS_FORMAT, "format_version": 1, "state_dict": state_dict,
-                    "settings": settings}, tmp)
+    save_trained_weights(path, WEIGHTS_FORMAT, state_dict, settings)

@@ -31,10 +31,10 @@ from ..core.numbers import check_int
 from ..costs.costmaps import check_border, cost_stack
 from ..model.prob_maps import learned_prob_stack
 from ..search.astar import load_kernels, search_states, state_slots
-from ..search.grid import STEP_LENGTHS, TURN_ANGLE, TURN_BOUND, move_tables, prepare_into, zero_cost
+from ..search.grid import prepare_into, zero_cost
 from ..search.workspace import default_workspace
 from .chunks import ChunkSearch, check_points, chunk_runner, integer_points, points_of, run_chunks
-from .planner import Planner, answer_query, plain_point, plain_weight
+from .planner import Planner, answer_query, plain_point, plain_weight, search_layout
 from .result import PlanResult, plan_settings
 
 __all__ = ["plan", "plan_many", "Planner", "PlanResult"]
@@ -78,9 +78,7 @@ def _plan_once(occupancy, start, goal, prob_map, w_h, w_o, w_s, connectivity, wi
     load_kernels()  # at once when loaded
     directional = w_s > 0.0
     n_slots = state_slots(connectivity, directional)
-    offsets, move_rows, move_cols, corner_b = move_tables(connectivity, stride)
-    search_map = (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b,
-                  STEP_LENGTHS[connectivity], TURN_ANGLE, TURN_BOUND[connectivity], n_slots)
+    search_map = search_layout(passable, enter_cost, height, width, connectivity, n_slots)
     metrics = ((column_sq, False, border == "obstacle", prob_map, zero_cost(passable.shape[0]))
                if with_metrics else None)
     return answer_query(search_map, start_cell, goal_cell, (w_h, w_s, w_s, directional, True),

@@ -55,7 +55,16 @@ from ..costs.costmaps import (
 from ..costs.observed import with_inferred_obstacles
 from ..model.prob_maps import learned_prob_map
 from ..search.astar import load_kernels, search_query, search_states, state_slots
-from ..search.grid import STEP_LENGTHS, TURN_ANGLE, column_distances, grid_from_padded, prepare_checked, zero_cost
+from ..search.grid import (
+    STEP_LENGTHS,
+    TURN_ANGLE,
+    TURN_BOUND,
+    column_distances,
+    grid_from_padded,
+    move_tables,
+    prepare_checked,
+    zero_cost,
+)
 from ..search.query import plan_query
 from ..search.workspace import SearchWorkspace, default_workspace
 from .chunks import ChunkSearch, check_points, chunk_runner, integer_points, points_of, run_chunks
@@ -283,9 +292,7 @@ class Planner:
         n_slots = state_slots(connectivity, directional)
         self._n_states = search_states(grid.passable.shape[0], connectivity, directional)
         # plan_query's arguments, laid out once per map
-        self._search_map = (grid.passable, grid.enter_cost, height, width, grid.offsets, grid.move_rows,
-                            grid.move_cols, grid.corner_b, STEP_LENGTHS[connectivity], TURN_ANGLE,
-                            grid.turn_bound, n_slots)
+        self._search_map = search_layout(grid.passable, grid.enter_cost, height, width, connectivity, n_slots)
         self._search_settings = (self.w_h, self.w_s, self.w_s if self.turn_aware_heuristic else 0.0,
                                  directional, self.prune_dominated)
         # What the metrics need of the map; the column distances are made on
@@ -451,6 +458,17 @@ def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_
     check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=prob_source(prob_map),
                       max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
     return (connectivity, *weights)
+
+
+def search_layout(passable: np.ndarray, enter_cost: np.ndarray, height: int, width: int, connectivity: int,
+                  n_slots: int) -> tuple:
+    """A padded map's arguments of :func:`~vikpath.search.astar.search_query`
+    before the start and goal cells (the move tables of its width and
+    connectivity): what :meth:`Planner.__init__` lays out once and
+    :func:`vikpath.plan` per call, for :func:`answer_query`."""
+    offsets, move_rows, move_cols, corner_b = move_tables(connectivity, width + 2)
+    return (passable, enter_cost, height, width, offsets, move_rows, move_cols, corner_b, STEP_LENGTHS[connectivity],
+            TURN_ANGLE, TURN_BOUND[connectivity], n_slots)
 
 
 def answer_query(search_map: tuple, start_cell: int, goal_cell: int, search_settings: tuple, n_states: int,

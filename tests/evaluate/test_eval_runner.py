@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 from reference import bfs_length
+from support import random_store
 from typer.testing import CliRunner
 
 from vikpath.cli.app import app
@@ -22,21 +23,6 @@ from vikpath.evaluate.tables import latex_table, markdown_table
 from vikpath.io.store import write_map_store, write_prob_store
 
 NON_LEARNED = ["astar", "wastar", "jps-safe", "fdw-astar", "apf-astar", "improved-astar"]
-
-
-def random_store(path, n_maps=6, side=16, per_map=4, seed=3):
-    """Maps with 25% obstacles and random free start/goal pairs (some unreachable)."""
-    rng = np.random.default_rng(seed)
-    maps = (rng.random((n_maps, side, side)) < 0.25).astype(np.uint8)
-    tasks = []
-    for i, occupancy in enumerate(maps):
-        free = np.argwhere(occupancy == 0)
-        for _ in range(per_map):
-            a, b = free[rng.integers(len(free), size=2)]
-            tasks.append((i, a[1], a[0], b[1], b[0]))
-    write_map_store(path, {"test": {"maps": maps, "tasks": np.array(tasks)},
-                           "val": {"maps": maps[:1], "tasks": np.zeros((0, 5))}})
-    return maps, np.array(tasks)
 
 
 @pytest.fixture(autouse=True)

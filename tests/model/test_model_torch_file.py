@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from vikpath.core.errors import InputError
 from vikpath.model.torch_file import read_torch_file
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BUNDLED = sorted((REPO / "vikpath" / "bundled").glob("*.pt"))
 
 DTYPES = [torch.float32, torch.float64, torch.float16, torch.int64, torch.int32, torch.int16,

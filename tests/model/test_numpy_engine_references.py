@@ -10,7 +10,7 @@ import pytest
 
 from vikpath.model import inference
 
-FIXTURES = Path(__file__).resolve().parent / "fixtures"
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 REFERENCES = np.load(FIXTURES / "torch_references.npz")
 # The bound on P the live parity tests use (max abs): float32 rounding in two
 # engines that sum in different orders stays two orders of magnitude below.

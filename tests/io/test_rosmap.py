@@ -21,9 +21,6 @@ from vikpath.io.store import read_maps
 
 runner = CliRunner()
 
-# Every 8-bit grey level once: a 16x16 image whose pixel (row r, col c) is 16·r + c.
-ALL_LEVELS = np.arange(256, dtype=np.uint8).reshape(16, 16)
-
 
 # --- the reference: Nav2's loader, one pixel at a time ---------------------------------------
 #
@@ -91,31 +88,6 @@ def read_pgm(path):
     samples = [int.from_bytes(data[position + i * size:position + (i + 1) * size], "big")
                for i in range(width * height)]
     return [samples[row * width:(row + 1) * width] for row in range(height)], maxval
-
-
-def write_pgm(path, pixels, maxval=255):
-    pixels = np.asarray(pixels)
-    dtype = ">u2" if maxval > 255 else "u1"
-    header = f"P5\n# written by the test\n{pixels.shape[1]} {pixels.shape[0]}\n{maxval}\n".encode()
-    Path(path).write_bytes(header + pixels.astype(dtype).tobytes())
-
-
-def write_ros_map(folder, name="map", *, image=None, pixels=ALL_LEVELS, mode=None, negate=0,
-                  occupied_thresh=0.65, free_thresh=0.25, resolution=0.05, origin=(0.0, 0.0, 0.0),
-                  maxval=255):
-    """A YAML + PGM pair; thresholds are written with repr, so they read back exactly."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    if image is None:
-        image = f"{name}.pgm"
-        write_pgm(folder / image, pixels, maxval)
-    lines = [f"image: {image}", f"resolution: {resolution!r}",
-             f"origin: [{origin[0]!r}, {origin[1]!r}, {origin[2]!r}]", f"negate: {negate}",
-             f"occupied_thresh: {occupied_thresh!r}", f"free_thresh: {free_thresh!r}"]
-    if mode is not None:
-        lines.insert(1, f"mode: {mode}")
-    (folder / f"{name}.yaml").write_text("\n".join(lines) + "\n")
-    return folder / f"{name}.yaml"
 
 
 def assert_matches_reference(yaml_path, pixels, alphas=None, maxval=255):
@@ -330,7 +302,8 @@ def test_yaw_is_refused():
 
 # --- vikpath plan MAP.yaml ------------------------------------------------------------------
 
-from test_cli_plan import assert_bad_input, run  # noqa: E402  (the plan command's test helpers)
+from support import ALL_LEVELS, assert_bad_input, run, write_pgm  # noqa: E402  (the plan command's test helpers)
+from support import write_map_yaml as write_ros_map
 
 
 def check_world_path(answer, loaded, start, goal):

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from test_cli_plan import OCCUPANCY, assert_bad_input, run
+from support import OCCUPANCY, assert_bad_input, run
 from typer.testing import CliRunner
 
 from vikpath.cli.app import app
@@ -26,7 +26,7 @@ from vikpath.core.errors import InputError
 from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 runner = CliRunner()
 
 #: What differs between two runs of the same query: the clocks.
@@ -181,7 +181,6 @@ def test_many_queries_on_both_threads_equal_one_thread(tmp_path):
     assert errors == {"expected 4 comma-separated values sx,sy,gx,gy, got 3",
                       "start (-1, 0) is outside the 32x32 map (x in 0..31, y in 0..31)",
                       "bad sx '9223372036854775809': more than 18 digits; expected sx,sy,gx,gy as integers (cells)"}
-
 
 
 def test_comments_and_blank_lines_are_skipped_with_true_line_numbers(small_map):
@@ -349,7 +348,7 @@ def test_csv_and_text_blocks(small_map, output_format):
 # --- metres on a ROS map ------------------------------------------------------------------
 
 def test_world_queries_on_a_ros_map(tmp_path):
-    from test_maps_ros import write_ros_map
+    from support import write_map_yaml as write_ros_map
 
     pixels = np.full((5, 8), 254, dtype=np.uint8)
     pixels[0:4, 3] = 0                       # a wall open at the bottom row
@@ -377,7 +376,7 @@ def test_world_queries_on_a_ros_map(tmp_path):
 
 
 def test_world_errors_before_any_query(tmp_path, small_map):
-    from test_maps_ros import write_ros_map
+    from support import write_map_yaml as write_ros_map
 
     turned = write_ros_map(tmp_path, "turned", origin=(0.0, 0.0, 0.5))
     assert_bad_input(stream(turned, "0.7,0.1,0.75,0.1\n", "--world"), "origin yaw 0.5 rad is not supported")

@@ -282,7 +282,7 @@ def test_two_processes_train_through_torchrun(store, tmp_path):
 
     code = ("import sys; from dataclasses import replace; from vikpath.model import training; "
             "from vikpath.model.presets import Preset; "
-            "sys.path.insert(0, 'tests'); from test_model_training import MICRO, MICRO_TRAIN; "
+            "sys.path.insert(0, 'tests/model'); from test_model_training import MICRO, MICRO_TRAIN; "
             f"training.train({str(store)!r}, {str(tmp_path / 'ddp.pt')!r}, Preset(MICRO, replace(MICRO_TRAIN, epochs=1)), "
             "preset_name='micro', device='cpu', download=False, log=print)")
     script = tmp_path / "ddp_run.py"
@@ -290,7 +290,7 @@ def test_two_processes_train_through_torchrun(store, tmp_path):
     env = {**__import__("os").environ, "OMP_NUM_THREADS": "1"}
     done = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port",
                            "29731", str(script)], capture_output=True, text=True, env=env, timeout=120,
-                          cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+                          cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]))
     assert done.returncode == 0, done.stderr[-2000:]
     saved = read_checkpoint(tmp_path / "ddp.pt")
     assert saved["world_size"] == 2 and saved["epoch"] == 1

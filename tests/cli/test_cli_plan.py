@@ -8,35 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from support import OCCUPANCY, assert_bad_input, run
 from typer.testing import CliRunner
 
 from vikpath.cli.app import app
 from vikpath.io.store import write_map_store, write_prob_store
 from vikpath.model.inference import BUNDLED_MODEL_NAME
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 runner = CliRunner()
-
-# A 6x8 map (x = column, y = row) with a wall in column 3, open at the bottom.
-OCCUPANCY = np.zeros((6, 8), dtype=np.uint8)
-OCCUPANCY[0:5, 3] = 1
-
-
-def run(*args):
-    """``vikpath plan`` with the geometric P unless the test names a --cost."""
-    args = list(map(str, args))
-    if "--cost" not in args and "--model" not in args:
-        args += ["--cost", "geometric"]
-    return runner.invoke(app, ["plan", *args])
-
-
-def assert_bad_input(result, *fragments):
-    assert result.exit_code == 2, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("vikpath: error:"), result.stderr
-    for fragment in fragments:
-        assert fragment in lines[0]
-    assert "Traceback" not in result.output
 
 
 @pytest.fixture
