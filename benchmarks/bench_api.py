@@ -162,12 +162,19 @@ def kernel_scaling(problems, passes: int) -> float:
                      ws.heap_items, ws.heap_keys, ws.heap_position)
 
     one_thread()
+    return two_thread_scaling(one_thread, passes)
+
+
+def two_thread_scaling(work, passes: int) -> float:
+    """Two threads each calling ``work()`` at once over one thread calling it
+    (their throughput over its), best of ``passes``: 2 where a second core
+    is free and ``work`` holds no lock."""
     best_one = best_two = np.inf
     for _ in range(passes):
         began = time.perf_counter()
-        one_thread()
+        work()
         best_one = min(best_one, time.perf_counter() - began)
-        threads = [threading.Thread(target=one_thread) for _ in range(2)]
+        threads = [threading.Thread(target=work) for _ in range(2)]
         began = time.perf_counter()
         for thread in threads:
             thread.start()

@@ -46,7 +46,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -56,7 +55,7 @@ from numba import njit
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
-from bench_api import W_O, W_S, one_call  # noqa: E402
+from bench_api import W_O, W_S, one_call, two_thread_scaling  # noqa: E402
 from bench_planner import make_problems  # noqa: E402
 
 import vikpath  # noqa: E402
@@ -147,19 +146,7 @@ def two_thread_gain(passes: int, n: int = 20_000_000) -> float:
     over one, each doing the one's work (2 on a quiet two-core machine, 1
     when another process holds the second core). Best of ``passes``."""
     _spin(10)  # compiled (or loaded from the cache) before the clock starts
-    best_one = best_two = math.inf
-    for _ in range(passes):
-        began = time.perf_counter()
-        _spin(n)
-        best_one = min(best_one, time.perf_counter() - began)
-        threads = [threading.Thread(target=_spin, args=(n,)) for _ in range(2)]
-        began = time.perf_counter()
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join()
-        best_two = min(best_two, time.perf_counter() - began)
-    return 2 * best_one / best_two
+    return two_thread_scaling(lambda: _spin(n), passes)
 
 
 def plan_many_gain(problems, passes: int) -> tuple[float, float]:
