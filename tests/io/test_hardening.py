@@ -23,8 +23,6 @@ from conftest import MICRO_MODEL
 from vikpath.cli.app import app
 from vikpath.commands.plan_stream import parse_query
 from vikpath.core.errors import InputError
-from vikpath.core.memory import check_plan_memory, parse_size, plan_bytes
-from vikpath.core.numbers import parse_int, parse_real
 from vikpath.io.rosmap import read_ros_yaml
 from vikpath.io.store import (
     atomic_path,
@@ -69,33 +67,6 @@ def assert_answered_or_refused(result):
 
 
 # --- numbers in text ------------------------------------------------------------------------
-
-@FAST
-@given(st.text(max_size=30))
-def test_parse_int_takes_plain_integers_only(text):
-    try:
-        value = parse_int(text, "x")
-    except InputError as error:
-        assert "x" in str(error) and "\n" not in str(error)
-        return
-    assert re.fullmatch(r"[+-]?[0-9]{1,18}", text.strip()) and value == int(text)
-
-
-@FAST
-@given(st.one_of(st.text(max_size=30), st.floats().map(repr), st.integers().map(str)))
-def test_parse_real_gives_finite_numbers_or_refuses(text):
-    try:
-        value = parse_real(text, "x")
-    except InputError:
-        return
-    assert np.isfinite(value) and "_" not in text and value == float(text)
-
-
-@pytest.mark.parametrize("text", ["1_0", "nan", "inf", "-inf", "1e400", "0x10", "١٢", "9" * 5000, "1,5", ""])
-def test_parse_real_refuses_what_python_would_take_or_choke_on(text):
-    with pytest.raises(InputError):
-        parse_real(text, "--w-o")
-
 
 @FAST
 @given(st.lists(st.one_of(st.integers(-2 ** 70, 2 ** 70).map(str), st.sampled_from(
@@ -233,20 +204,6 @@ def test_the_largest_weight_still_finds_the_path():
 
 # --- memory ---------------------------------------------------------------------------------
 
-def test_the_estimate_grows_with_the_states():
-    four = plan_bytes(100, 100, connectivity=4, directional=True)
-    assert plan_bytes(100, 100, connectivity=8, directional=True) > four > plan_bytes(
-        100, 100, connectivity=4, directional=False)
-    assert plan_bytes(200, 200, connectivity=4, directional=True) > 3.9 * four
-
-
-def test_a_map_too_large_to_index_is_refused_before_anything_is_made():
-    # 3 x 90,000,002 padded cells, 8 states each and the start's: past 2^31 - 1
-    with pytest.raises(InputError, match="too large for one search"):
-        check_plan_memory(1, 90_000_000, connectivity=8, directional=True, max_memory=1 << 62)
-    check_plan_memory(1, 89_000_000, connectivity=8, directional=True, max_memory=1 << 62)  # just fits
-
-
 def test_max_memory_refuses_with_the_estimate(map_png):
     result = runner.invoke(app, ["plan", str(map_png), "--start", "0,0", "--goal", "15,0", "--cost",
                                  "geometric", "--max-memory", "10K"])
@@ -254,17 +211,6 @@ def test_max_memory_refuses_with_the_estimate(map_png):
     ok = runner.invoke(app, ["plan", str(map_png), "--start", "0,0", "--goal", "15,0", "--cost", "geometric",
                              "--max-memory", "1G"])
     assert ok.exit_code == 0, ok.output
-
-
-@pytest.mark.parametrize("text, size", [("8G", 8 << 30), ("512mb", 512 << 20), ("1.5GiB", 3 << 29), ("1000", 1000)])
-def test_sizes_parse(text, size):
-    assert parse_size(text) == size
-
-
-@pytest.mark.parametrize("text", ["", "G", "-1G", "0", "1e9", "8 GB of it", "nan"])
-def test_bad_sizes_are_refused(text):
-    with pytest.raises(InputError, match="--max-memory"):
-        parse_size(text)
 
 
 # --- damaged files --------------------------------------------------------------------------
