@@ -5,7 +5,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from vikpath.commands.plan import parse_metres
@@ -17,6 +17,7 @@ FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCh
 
 @FAST
 @given(st.text(max_size=30))
+@example("0\x1f")  # str.strip() took the control character, int() does not: refused now
 def test_parse_int_takes_plain_integers_only(text):
     try:
         value = parse_int(text, "x")

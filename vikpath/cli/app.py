@@ -1,4 +1,5 @@
-"""The ``vikpath`` command line: parse, call, format. No planning logic here.
+"""The ``vikpath`` command line: parse (:mod:`.options`), call
+:mod:`vikpath.commands`, format (:mod:`.output`). No planning logic here.
 
 Exit codes: 0 success (a path found), 1 no path, 2 bad input (one line on
 stderr naming the problem).
@@ -6,88 +7,34 @@ stderr naming the problem).
 
 from __future__ import annotations
 
-import functools
 import sys
-from enum import Enum
 from pathlib import Path
 
 import typer
-from typer.core import TyperGroup
 
 from ..baselines.names import PLANNER_NAMES
 from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S
-from ..core.errors import InputError, one_line
-from ..core.numbers import parse_int, parse_pair, parse_real
+from ..core.errors import InputError
 from ..core.version import __version__
 from ..evaluate.paper import ALL_TABLES
 from ..io import strict_json
-
-# typer re-exports click's BadParameter only; its bases are click's usage
-# error and click's error (from typer's own copy of click in typer >= 0.2x,
-# from click before), whatever module they live in.
-UsageError = typer.BadParameter.__base__
-ClickException = UsageError.__base__
-
-
-class OneLineErrors(TyperGroup):
-    """Click's usage errors (an unknown option, a missing argument, a value
-    of the wrong type) as the one line on stderr and exit 2 that every other
-    bad input gives, instead of a usage block and a framed box."""
-
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
-        if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
-        try:
-            status = super().main(*args, standalone_mode=False, **kwargs)
-        except UsageError as error:
-            command = error.ctx.command_path if error.ctx is not None else "vikpath"
-            typer.echo(f"vikpath: error: {one_line(error.format_message())} "
-                       f"({command} -h for help)", err=True)
-            sys.exit(EXIT_BAD_INPUT)
-        except ClickException as error:
-            typer.echo(f"vikpath: error: {one_line(error.format_message())}", err=True)
-            sys.exit(error.exit_code)
-        except typer.Abort:
-            typer.echo("vikpath: interrupted", err=True)
-            sys.exit(130)
-        sys.exit(status if isinstance(status, int) else 0)
-
-
-def _strict(parse, text, kind: type, expected: str):
-    """``text`` through ``parse`` (:mod:`vikpath.core.numbers`), a click error saying ``expected`` otherwise."""
-    if isinstance(text, kind):  # a default, already a number
-        return text
-    try:
-        return parse(text, "value")
-    except InputError:
-        raise typer.BadParameter(f"{text!r} is not {expected}") from None
-
-
-def REAL(text) -> float:
-    """An option's number: finite, plain decimal notation (no ``1_0``, ``inf`` or ``nan``)."""
-    return _strict(parse_real, text, float, "a finite number in decimal notation, e.g. 0.5")
-
-
-def SEED(text) -> int:
-    """A seed: an integer in 0 .. 2^63 - 1 (what numpy's generators take)."""
-    number = INT(text)
-    if not 0 <= number < 2 ** 63:
-        raise typer.BadParameter(f"{text!r} is not a seed: expected an integer >= 0")
-    return number
-
-
-def COUNT(text) -> int:
-    """A count of at least one (epochs, batches)."""
-    number = INT(text)
-    if number < 1:
-        raise typer.BadParameter(f"{text!r}: expected an integer >= 1")
-    return number
-
-
-def INT(text) -> int:
-    """An option's integer: plain decimal notation (no ``1_0``, no ``8.0``)."""
-    return _strict(parse_int, text, int, "an integer, e.g. 3")
-
+from .options import (
+    COUNT,
+    INT,
+    REAL,
+    SEED,
+    Border,
+    Connectivity,
+    OneLineErrors,
+    OutputFormat,
+    int_list,
+    number_list,
+    parse_xy,
+    real_pair,
+    share_range,
+    user_errors,
+)
+from .output import model_progress, write_plan_report
 
 app = typer.Typer(
     cls=OneLineErrors,
@@ -95,9 +42,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
-
-EXIT_NO_PATH = 1
-EXIT_BAD_INPUT = 2
 
 # (light modules: --help names the planners and tables without loading them, or numba)
 PAPER_TABLES = tuple(ALL_TABLES)
@@ -122,47 +66,6 @@ def _top(
     if ctx.invoked_subcommand is None:  # bare `vikpath`: the help, and success
         typer.echo(ctx.get_help())
         raise typer.Exit()
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"vikpath: error: {message}", err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
-
-
-def user_errors(command):
-    """Turn :class:`InputError` (and unreadable files) into one line and exit 2."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        try:
-            return command(*args, **kwargs)
-        except InputError as error:
-            _fail(str(error))
-        except OSError as error:  # e.g. an output folder we cannot write
-            _fail(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
-
-    return wrapper
-
-
-def parse_xy(name: str, text: str) -> tuple[int, int]:
-    """``"3,4"`` -> ``(3, 4)``; anything else is an :class:`InputError`."""
-    return parse_pair(text, name, integers=True, example="3,4")
-
-
-class OutputFormat(str, Enum):
-    json = "json"
-    csv = "csv"
-    text = "text"
-
-
-class Border(str, Enum):
-    free = "free"
-    obstacle = "obstacle"
-
-
-class Connectivity(str, Enum):
-    four = "4"
-    eight = "8"
 
 
 @app.command()
@@ -281,30 +184,7 @@ def plan(
                          invert=invert, threshold=threshold, unknown=unknown, world=world,
                          border=border.value, max_memory=memory_limit, robot_radius=robot_radius,
                          smooth=smooth, clearance=clearance, visible=visible)
-    result = report.result
-    if output_format is OutputFormat.json:
-        typer.echo(strict_json.dumps(report.to_dict()))
-    elif result.found:
-        if output_format is OutputFormat.csv:
-            typer.echo(report.csv_header())
-        typer.echo("\n".join(report.path_lines()))
-    if not result.found:
-        if output_format is not OutputFormat.json:
-            typer.echo("vikpath: no path between start and goal", err=True)
-        raise typer.Exit(EXIT_NO_PATH)
-
-
-def _numbers(name: str, text: str | None, count: int) -> tuple[float, ...] | None:
-    """``"0.8,0.1,0.1"`` -> ``(0.8, 0.1, 0.1)``."""
-    if text is None:
-        return None
-    parts = text.split(",")
-    try:
-        if len(parts) != count:
-            raise InputError("")
-        return tuple(parse_real(part, name) for part in parts)
-    except InputError:
-        raise InputError(f"bad {name} {text!r}: expected {count} comma-separated numbers") from None
+    write_plan_report(report, output_format)
 
 
 @app.command()
@@ -340,7 +220,7 @@ def prepare(
 
     options = PrepareOptions(
         seed=seed, size=size, maps=maps, originals=originals,
-        split_fractions=_numbers("--splits", splits, 3), rotations=rotate, mirrors=mirror,
+        split_fractions=number_list("--splits", splits, 3), rotations=rotate, mirrors=mirror,
         translation_step=translation_step, tasks_per_map=tasks_per_map,
         connectivity=int(connectivity.value), min_distance=min_distance, min_fraction=min_fraction,
         min_obstacles=min_obstacles, max_obstacles=max_obstacles, min_connected=min_connected,
@@ -373,53 +253,6 @@ def inspect(
     if render is not None:
         for written in render_maps(file, render, split=split, count=count):
             typer.echo(f"wrote {written}")
-
-
-def _int_list(option: str, text: str | None) -> tuple | None:
-    """``16,16,8,3`` -> (16, 16, 8, 3); None stays None."""
-    if text is None:
-        return None
-    try:
-        values = tuple(parse_int(part, option) for part in text.split(","))
-    except InputError:
-        raise InputError(f"{option} must be positive integers separated by commas, got {text!r}") from None
-    if not values or min(values) < 1:
-        raise InputError(f"{option} must be positive integers separated by commas, got {text!r}")
-    return values
-
-
-def _real_pair(option: str, text: str | None) -> tuple | None:
-    """``0.2,0.4`` -> (0.2, 0.4); None stays None (the ranges are checked with the settings)."""
-    if text is None:
-        return None
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise InputError(f"{option} must be two numbers separated by a comma, e.g. 0.2,0.4, got {text!r}")
-    return tuple(parse_real(part, option) for part in parts)
-
-
-def _share_range(option: str, text: str | None) -> tuple | None:
-    """``0.3`` -> (0.3, 0.3), ``0.25,0.3`` -> (0.25, 0.3); None stays None."""
-    if text is None:
-        return None
-    return _real_pair(option, text) if "," in text else (parse_real(text, option),) * 2
-
-
-def _model_progress(*fields: str):
-    """A rich progress bar for the model commands (loss / throughput / ETA)."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    extra = [TextColumn(f"{name} {{task.fields[{key}]:{fmt}}}") for name, key, fmt in
-             (("loss", "loss", ".4f"), ("maps/s", "rate", ".0f")) if key in fields]
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), *extra,
-                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), transient=False)
 
 
 @app.command()
@@ -464,7 +297,7 @@ def train(
     """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
     from ..commands.train import train_model
 
-    with _model_progress("loss", "rate") as progress:
+    with model_progress("loss", "rate") as progress:
         try:
             result = train_model(
                 list(data), out, preset=preset, epochs=epochs, device=device, resume=resume, backbone=backbone,
@@ -472,8 +305,8 @@ def train(
                 threads=threads, max_minutes=max_minutes, maps_per_epoch=maps_per_epoch,
                 visible_weight=visible_weight, unmasked_fraction=unmasked_fraction, select_by=select_by,
                 mask_channel=mask_channel, head_skip=head_skip,
-                conv_channels=_int_list("--conv-channels", conv_channels), init=init,
-                mask_ratio=_real_pair("--mask-ratio", mask_ratio), lr=lr, progress=progress,
+                conv_channels=int_list("--conv-channels", conv_channels), init=init,
+                mask_ratio=real_pair("--mask-ratio", mask_ratio), lr=lr, progress=progress,
                 log=progress.console.print)
         except RuntimeError as error:
             from ..model.training import TrainingStopped  # torch is there: train_model needed it
@@ -515,7 +348,7 @@ def probmap(
     from ..commands.probmap import compute_prob_store
     from ..model.inference import resolve_device
 
-    with _model_progress() as progress:
+    with model_progress() as progress:
         counts = compute_prob_store(source, out, model_path=model, device=resolve_device(device),
                                     batch_size=batch_size, threads=threads or None, splits=split,
                                     invert=invert, threshold=threshold, compress=compress,
@@ -577,7 +410,7 @@ def evaluate(
                  latex=latex, shard=shard, merge_shards=merge, workers=workers, limit=limit,
                  paper=paper, title=title, progress=not quiet, echo=typer.echo,
                  figures=figures, figure_count=figure_count, border=border.value,
-                 hide=_share_range("--hide", hide), seed=seed, sensor=sensor)
+                 hide=share_range("--hide", hide), seed=seed, sensor=sensor)
 
 
 @app.command()

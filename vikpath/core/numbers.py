@@ -44,6 +44,10 @@ MAX_DIGITS = 18
 MAX_NUMBER_CHARS = 64
 
 _DIGITS = re.compile(r"[+-]?[0-9]+")
+#: What may surround a number: the blanks a person types or a line ends with;
+#: not the rest of what str.strip() takes (control characters such as \x1f,
+#: which int() itself refuses, found by the hypothesis test of parse_int).
+BLANKS = " \t\r\n"
 _REAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]{1,4})?")
 
 
@@ -81,7 +85,7 @@ def _integer_fault(body: str) -> str | None:
 
 def parse_int(text: str, what: str, *, low: int | None = None, high: int | None = None) -> int:
     """An integer from ``text`` (surrounding blanks allowed), or :class:`InputError`."""
-    body = text.strip()
+    body = text.strip(BLANKS)
     fault = _integer_fault(body)
     if fault is not None:
         raise InputError(f"bad {what} {shown(text)}: {fault}")
@@ -92,7 +96,7 @@ def parse_int(text: str, what: str, *, low: int | None = None, high: int | None 
 
 def parse_real(text: str, what: str, *, low: float | None = None, high: float | None = None) -> float:
     """A finite real number from ``text`` (decimal, optional exponent), or :class:`InputError`."""
-    body = text.strip()
+    body = text.strip(BLANKS)
     if len(body) > MAX_NUMBER_CHARS or not _REAL.fullmatch(body):
         raise InputError(f"bad {what} {shown(text)}: expected a number, e.g. 0.5")
     number = float(body)
