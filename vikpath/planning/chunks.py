@@ -1,5 +1,8 @@
-"""Many queries at once, on every core: :func:`plan_many` and
-:meth:`Planner.plan_many <vikpath.planning.planner.Planner.plan_many>`.
+"""The chunk engine: many queries at once, on every core, for
+:func:`vikpath.plan_many` (:mod:`vikpath.planning.api`) and
+:meth:`Planner.plan_many <vikpath.planning.planner.Planner.plan_many>`. It is
+handed a search layout (:class:`ChunkSearch`), the maps of each chunk and
+a function that plans one query alone; it never imports the Planner.
 
 The queries are split into contiguous chunks, and each chunk is one call of
 a compiled kernel (:func:`_plan_chunk`) that does, query after query, what

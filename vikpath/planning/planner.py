@@ -2,8 +2,10 @@
 
 :class:`Planner` does the per-map work once (validation, P, the search
 layout, the first pass of the obstacle distance); :meth:`Planner.plan`
-answers queries on it. :func:`plan` is the one-call form of both, and
-:func:`vikpath.planning.api.plan_many` runs many queries on every core.
+answers queries on it (:meth:`Planner.chunks`: many at once, through the
+chunk engine of :mod:`vikpath.planning.chunks`). :func:`vikpath.plan` is the
+one-call form of both and :func:`vikpath.plan_many` runs many queries on
+every core (:mod:`vikpath.planning.api`).
 
 The per-map work of an array P is one compiled call
 (:func:`vikpath.search.grid.prepare_checked`: check the map and P, lay out
