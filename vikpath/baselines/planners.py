@@ -37,7 +37,7 @@ import numpy as np
 from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, MAX_WEIGHT, TARGET, check_connectivity
 from ..core.errors import InputError
 from ..core.numbers import check_int, check_real, parse_int, parse_real
-from ..costs.costmaps import geometric_prob_map, proximity_target
+from ..costs.costmaps import geometric_prob_map
 from ..planning.planner import Planner
 from ..search.astar import search
 from ..search.grid import prepare_grid
@@ -64,20 +64,12 @@ class MapContext:
     visible: np.ndarray | None = None
     blind_p: np.ndarray | None = None
     _geometric_p: np.ndarray | None = field(default=None, repr=False)
-    _target_p: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def geometric_p(self) -> np.ndarray:
         if self._geometric_p is None:
             self._geometric_p = geometric_prob_map(self.occupancy, distance=self.distance)
         return self._geometric_p
-
-    @property
-    def target_p(self) -> np.ndarray:
-        """R(I), the proximity target the P model is trained to reproduce."""
-        if self._target_p is None:
-            self._target_p = proximity_target(self.occupancy, border=self.border).astype(np.float64)
-        return self._target_p
 
 
 @dataclass(frozen=True)
