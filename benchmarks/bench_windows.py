@@ -53,7 +53,7 @@ sys.path.insert(0, str(REPO))
 from vikpath.costs.costmaps import proximity_target  # noqa: E402
 from vikpath.io.maps import load_map  # noqa: E402
 from vikpath.model.inference import load_model, normalise  # noqa: E402
-from vikpath.model.windows import axis_weights, blended_scores, window_count, window_starts  # noqa: E402
+from vikpath.model.windows import axis_weights, blended_scores, default_overlap, window_starts  # noqa: E402
 
 WINDOW = 64
 SIDE = 256
@@ -159,7 +159,8 @@ def forward_passes(shape: tuple[int, int], setting: Setting) -> int:
         return 1
     if setting.blend == "tiles":
         return len(tile_starts(shape[0])) * len(tile_starts(shape[1]))
-    return window_count(shape, WINDOW, setting.overlap)
+    overlap = default_overlap(WINDOW) if setting.overlap is None else setting.overlap
+    return len(window_starts(shape[0], WINDOW, overlap)) * len(window_starts(shape[1], WINDOW, overlap))
 
 
 # --- seams ------------------------------------------------------------------

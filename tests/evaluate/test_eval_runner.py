@@ -230,7 +230,7 @@ def test_model_p_is_computed_once_timed_and_recorded(store, monkeypatch):
 
     monkeypatch.setattr("vikpath.model.inference.load_model", lambda path: "a model")
     monkeypatch.setattr("vikpath.model.inference.model_attributes", lambda model: {"name": model})
-    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps", fake_predict)
+    monkeypatch.setattr("vikpath.model.inference.infer_prob_maps", fake_predict)
     (folder / "m.pt").write_bytes(b"weights")
     result = run_evaluation(folder / "maps.h5", planner_names=["vikpath"], model_path=str(folder / "m.pt"),
                             use_model=True, workers=1, progress=False)
@@ -241,7 +241,7 @@ def test_model_p_is_computed_once_timed_and_recorded(store, monkeypatch):
     assert p["sha256"] == hashlib.sha256(b"weights").hexdigest()
     assert result.settings["cost_metric_p"] == "learned"
 
-    monkeypatch.setattr("vikpath.model.inference.predict_prob_maps",
+    monkeypatch.setattr("vikpath.model.inference.infer_prob_maps",
                         lambda model, batch, visible=None: batch[:, :4])
     with pytest.raises(InputError, match="the model returned P of shape"):
         run_evaluation(folder / "maps.h5", planner_names=["vikpath"], model_path=str(folder / "m.pt"),

@@ -14,7 +14,6 @@ from vikpath.model.windows import (
     blended_scores,
     default_margin,
     default_overlap,
-    window_count,
     window_starts,
 )
 
@@ -73,8 +72,8 @@ def test_a_map_of_window_size_is_one_direct_pass():
     occupancy = (np.random.default_rng(2).random((64, 64)) < 0.25).astype(np.uint8)
     direct = inference.normalise(model.scores(occupancy[None].astype(np.float32)), model.config.delta)[0]
     np.testing.assert_array_equal(inference.predict_prob_maps(model, occupancy), direct)
-    assert window_count((64, 64), 64) == 1 and window_count((64, 65), 64) == 2
-    assert window_count((2048, 2048), 64) == 37 ** 2     # overlap 8: windows step 56 cells
+    assert len(window_starts(64, 64, 8)) == 1 and len(window_starts(65, 64, 8)) == 2
+    assert len(window_starts(2048, 64, default_overlap(64))) == 37     # overlap 8: windows step 56 cells
 
 
 def _seam_ratio(prob: np.ndarray, boundaries: list[int], patch: int) -> float:

@@ -72,7 +72,7 @@ def test_learned_p_sees_the_wall(monkeypatch):
         seen.append(np.asarray(maps).copy())
         return np.asarray(maps, dtype=np.float32) * 0.5
 
-    monkeypatch.setattr(inference, "predict_prob_maps", fake_predict)
+    monkeypatch.setattr(inference, "infer_prob_maps", fake_predict)
     planner = vikpath.Planner(EDGE, border="obstacle")
     pad = vikpath.core.defaults.LEARNED_BORDER_WIDTH
     np.testing.assert_array_equal(seen[-1], np.pad(EDGE, pad, constant_values=1))

@@ -7,6 +7,11 @@ By default (``border="free"``) cells outside the map count as free, as in
 which R(I) and training assume. ``border="obstacle"`` is for maps whose edge
 is a wall: the outside counts as obstacle, exactly as if the map were padded
 with a ring of obstacle cells (:func:`with_border`) and the result cropped.
+
+The public functions check their map (:func:`~vikpath.core.arrays.validate_occupancy`)
+and options. :func:`distance_field`, :func:`target_field` and :func:`dilated`
+are the same computations for callers that have checked them already (the
+Planner, the model, eval): a map is checked once per call, at the boundary.
 """
 
 from __future__ import annotations
@@ -109,8 +114,12 @@ def dilate(occupancy: np.ndarray, iterations: int = 1, *, connectivity: int = 8)
     check_connectivity(connectivity)
     if iterations < 0:
         raise ValueError(f"iterations must be >= 0, got {iterations}")
-    steps = _dilation_steps(validate_occupancy(occupancy), connectivity, iterations)
-    return steps <= iterations
+    return dilated(validate_occupancy(occupancy), iterations, connectivity=connectivity)
+
+
+def dilated(occupancy: np.ndarray, iterations: int, *, connectivity: int = 8) -> np.ndarray:
+    """:func:`dilate` of a map already checked (0/1, 2-D), ``iterations`` >= 0."""
+    return _dilation_steps(occupancy, connectivity, iterations) <= iterations
 
 
 def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS,
@@ -126,13 +135,18 @@ def proximity_target(occupancy: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
     rho = np.asarray(ring_weights, dtype=np.float64)
     if rho.ndim != 1 or np.any(rho < 0) or np.any(rho > 1) or np.any(np.diff(rho) > 0):
         raise ValueError(f"ring_weights must be non-increasing values in [0, 1], got {ring_weights!r}")
-    occupancy = validate_occupancy(occupancy)
-    if check_border(border):  # one ring is enough: every ring of R(I) starts at the nearest outside cell
-        steps = _dilation_steps(with_border(occupancy), connectivity, len(rho))[1:-1, 1:-1]
+    return target_field(validate_occupancy(occupancy), rho, walled=check_border(border), connectivity=connectivity)
+
+
+def target_field(occupancy: np.ndarray, ring_weights, *, walled: bool = False, connectivity: int = 8) -> np.ndarray:
+    """:func:`proximity_target` of a map already checked (0/1, 2-D), with
+    ring weights already checked; ``walled``: the outside is obstacle."""
+    rings = len(ring_weights)
+    if walled:  # one ring is enough: every ring of R(I) starts at the nearest outside cell
+        steps = _dilation_steps(with_border(occupancy), connectivity, rings)[1:-1, 1:-1]
     else:
-        steps = _dilation_steps(occupancy, connectivity, len(rho))
-    table = _ring_table(rho)
-    return table[np.minimum(steps, len(rho) + 1)]
+        steps = _dilation_steps(occupancy, connectivity, rings)
+    return _ring_table(ring_weights)[np.minimum(steps, rings + 1)]
 
 
 #: R(I)'s default rings reach 0 at this many dilation steps (1 - step / 5).
@@ -229,8 +243,13 @@ def obstacle_distance(occupancy: np.ndarray, *, border: str = "free") -> np.ndar
     array([[0.        , 1.        , 2.        ],
            [1.        , 1.41421356, 2.23606798]])
     """
-    occupancy = validate_occupancy(occupancy)
-    if check_border(border):
+    return distance_field(validate_occupancy(occupancy), walled=check_border(border))
+
+
+def distance_field(occupancy: np.ndarray, *, walled: bool = False) -> np.ndarray:
+    """:func:`obstacle_distance` of a map already checked (0/1, 2-D);
+    ``walled``: the cells just outside the map are obstacles."""
+    if walled:
         return np.ascontiguousarray(_distance_kernel(with_border(occupancy))[1:-1, 1:-1])
     return _distance_kernel(occupancy)
 

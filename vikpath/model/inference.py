@@ -32,7 +32,7 @@ import numpy as np
 
 from ..core.arrays import check_visible
 from ..core.errors import InputError
-from ..costs.costmaps import DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, dilate, proximity_target, ring_weights_reaching
+from ..costs.costmaps import DEFAULT_RING_WEIGHTS, DEFAULT_TARGET_REACH, dilated, ring_weights_reaching, target_field
 from ..io.store import file_sha256
 from .checkpoint import read_checkpoint, read_model_arrays
 from .numpy_network import NumpyNetwork, torch_only_reason
@@ -297,7 +297,8 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: n
     any fine cell it covers is, so nothing thin is lost; unknown when any is
     unknown and no observed obstacle is there), P is inferred there and interpolated back bilinearly to the
     map's cells. A coarser map is also cheaper: ``scale`` 3 infers on a
-    ninth of the cells. ``visible`` as for :func:`predict_prob_maps`."""
+    ninth of the cells. ``model``, ``occupancy`` and ``visible`` already
+    checked, as for :func:`infer_prob_maps`."""
     height, width = occupancy.shape
     observed = occupancy if visible is None else occupancy * visible
     coarse_h, coarse_w = max(1, round(height / scale)), max(1, round(width / scale))
@@ -315,7 +316,7 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: n
     coarse_visible = None
     if visible is not None:  # hidden where any fine cell is, unless an observed obstacle lies there
         coarse_visible = np.maximum(coarse(visible, np.minimum), coarse_observed)
-    prob = predict_prob_maps(model, coarse_observed, visible=coarse_visible)
+    prob = infer_prob_maps(model, coarse_observed, visible=coarse_visible)
     # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
     fine = _linear(_linear(prob, height, axis=0), width, axis=1)
     # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach
@@ -341,7 +342,7 @@ def zero_in_open_space(prob: np.ndarray, maps: np.ndarray, *, reach: int = OPEN_
     """``prob`` (H, W) or (N, H, W), set to 0 in place beyond ``reach``
     (8-connected steps) of every obstacle of ``maps``."""
     for field, occupancy in zip(prob.reshape(-1, *prob.shape[-2:]), maps.reshape(-1, *maps.shape[-2:])):
-        field[~dilate(occupancy, reach)] = 0.0
+        field[~dilated(occupancy, reach)] = 0.0
     return prob
 
 
@@ -361,8 +362,8 @@ def bounded_by_known(prob: np.ndarray, observed: np.ndarray, visible: np.ndarray
     the truth: within R(I)'s rings of a hidden cell the model decides
     between them; farther away they meet, and P is R(I) exactly (open
     space 0, observed obstacles 1)."""
-    lower = proximity_target(observed, ring_weights=ring_weights)
-    upper = proximity_target(np.maximum(observed, 1 - visible), ring_weights=ring_weights)
+    lower = target_field(observed, ring_weights)
+    upper = target_field(np.maximum(observed, 1 - visible), ring_weights)
     return np.clip(prob, lower, upper, out=prob)
 
 
@@ -420,9 +421,22 @@ def predict_prob_maps(model, maps: np.ndarray, *, visible: np.ndarray | None = N
             raise InputError(f"the numpy engine runs on the CPU only, not on {device!r}")
         model.network.to(device)
         model.device = str(device)
-    stack = maps[None] if maps.ndim == 2 else maps
     if visible is not None:
         visible = check_visible(visible, maps.shape, name="the visibility mask")
+    return infer_prob_maps(model, maps, visible=visible, batch_size=batch_size, threads=threads,
+                           progress=progress, overlap=overlap, margin=margin)
+
+
+def infer_prob_maps(model: ProbabilityModel, maps: np.ndarray, *, visible: np.ndarray | None = None,
+                    batch_size: int = 64, threads: int | None = None, progress=None,
+                    overlap: int | None = None, margin: int | None = None) -> np.ndarray:
+    """:func:`predict_prob_maps` for inputs already checked: ``model`` from
+    :func:`load_model`, ``maps`` 0/1 (H, W) or (N, H, W), ``visible`` None or
+    a 0/1 uint8 mask of their shape, ``batch_size`` and ``threads`` >= 1.
+    The Planner, plan_many, eval and ``vikpath probmap`` call this once they
+    have validated their map, so that one call checks each input once."""
+    stack = maps[None] if maps.ndim == 2 else maps
+    if visible is not None:
         visible = visible[None] if maps.ndim == 2 else visible
         stack = stack * visible  # Î = I ⊙ M: a hidden cell reads as free, as in training
     window = model.config.image_size

@@ -23,12 +23,13 @@ def predict_within_border(network, maps: np.ndarray, *, border: str = "free", vi
     maps' visibility masks, the ring observed; ``clearance`` (cells, one map):
     P reaching 0 there (:func:`vikpath.model.inference.resampled_prob_map`).
     The one place the learned P meets a border: the Planner, plan_many and
-    eval all come here."""
-    from .inference import predict_prob_maps, resampled_prob_map
+    eval all come here, with ``maps`` and ``visible`` validated (0/1, the
+    same shape), so nothing here checks them again."""
+    from .inference import infer_prob_maps, resampled_prob_map
 
     def infer(grid, mask):
         if clearance is None:
-            return predict_prob_maps(network, grid, visible=mask)
+            return infer_prob_maps(network, grid, visible=mask)
         return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH, visible=mask)
 
     if not check_border(border):

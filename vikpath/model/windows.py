@@ -78,12 +78,6 @@ def axis_weights(length: int, window: int, overlap: int, margin: int) -> list[np
     return weights
 
 
-def window_count(shape: tuple[int, int], window: int, overlap: int | None = None) -> int:
-    """How many forward passes a map of ``shape`` takes."""
-    overlap = default_overlap(window) if overlap is None else overlap
-    return len(window_starts(shape[0], window, overlap)) * len(window_starts(shape[1], window, overlap))
-
-
 def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
                    margin: int | None = None, batch_size: int = 64, visible: np.ndarray | None = None) -> np.ndarray:
     """Score map A (H, W) of one map from windows; ``score_windows(stack,

@@ -168,7 +168,7 @@ def plan_many(occupancy, starts, goals, *, prob_map=None, model=None, w_h: float
         max_memory = check_int(max_memory, "max_memory", low=1)
     options = dict(w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity, border=border, max_memory=max_memory,
                    robot_radius=robot_radius, clearance=clearance)
-    if visible is not None:
+    if visible is not None and (stack or len(starts) == 0):  # one map's mask: its Planner checks it
         visible = check_visible(visible, occupancy.shape)
     if len(starts) == 0:
         return []

@@ -49,10 +49,10 @@ from ..costs.costmaps import (
     DEFAULT_CLEARANCE_RADIUS,
     DEFAULT_RING_WEIGHTS,
     check_border,
+    distance_field,
     geometric_prob_map,
-    obstacle_distance,
-    proximity_target,
     ring_weights_reaching,
+    target_field,
 )
 from ..costs.observed import with_inferred_obstacles
 from ..model.prob_maps import learned_prob_map
@@ -243,18 +243,18 @@ class Planner:
             raw = validate_occupancy(raw) if not checked else raw  # P is made from it
             checked = True
             if prob_map == GEOMETRIC:
-                distance = obstacle_distance(raw, border=border)
+                distance = distance_field(raw, walled=self._walled)
                 prob = geometric_prob_map(raw, distance=distance, radius=self.clearance or DEFAULT_CLEARANCE_RADIUS)
                 if self.robot_radius > 0:  # the zone needs it too; otherwise not kept, 8 bytes a cell
                     self._distance = distance
                 self.cost_source = prob_map
             elif prob_map == TARGET:
-                prob = proximity_target(raw, border=border, ring_weights=self._rings).astype(np.float64)
+                prob = target_field(raw, self._rings, walled=self._walled).astype(np.float64)
                 self.cost_source = prob_map
             else:
                 learned, self.cost_source, self.prob_map_ms = learned_prob_map(
                     raw, model, border=border, clearance=self.clearance, visible=visible)
-                prob = validate_prob_map(learned, raw.shape)
+                prob = learned.astype(np.float64)  # the model's P is checked finite; prepare_checked below checks the range
         else:
             if self.clearance is not None:
                 raise InputError("clearance sets where the P vikpath makes reaches 0: it does not apply "
@@ -323,7 +323,7 @@ class Planner:
         border), made on first use: the metrics need it only at a path's
         cells and work it out there."""
         if self._distance is None:
-            self._distance = obstacle_distance(self.occupancy, border=self.border)
+            self._distance = distance_field(self.occupancy, walled=self._walled)
         return self._distance
 
     def _column_distances(self) -> np.ndarray:
