@@ -349,7 +349,7 @@ def test_training_on_two_stores_with_selection_by_the_unmasked_mse(tmp_path):
     with pytest.raises(InputError, match="one map size"):
         training.train([first, odd], tmp_path / "n.pt", preset, preset_name="micro", device="cpu",
                        download=False, log=lambda *_: None)
-    with pytest.raises(InputError, match="unknown select_by"):
+    with pytest.raises(InputError, match="--select-by psnr: use val_bce or val_unmasked_mse"):
         training.train(first, tmp_path / "n.pt", Preset(MICRO, replace(MICRO_TRAIN, select_by="psnr")),
                        preset_name="micro", device="cpu", download=False, log=lambda *_: None)
 
@@ -373,9 +373,36 @@ def test_init_fine_tunes_a_model_with_a_fresh_schedule(store, tmp_path):
 
 
 def test_mask_ratio_and_lr_out_of_range_are_refused(store, tmp_path):
-    for change, words in (({"mask_ratio": (0.5, 0.2)}, "mask_ratio"), ({"mask_ratio": (0.2, 1.0)}, "mask_ratio"),
-                          ({"lr": 0.0}, "lr must be")):
+    for change, words in (({"mask_ratio": (0.5, 0.2)}, "--mask-ratio must be LOW,HIGH .* got 0.5,0.2"),
+                          ({"mask_ratio": (0.2, 1.0)}, "--mask-ratio"), ({"lr": 0.0}, "--lr must be")):
         preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=1, **change))
         with pytest.raises(InputError, match=words):
             training.train(store, tmp_path / "m.pt", preset, preset_name="micro", device="cpu", download=False,
                            log=lambda *_: None)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"mask_ratio": (0.0, 0.0)}, r"--mask-ratio 0,0 hides no cell.*nothing would be learned"),
+    ({"mask_ratio": (0.0, 0.001)}, r"--mask-ratio 0,0.001 hides no cell of a map of 256 cells"),
+    ({"unmasked_fraction": 1.0}, r"--unmasked-fraction 1 feeds every map with no cell hidden"),
+    ({"mask_ratio": (0.0, 0.0), "visible_weight": 1.0}, r"--select-by val_bce .* hides none"),
+])
+def test_settings_that_train_on_nothing_are_refused_before_training(store, tmp_path, change, words):
+    """Training scores the hidden cells (and the visible ones only with a
+    visible weight): a setting that hides none trained 'loss 0.0000' epochs
+    and saved a 'best model'; it is refused, also when fine-tuning."""
+    preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=1, **change))
+    with pytest.raises(InputError, match=words):
+        training.train(store, tmp_path / "m.pt", preset, preset_name="micro", device="cpu", download=False,
+                       log=lambda *_: None)
+    assert not (tmp_path / "m.pt").exists()
+
+
+def test_a_mask_ratio_of_zero_trains_when_the_visible_cells_are_scored(store, tmp_path):
+    """With --visible-weight > 0 and --select-by val_unmasked_mse a run that
+    hides nothing still learns (R(I) of the visible cells): allowed."""
+    preset = Preset(MICRO, replace(MICRO_TRAIN, epochs=1, mask_ratio=(0.0, 0.0), visible_weight=1.0,
+                                   select_by="val_unmasked_mse"))
+    result = training.train(store, tmp_path / "m.pt", preset, preset_name="micro", device="cpu", download=False,
+                            log=lambda *_: None)
+    assert read_checkpoint(result.best_path)["history"][0]["train_loss"] > 0

@@ -180,19 +180,36 @@ def make_batch(maps: np.ndarray, rng: np.random.Generator, train: TrainConfig, d
     return occupancy.to(device), visible.to(device), target.to(device)
 
 
-def check_train_config(train: TrainConfig) -> None:
-    """InputError for settings no run can use."""
+def check_train_config(train: TrainConfig, cells: int | None = None) -> None:
+    """InputError for settings no run can use, named as ``vikpath train``'s
+    options: values out of range, and values that leave nothing to learn
+    (the loss scores the hidden cells, plus the visible ones only with a
+    visible weight). ``cells``: the cells of one training map, once known."""
     if train.select_by not in SELECTION_FIGURES:
-        raise InputError(f"unknown select_by {train.select_by!r}; use {' or '.join(SELECTION_FIGURES)}")
+        raise InputError(f"--select-by {train.select_by}: use {' or '.join(SELECTION_FIGURES)}")
     if not 0.0 <= train.unmasked_fraction <= 1.0:
-        raise InputError(f"unmasked_fraction must be in [0, 1], got {train.unmasked_fraction}")
+        raise InputError(f"--unmasked-fraction must be in [0, 1], got {train.unmasked_fraction:g}")
     if train.visible_weight < 0:
-        raise InputError(f"visible_weight must be >= 0, got {train.visible_weight}")
+        raise InputError(f"--visible-weight must be >= 0, got {train.visible_weight:g}")
     low, high = train.mask_ratio
+    ratio = f"{low:g},{high:g}"
     if not 0.0 <= low <= high < 1.0:
-        raise InputError(f"mask_ratio must be LOW,HIGH with 0 <= LOW <= HIGH < 1, got {low},{high}")
+        raise InputError(f"--mask-ratio must be LOW,HIGH with 0 <= LOW <= HIGH < 1, got {ratio}")
+    scored_visible = train.visible_weight > 0
+    if high == 0.0 and not scored_visible:
+        raise InputError(f"--mask-ratio {ratio} hides no cell, and the loss scores only hidden cells "
+                         "(--visible-weight 0): nothing would be learned; give HIGH > 0")
+    if cells is not None and round(high * cells) < 1 and not scored_visible:
+        raise InputError(f"--mask-ratio {ratio} hides no cell of a map of {cells} cells, and the loss scores "
+                         "only hidden cells (--visible-weight 0): nothing would be learned; give a larger HIGH")
+    if train.unmasked_fraction == 1.0 and not scored_visible:
+        raise InputError("--unmasked-fraction 1 feeds every map with no cell hidden, and the loss scores only "
+                         "hidden cells (--visible-weight 0): nothing would be learned")
+    if train.select_by == "val_bce" and (high == 0.0 or (cells is not None and round(high * cells) < 1)):
+        raise InputError(f"--select-by val_bce scores the hidden cells of the validation maps, and "
+                         f"--mask-ratio {ratio} hides none: use --select-by val_unmasked_mse or a larger HIGH")
     if not 0.0 < train.lr <= 1.0 or train.lr < train.min_lr:
-        raise InputError(f"lr must be in (0, 1] and at least min_lr {train.min_lr:g} (where the cosine "
+        raise InputError(f"--lr must be in (0, 1] and at least {train.min_lr:g} (where the cosine "
                          f"schedule ends), got {train.lr:g}")
 
 
@@ -358,6 +375,7 @@ def train(data, out, preset: Preset, *, preset_name: str, device: str = "auto", 
     data_paths = [data] if isinstance(data, (str, os.PathLike)) else list(data)
     check_train_config(train_config)
     maps, val_maps, data_note = load_training_maps(data_paths, model_config, train_config)
+    check_train_config(train_config, cells=int(maps.shape[1] * maps.shape[2]))
     if maps.shape[1] != model_config.image_size and initial is None:
         model_config = replace(model_config, image_size=int(maps.shape[1]))
     kit = prepare_teachers(teacher, teacher_weights=teacher_weights, vgg_weights=vgg_weights, device=torch_device,

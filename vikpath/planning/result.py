@@ -89,6 +89,7 @@ def query_result(expanded: int, cost: float, path, latency_ns: int, length: floa
 def _metric_values(values, reference_expanded, shortest, expanded: int) -> dict:
     """The metrics dict from what the compiled metrics return."""
     answer = dict(zip(PATH_METRICS, values))
+    answer["turns"] = int(answer["turns"])  # a count (the compiled metrics return floats)
     length = answer["path_length"]
     answer["node_exploration_reduction"] = exploration_reduction(expanded, reference_expanded)
     answer["reference_expanded"] = reference_expanded

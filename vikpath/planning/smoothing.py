@@ -126,8 +126,8 @@ def _pull_string(path, required, occupancy, distance):
 
 @dataclass(frozen=True)
 class Waypoints:
-    """A smoothed path: ``points`` (K, 2) float ``(x, y)`` cell coordinates
-    (cell centres, start and goal included); ``length`` in cells;
+    """A smoothed path: ``points`` (K, 2) int64 ``(x, y)`` cells of the grid
+    path (their centres are the waypoints; start and goal included); ``length`` in cells;
     ``min_clearance``, the least distance of any of its points to an
     obstacle cell centre; ``turns``, its corners (K - 2); ``required``, the
     clearance every shortcut kept."""
@@ -169,6 +169,6 @@ def smooth_path(path: np.ndarray, occupancy: np.ndarray, *, robot_radius: float 
     keep = _pull_string(cells, required, grid, distance)
     kept = cells[keep]
     least = min((segment_clearance(a, b, grid, distance) for a, b in zip(kept[:-1], kept[1:])), default=own)
-    points = path[keep].astype(np.float64)
+    points = path[keep]
     length = float(np.sum(np.hypot(*np.diff(points, axis=0).T))) if len(points) > 1 else 0.0
     return Waypoints(points, length, float(least), max(len(points) - 2, 0), required)
