@@ -39,14 +39,42 @@ def _paper_value(paper: str | None, planner: str, metric: str):
     return None if printed is None else printed[PRINTED_SWAP[metric]]
 
 
+#: Under ``--hide`` each planner plans on the observed map (hidden cells
+#: free) and is scored on the whole map. Two columns then change meaning and
+#: are not ranked: a length ratio below 1 is a path through hidden cells
+#: (shorter than any the whole map allows), and fewer states than A* on the
+#: whole map is what reading hidden walls as free gives.
+_UNDER_HIDE = {
+    "length_ratio": "Length Ratio to the Whole Map's Shortest (< 1: through hidden cells; not ranked)",
+    "node_exploration_reduction": "Node Exploration Reduction vs A* on the Whole Map (%; not ranked)",
+}
+HIDE_NOTE = ("Under --hide every planner plans on the observed map (hidden cells read free); every row is scored "
+             "on the whole map: safety, distance and cost with its obstacles, lengths against its shortest path, "
+             "node exploration against A* on it. Bold is the best and underlined the second: higher is better for "
+             + ", ".join(label for metric, label, better in TABLE_METRICS
+                         if better == "higher" and metric not in _UNDER_HIDE)
+             + "; lower for "
+             + ", ".join(label for metric, label, better in TABLE_METRICS
+                         if better == "lower" and metric not in _UNDER_HIDE)
+             + ". The rows marked 'not ranked' have no better direction there.")
+
+
+def is_hide_summary(summary: dict) -> bool:
+    """Whether ``summary`` comes from an ``eval --hide`` run (it measured paths through hidden obstacles)."""
+    return any(math.isfinite(entry.get("through_hidden", math.nan)) for entry in summary.values())
+
+
 def _cells(summary, paper, bold, underline, paper_format):
     """Rows of (label, [cell text per planner]) with rank marks applied."""
     planners = list(summary)
+    hide = is_hide_summary(summary)
     rows = []
     for metric, label, better in TABLE_METRICS:
         if metric in _OPTIONAL_METRICS and not any(
                 math.isfinite(summary[planner].get(metric, math.nan)) for planner in planners):
             continue
+        if hide and metric in _UNDER_HIDE:
+            label, better = _UNDER_HIDE[metric], None
         places = rank(summary, metric, better)
         cells = []
         for planner in planners:
@@ -81,7 +109,7 @@ def terminal_table(summary: dict, title: str = "", paper: str | None = None):
     planners, rows = _cells(summary, paper, lambda t: f"[bold]{t}[/bold]",
                             lambda t: f"[underline]{t}[/underline]",
                             lambda v: f" [dim]({v})[/dim]")
-    table = Table(title=title or None)
+    table = Table(title=title or None, caption=HIDE_NOTE if is_hide_summary(summary) else None)
     table.add_column("Metric")
     for planner in planners:
         table.add_column(_heading(planner, paper), justify="right")
@@ -99,6 +127,8 @@ def markdown_table(summary: dict, settings: dict, title: str = "", paper: str | 
     if paper:
         lines += [f"Ours, with the paper's printed value in brackets ({paper}; the paper's "
                   "safety-score and obstacle-distance rows are swapped back, latency units differ).", ""]
+    if is_hide_summary(summary):
+        lines += [HIDE_NOTE, ""]
     lines.append("| Metric | " + " | ".join(_heading(p, paper) for p in planners) + " |")
     lines.append("|---|" + "---:|" * len(planners))
     for label, cells in rows:
@@ -115,8 +145,9 @@ def latex_table(summary: dict, settings: dict, title: str = "", paper: str | Non
                             lambda v: f" ({v})")
     lines = [f"% vikpath eval: {_settings_comment(settings)}",
              "\\begin{table*}[ht]", "\\centering", "\\footnotesize"]
-    if title:
-        lines.append(f"\\caption{{{_latex_escape(title)}}}")
+    caption = " ".join(text for text in (title, HIDE_NOTE if is_hide_summary(summary) else "") if text)
+    if caption:
+        lines.append(f"\\caption{{{_latex_escape(caption)}}}")
     lines.append("\\begin{tabular}{l|" + "c" * len(planners) + "}")
     lines.append("\\toprule")
     lines.append("Metric & " + " & ".join(_latex_escape(_heading(p, paper)) for p in planners) + " \\\\")
