@@ -14,7 +14,10 @@ command on an empty query file gives the fixed cost (start-up, map, P), and
 the rest divided by the number of queries is the cost of one query.
 Target: 10,000 queries with ``--cost geometric`` in at most 3 s. The
 learned P (the default, the bundled model) is timed alike, for comparison.
-``python -c pass`` is timed too: how fast the machine is right now.
+``python -c pass`` is timed too: how fast the machine is right now, and the
+machine is named (processor, logical cores, system, Python, load average):
+the README's figure is this script's ``--runs 3`` median of the geometric
+case and its fixed cost.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import statistics
 import subprocess
 import sys
@@ -77,6 +81,13 @@ def time_command(command: list[str], runs: int, out: Path) -> list[float]:
     return walls
 
 
+def machine() -> str:
+    """The machine, in words, and how busy it is (the 1-minute load average, where the system has one)."""
+    load = f", load average {os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else ""
+    return (f"{platform.processor() or platform.machine()}, {os.cpu_count()} logical cores, "
+            f"{platform.system()} {platform.release()}, Python {platform.python_version()}{load}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--queries", type=int, default=TARGET_QUERIES, help="queries in the stream")
@@ -96,7 +107,8 @@ def main() -> None:
         python_alone = statistics.median(time_command([sys.executable, "-c", "pass"], args.runs, out))
         print(f"map {map_path} ({occupancy.shape[1]}x{occupancy.shape[0]}), {args.queries:,} queries "
               f"(seed {SEED}), {args.runs} runs a case; python -c pass {python_alone:.3f} s")
-        report = {"map": str(map_path), "queries": args.queries, "runs": args.runs,
+        print(f"machine: {machine()}")
+        report = {"map": str(map_path), "queries": args.queries, "runs": args.runs, "machine": machine(),
                   "python_alone_s": python_alone, "target_s": TARGET_S, "cases": {}}
         for label, cost in (("geometric P", ["--cost", "geometric"]), ("learned P (bundled model)", [])):
             base = [sys.executable, "-m", "vikpath.cli", "plan", str(map_path), "--queries"]

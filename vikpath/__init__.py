@@ -12,13 +12,17 @@ The planner is imported on first use, so ``import vikpath`` stays cheap.
 
 from .core.version import __version__
 
-__all__ = ["plan", "plan_many", "Planner", "PlanResult", "InputError", "__version__"]  # noqa: F822 (__getattr__)
+__all__ = ["plan", "plan_many", "Planner", "PlanResult", "MapPlanner", "InputError",  # noqa: F822 (__getattr__)
+           "__version__"]
 
 
 def __getattr__(name):
     if name in ("plan", "plan_many", "Planner", "PlanResult"):
         from .planning import api  # puts the four on this package (api._register_on_package)
         return getattr(api, name)
+    if name == "MapPlanner":  # a map file, as `vikpath plan` reads it (commands layer: files, ROS maps)
+        from .commands.map_planner import MapPlanner
+        return MapPlanner
     if name == "InputError":
         from .core.errors import InputError
         return InputError

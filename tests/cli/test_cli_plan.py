@@ -131,7 +131,7 @@ def test_render_writes_a_scaled_png(tmp_path, png):
     result = run(png, "--start", "0,0", "--goal", "7,0", "--render", out)
     assert result.exit_code == 0
     picture = np.asarray(Image.open(out))
-    assert picture.shape == (6 * 64, 8 * 64, 3)  # 512 // 8 pixels per cell
+    assert picture.shape[1:] == (8 * 64, 3) and picture.shape[0] > 6 * 64  # 512 // 8 pixels per cell, the legend below
     assert tuple(picture[0, 0]) == (0, 230, 230)  # start cyan
     assert tuple(picture[0, 7 * 64]) == (255, 220, 0)  # goal yellow
     assert tuple(picture[5 * 64, 3 * 64]) == (230, 30, 30)  # the gap, on the path
@@ -144,7 +144,7 @@ def test_render_writes_a_scaled_png(tmp_path, png):
     (["--start", "0,0", "--goal", "8,0"], ["goal (8, 0) is outside the 8x6 map"]),
     (["--start", "0;0", "--goal", "7,0"], ["bad --start '0;0'"]),
     (["--start", "0,0,1", "--goal", "7,0"], ["bad --start"]),
-    (["--start", "0,0", "--goal", "7,0", "--w-o", "-1"], ["w_o"]),
+    (["--start", "0,0", "--goal", "7,0", "--w-o", "-1"], ["'--w-o'", "not a weight in [0, 100000]"]),
     (["--start", "0,0", "--goal", "7,0", "--cost", "missing.h5"], ["no such file", "missing.h5"]),
     (["--start", "0,0", "--goal", "7,0", "--cost", "P_STACK:5"], ["index 5 out of range", "2 P fields"]),
 ])
@@ -240,3 +240,24 @@ def test_a_p_store_of_one_map_serves_that_map_and_no_other(tmp_path, png):
     np.save(other, np.zeros((5, 5), dtype=np.uint8))
     assert_bad_input(run(other, "--start", "0,0", "--goal", "4,4", "--cost", tmp_path / "P.h5"),
                      "its P field is 8x6, the map is 5x5")
+
+
+def test_counts_and_cells_print_as_integers(png):
+    """Waypoints in cells are cells ([3, 5], not [3.0, 5.0]); turns and
+    smoothed_turns are both counts (issue 29 #11)."""
+    answer = json.loads(run(png, "--start", "0,0", "--goal", "7,0", "--smooth").stdout)
+    assert all(type(value) is int for point in answer["waypoints"] for value in point), answer["waypoints"]
+    assert type(answer["metrics"]["turns"]) is int and type(answer["metrics"]["smoothed_turns"]) is int
+    csv = run(png, "--start", "0,0", "--goal", "7,0", "--smooth", "--format", "csv")
+    assert csv.stdout.split()[1] == "0,0" and csv.stdout.split()[-1] == "7,0"
+
+
+def test_smooth_without_a_path_keeps_the_waypoint_keys(tmp_path):
+    blocked = OCCUPANCY.copy()
+    blocked[5, 3] = 1
+    path = tmp_path / "blocked.npy"
+    np.save(path, blocked)
+    result = run(path, "--start", "0,0", "--goal", "7,0", "--smooth")
+    assert result.exit_code == 1
+    answer = json.loads(result.stdout)
+    assert answer["waypoints"] is None and answer["settings"]["smooth"] is True

@@ -94,8 +94,8 @@ def map_png(tmp_path):
 
 
 @pytest.mark.parametrize("option, value, fragment", [
-    ("--w-o", "1_0", "--w-o"), ("--w-o", "nan", "--w-o"), ("--w-o", "1e308", "w_o must be in [0, 100000]"),
-    ("--w-s", "inf", "--w-s"), ("--w-h", "-1", "w_h must be in"), ("--threshold", "8.0", "--threshold"),
+    ("--w-o", "1_0", "--w-o"), ("--w-o", "nan", "--w-o"), ("--w-o", "1e308", "'--w-o': '1e308' is not a weight in [0, 100000]"),
+    ("--w-s", "inf", "--w-s"), ("--w-h", "-1", "'--w-h': '-1' is not a weight in"), ("--threshold", "8.0", "--threshold"),
     ("--connectivity", "8.0", "--connectivity"), ("--start", "1_0,2", "--start"), ("--start", "1e308,2", "--start"),
     ("--start", "9" * 5000 + ",2", "more than 18 digits"), ("--max-memory", "lots", "--max-memory"),
     ("--bogus", "1", "No such option"),

@@ -20,9 +20,12 @@ from ..evaluate.paper import ALL_TABLES
 from ..io import strict_json
 from .options import (
     COUNT,
+    GREY,
     INT,
+    PATH,
     REAL,
     SEED,
+    WEIGHT,
     Border,
     Connectivity,
     OneLineErrors,
@@ -90,14 +93,17 @@ def plan(
                                            "learns), or a P store FILE.h5[:SPLIT/INDEX] / .npy."),
     model: Path | None = typer.Option(None, help="Vision Kansformer model file for --cost model "
                                                     "(default: the bundled one)."),
-    w_h: float = typer.Option(DEFAULT_W_H, "--w-h", parser=REAL, help="Heuristic weight w_h."),
-    w_o: float = typer.Option(DEFAULT_W_O, "--w-o", parser=REAL, help="Obstacle-proximity weight w_o."),
-    w_s: float = typer.Option(DEFAULT_W_S, "--w-s", parser=REAL, help="Smoothness (turning) weight w_s."),
+    w_h: float = typer.Option(DEFAULT_W_H, "--w-h", parser=WEIGHT, help="Heuristic weight w_h."),
+    w_o: float = typer.Option(DEFAULT_W_O, "--w-o", parser=WEIGHT, help="Obstacle-proximity weight w_o."),
+    w_s: float = typer.Option(DEFAULT_W_S, "--w-s", parser=WEIGHT, help="Smoothness (turning) weight w_s."),
     connectivity: Connectivity = typer.Option(Connectivity.four, help="4 or 8 neighbours."),
     output_format: OutputFormat = typer.Option(OutputFormat.json, "--format", help="json, csv or text."),
-    render: Path | None = typer.Option(None, help="Write a picture of the path to this PNG."),
+    render: Path | None = typer.Option(None, parser=PATH, metavar="OUT.png|OUT.jpg",
+                                       help="Write a picture of the map and path, with a legend and a scale "
+                                            "bar: PNG for .png, JPEG for .jpg/.jpeg (other names are refused); "
+                                            "missing folders are made (docs/formats.md)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
-    threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
+    threshold: int = typer.Option(128, parser=GREY, help="Images: grey level splitting obstacle from free."),
     unknown: str | None = typer.Option(None, metavar="obstacle|free|infer",
                                           help="ROS maps: what cells not known to be free (unknown, or "
                                                "scale/raw values between free and occupied) are. Default "
@@ -288,7 +294,7 @@ def train(
                                              help="Ours: the head's convolutions also see the input."),
     conv_channels: str | None = typer.Option(None, help="The head's convolution widths, e.g. 16,16,8,3 "
                                                            "(the last is C, averaged into A)."),
-    init: Path | None = typer.Option(None, help="Fine-tune this model file: its network and weights, "
+    init: Path | None = typer.Option(None, parser=PATH, help="Fine-tune this model file: its network and weights, "
                                                    "the preset's training settings, a fresh schedule."),
     mask_ratio: str | None = typer.Option(None, help="LOW,HIGH: the share of each map's cells hidden, drawn "
                                                         "per map (default: the preset's, 0.15,0.20)."),
@@ -332,7 +338,7 @@ def probmap(
                                         "the numpy engine uses every core."),
     split: list[str] | None = typer.Option(None, help="Only these splits of a store (repeatable)."),
     invert: bool = typer.Option(False, help="Images: light pixels are obstacles."),
-    threshold: int = typer.Option(128, parser=INT, help="Images: grey level splitting obstacle from free."),
+    threshold: int = typer.Option(128, parser=GREY, help="Images: grey level splitting obstacle from free."),
     compress: bool = typer.Option(False, help="gzip the P store (a third smaller, about 0.5 ms more per 64x64 map)."),
     unknown: str | None = typer.Option(None, metavar="obstacle|free|infer",
                                           help="One ROS map: what its unknown cells are (infer: the model "

@@ -7,10 +7,12 @@ from __future__ import annotations
 import functools
 import sys
 from enum import Enum
+from pathlib import Path
 
 import typer
 from typer.core import TyperGroup
 
+from ..core.defaults import MAX_WEIGHT
 from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, parse_pair, parse_real
 
@@ -19,6 +21,24 @@ from ..core.numbers import parse_int, parse_pair, parse_real
 # from click before), whatever module they live in.
 UsageError = typer.BadParameter.__base__
 ClickException = UsageError.__base__
+NoSuchOption = getattr(sys.modules[UsageError.__module__], "NoSuchOption", None)
+
+#: Options users reach for that a command names otherwise: the hint replaces
+#: click's guess by spelling (``--planner`` is not ``--clearance``).
+OTHER_NAMES = {
+    "plan": {name: "vikpath plan picks its P with --cost, e.g. --cost geometric (or model, target, a P file)"
+             for name in ("--planner", "--planners", "--probmap", "--prob-map")},
+}
+
+
+def _usage_message(error) -> str:
+    """Click's message for ``error``, with the hint of :data:`OTHER_NAMES`
+    for an option another name covers."""
+    if NoSuchOption is not None and isinstance(error, NoSuchOption) and error.ctx is not None:
+        hint = OTHER_NAMES.get(error.ctx.command.name, {}).get(error.option_name)
+        if hint is not None:
+            return f"No such option: {error.option_name} ({hint})"
+    return error.format_message()
 
 
 class OneLineErrors(TyperGroup):
@@ -33,7 +53,7 @@ class OneLineErrors(TyperGroup):
             status = super().main(*args, standalone_mode=False, **kwargs)
         except UsageError as error:
             command = error.ctx.command_path if error.ctx is not None else "vikpath"
-            typer.echo(f"vikpath: error: {one_line(error.format_message())} "
+            typer.echo(f"vikpath: error: {one_line(_usage_message(error))} "
                        f"({command} -h for help)", err=True)
             sys.exit(EXIT_BAD_INPUT)
         except ClickException as error:
@@ -79,6 +99,31 @@ def COUNT(text) -> int:
 def INT(text) -> int:
     """An option's integer: plain decimal notation (no ``1_0``, no ``8.0``)."""
     return strict(parse_int, text, int, "an integer, e.g. 3")
+
+
+def WEIGHT(text) -> float:
+    """A weight (``--w-h``, ``--w-o``, ``--w-s``): a number in [0, :data:`MAX_WEIGHT`]."""
+    number = REAL(text)
+    if not 0.0 <= number <= MAX_WEIGHT:
+        raise typer.BadParameter(f"{text!r} is not a weight in [0, {MAX_WEIGHT:g}]")
+    return number
+
+
+def GREY(text) -> int:
+    """A grey level (``--threshold``): an integer in 0..255."""
+    number = INT(text)
+    if not 0 <= number <= 255:
+        raise typer.BadParameter(f"{text!r} is not a grey level in 0..255")
+    return number
+
+
+def PATH(text) -> Path:
+    """A file name; an empty one is refused (``Path("")`` would be the current folder)."""
+    if isinstance(text, Path):  # a default
+        return text
+    if not text:
+        raise typer.BadParameter("an empty path")
+    return Path(text)
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2

@@ -16,11 +16,11 @@ import numpy as np
 
 from ..core.defaults import GEOMETRIC, TARGET
 from ..core.errors import InputError
-from ..core.numbers import parse_pair
+from ..core.numbers import is_integer, parse_pair
 from ..costs.costmaps import BORDERS
 from ..io.maps import HDF5_SUFFIXES, MapSpec, is_ros_map, load_map, read_array, read_ros, read_visible
 from ..io.rosmap import UNKNOWN_POLICIES, MapGeometry, RosMap, cell_to_world, world_to_cell
-from ..planning.planner import Planner, check_planner_options
+from ..planning.planner import MIN_CLEARANCE, Planner, check_planner_options, clearance_limit, robot_radius_limit
 from ..planning.result import PlanResult
 from ..planning.smoothing import Waypoints, smooth_path
 
@@ -39,6 +39,7 @@ class PlanReport:
     result: PlanResult
     plan_map: PlanMap
     waypoints: Waypoints | None = None
+    smooth: bool = False  # --smooth: the waypoint keys are there, null when no path was found
 
     @classmethod
     def of(cls, result: PlanResult, plan_map: PlanMap, planner: Planner | None = None, *,
@@ -53,7 +54,7 @@ class PlanReport:
             distance = planner.distance if planner.border == "free" else None
             waypoints = smooth_path(result.path, planner.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
                                     border=planner.border, distance=distance)
-        return cls(result, plan_map, waypoints)
+        return cls(result, plan_map, waypoints, smooth)
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -71,6 +72,12 @@ class PlanReport:
         x, y = cell_to_world(self.geometry, self.result.path[:, 0], self.result.path[:, 1])
         return np.round(np.stack([x, y], axis=1), WORLD_DECIMALS)
 
+    @property
+    def found(self) -> bool:
+        """Whether a path was found."""
+        return self.result.found
+
+    @property
     def waypoints_world(self) -> np.ndarray | None:
         """The waypoints as (K, 3) ``[x, y, yaw]``: metres and radians in the map frame."""
         if self.geometry is None or self.waypoints is None:
@@ -99,8 +106,10 @@ class PlanReport:
                                   "robot_radius_cells": plan_map.robot_radius_cells}
         resolution = plan_map.resolution
         metrics = dict(answer.get("metrics", {}))
-        if self.waypoints is not None:
+        if self.smooth:
             answer["settings"] = {**answer["settings"], "smooth": True}
+            answer["waypoints"] = None
+        if self.waypoints is not None:
             answer["waypoints"] = self.waypoints.points.tolist()
             metrics.update(smoothed_length=self.waypoints.length, smoothed_min_clearance=self.waypoints.min_clearance,
                            smoothed_turns=self.waypoints.turns)
@@ -113,8 +122,8 @@ class PlanReport:
         if self.geometry is not None:
             world = self.path_world
             answer["path_world"] = None if world is None else world.tolist()
-            if self.waypoints is not None:
-                answer["waypoints_world"] = self.waypoints_world().tolist()
+            if self.smooth:
+                answer["waypoints_world"] = None if self.waypoints is None else self.waypoints_world.tolist()
         return answer
 
     def csv_header(self) -> str:
@@ -129,7 +138,7 @@ class PlanReport:
         if self.waypoints is not None:
             if self.geometry is None:
                 return [f"{x!r},{y!r}" for x, y in self.waypoints.points.tolist()]
-            return [f"{x!r},{y!r},{yaw!r}" for x, y, yaw in self.waypoints_world().tolist()]
+            return [f"{x!r},{y!r},{yaw!r}" for x, y, yaw in self.waypoints_world.tolist()]
         if self.geometry is None:
             return [f"{x},{y}" for x, y in self.result.path.tolist()]
         return [f"{x!r},{y!r}" for x, y in self.path_world.tolist()]
@@ -174,8 +183,9 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
             else:
                 from ..io.store import PROB_FORMAT, open_store
 
-                with open_store(spec.path, (PROB_FORMAT,)) as store:
-                    fields = [(name, store.names(name).get("P", (0,))[0]) for name in store.splits()]
+                with open_store(spec.path, (PROB_FORMAT,)) as store:  # P's shape checked before it is counted
+                    fields = [(name, store.dataset(name, "P").shape[0] if "P" in store.names(name) else 0)
+                              for name in store.splits()]
                 counts = [count for _, count in fields]
                 if counts != [1]:
                     raise InputError(f"--cost {cost_spec}: it holds {sum(counts)} P fields, not one; say which, "
@@ -183,8 +193,19 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
                 split, index = fields[0][0], 0
         return read_prob_map(spec.path, split or "test", index)
     if suffix in (".npy", ".npz"):
-        return read_array(spec, what="P fields", key="P")
+        from ..io.store import check_prob_field
+
+        return check_prob_field(read_array(spec, what="P fields", key="P"), f"--cost {cost_spec}")
     raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', 'target', a P store .h5 or a .npy file")
+
+
+#: What a start or goal on a ROS map's unknown cell is on, in cells or in metres.
+NOT_KNOWN_FREE = "a cell not known to be free (use --unknown free to allow it)"
+
+
+def _blocked_by(ros_map: RosMap, row: int, col: int) -> str:
+    """What a cell ``occupancy`` blocks on a ROS map is: an obstacle, or not known to be free."""
+    return "an obstacle" if ros_map.values[row, col] == 100 else NOT_KNOWN_FREE
 
 
 def _world_cell(name: str, point: tuple[float, float], ros_map: RosMap,
@@ -198,9 +219,7 @@ def _world_cell(name: str, point: tuple[float, float], ros_map: RosMap,
         raise InputError(f"{name} {x:g},{y:g} m is outside the map "
                          f"(x in [{x0:g}, {x1:g}), y in [{y0:g}, {y1:g}) m)")
     if occupancy[row, col]:
-        what = ("an obstacle" if ros_map.values[row, col] == 100 else
-                "a cell not known to be free (use --unknown free to allow it)")
-        raise InputError(f"{name} {x:g},{y:g} m (cell {col},{row}) is on {what}")
+        raise InputError(f"{name} {x:g},{y:g} m (cell {col},{row}) is on {_blocked_by(ros_map, row, col)}")
     return col, row
 
 
@@ -245,13 +264,21 @@ class PlanMap:
         """The robot radius the planner takes, in cells."""
         return self.cells(self.robot_radius)
 
+    @property
+    def _nearest(self) -> str:
+        """What the robot radius keeps the robot from: on a ROS map whose unknown cells are obstacles, those too."""
+        return "obstacle or unknown cell" if self.unknown == "obstacle" else "obstacle"
+
     def cell(self, name: str, point, planner: Planner | None = None) -> tuple[int, int]:
         """A query point as a cell: ``world`` turns metres into the free cell
         under them (or an :class:`InputError`, in metres, also for a point
         closer to an obstacle than the robot radius); a cell is passed on as
-        it is, for the planner to check. Given the ``planner`` (which knows
-        the obstacles P infers in unknown space), its refusals are in metres too."""
+        it is, for the planner to check, except what the planner would word
+        in its own terms (:meth:`_check_cell`). Given the ``planner`` (which
+        knows the obstacles P infers in unknown space), its refusals are in
+        metres too."""
         if not self.world:
+            self._check_cell(name, point, planner)
             return point
         col, row = _world_cell(name, point, self.ros_map, self.occupancy)
         x, y = point
@@ -260,10 +287,35 @@ class PlanMap:
                              f"(P {planner.prob_map[row, col]:.3f})")
         clearance = self.clearance if planner is None or not self.robot_radius else planner.distance
         if clearance is not None and clearance[row, col] < self.robot_radius_cells:
-            nearest = "obstacle or unknown cell" if self.unknown == "obstacle" else "obstacle"
             raise InputError(f"{name} {x:g},{y:g} m is {clearance[row, col] * self.resolution:.3g} m from "
-                             f"the nearest {nearest}, closer than --robot-radius {self.robot_radius:g} m")
+                             f"the nearest {self._nearest}, closer than --robot-radius {self.robot_radius:g} m")
         return col, row
+
+    def _check_cell(self, name: str, point, planner: Planner | None) -> None:
+        """The refusals of a cell ``point`` said as for metres: on a ROS map,
+        a cell not known to be free (the planner sees an obstacle), and, given
+        the ``planner``, a cell closer than ``--robot-radius`` as the radius
+        was given (metres on a ROS map). Anything else wrong with the point
+        is the planner's to say."""
+        try:
+            col, row = point
+        except (TypeError, ValueError):
+            return
+        height, width = self.occupancy.shape
+        if not (is_integer(col) and is_integer(row) and 0 <= col < width and 0 <= row < height):
+            return
+        if self.ros_map is not None and self.occupancy[row, col]:
+            if self.ros_map.values[row, col] != 100:
+                raise InputError(f"{name} ({col}, {row}) is on {NOT_KNOWN_FREE}")
+            return
+        if planner is None or not self.robot_radius or planner.occupancy[row, col]:
+            return
+        distance = planner.distance[row, col]
+        if distance < self.robot_radius_cells:
+            away = (f"{distance * self.resolution:.3g} m ({distance:.3g} cells)" if self.ros_map is not None
+                    else f"{distance:.3g} cells")
+            raise InputError(f"{name} ({col}, {row}) is {away} from the nearest {self._nearest}, closer than "
+                             f"--robot-radius {self.robot_radius:g} {self.distance_unit}")
 
 
 def check_options(*, cost: str, model: Path | None, unknown: str | None, border: str = "free") -> None:
@@ -305,7 +357,7 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
             clearance = obstacle_distance(occupancy)
         observed = ros_map.observed() if unknown == "infer" else None
         plan_map = PlanMap(occupancy, ros_map, unknown, world, robot_radius, clearance, reach, observed)
-        return _checked_reach(plan_map)
+        return _checked_distances(plan_map)
     # both options describe a ROS map; elsewhere they would be silently ignored
     if world:
         raise InputError(f"--world needs a ROS map (MAP.yaml): {map_spec} has no map frame")
@@ -317,14 +369,27 @@ def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
     mask = None if visible is None else read_visible(visible, occupancy.shape)
     if mask is not None:
         occupancy = occupancy * mask  # the observed map: what the map says of an unknown cell is not read
-    return _checked_reach(PlanMap(occupancy, robot_radius=robot_radius, reach=reach, visible=mask,
-                                  visible_source=visible))
+    return _checked_distances(PlanMap(occupancy, robot_radius=robot_radius, reach=reach, visible=mask,
+                                      visible_source=visible))
 
 
-def _checked_reach(plan_map: PlanMap) -> PlanMap:
+def _checked_distances(plan_map: PlanMap) -> PlanMap:
+    """``plan_map``, or an :class:`InputError` for a ``--clearance`` or
+    ``--robot-radius`` outside what the :class:`Planner` takes on this map,
+    said in the unit it was given (metres on a ROS map, else cells)."""
+    shape, unit = plan_map.occupancy.shape, plan_map.distance_unit
+    size = f"{shape[1]}x{shape[0]}"
+    scale = plan_map.resolution if plan_map.ros_map is not None else 1.0
     cells = plan_map.cells(plan_map.reach)
-    if cells is not None and cells < 1:
-        raise InputError(f"--clearance {plan_map.reach:g} {plan_map.distance_unit} is less than one cell")
+    if cells is not None and cells < MIN_CLEARANCE:
+        raise InputError(f"--clearance {plan_map.reach:g} {unit} is less than one cell")
+    if cells is not None and cells > clearance_limit(shape):
+        raise InputError(f"--clearance {plan_map.reach:g} {unit} is more than the {size} map's longer side "
+                         f"({clearance_limit(shape) * scale:g} {unit})")
+    cells = plan_map.robot_radius_cells
+    if cells is not None and cells > robot_radius_limit(shape):
+        raise InputError(f"--robot-radius {plan_map.robot_radius:g} {unit} is more than the {size} map's width "
+                         f"+ height ({robot_radius_limit(shape) * scale:g} {unit})")
     return plan_map
 
 
@@ -377,9 +442,15 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     ``smooth``: add the path's waypoints (:mod:`vikpath.planning.smoothing`).
     ``clearance``: where P reaches 0 (metres on a ROS map, else cells).
     ``visible``: a mask file of the cells observed (not for ROS maps, whose
-    unknown cells ``unknown="infer"`` hands to the model).
+    unknown cells ``unknown="infer"`` hands to the model). ``render``: a
+    ``.png`` or ``.jpg``/``.jpeg`` file to draw the plan in
+    (:func:`vikpath.io.render.render_plan`; its folders are made).
     """
     check_options(cost=cost, model=model, unknown=unknown, border=border)
+    if render is not None:
+        from ..io.render import render_format
+
+        render_format(render)  # a name it cannot write is refused before any work
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
                              robot_radius=robot_radius, reach=clearance, visible=visible)
     # metres are checked before P is made, so that a bad point fails at once, and
@@ -390,9 +461,12 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
                            connectivity=connectivity, border=border, max_memory=max_memory)
     start, goal = plan_map.cell("--start", start, planner), plan_map.cell("--goal", goal, planner)
     result = planner.plan(start, goal)
+    report = PlanReport.of(result, plan_map, planner, smooth=smooth)
     if render is not None:
-        from ..io.render import render_path, save_png
+        from ..io.render import render_plan, save_render
 
-        save_png(render_path(planner.occupancy, planner.prob_map, result.path, start, goal,
-                             visible=plan_map.visible, inferred=planner.inferred), render)
-    return PlanReport.of(result, plan_map, planner, smooth=smooth)
+        waypoints = None if report.waypoints is None else report.waypoints.points
+        save_render(render_plan(planner.occupancy, planner.prob_map, result.path, start, goal,
+                                waypoints=waypoints, visible=plan_map.visible, inferred=planner.inferred,
+                                resolution=plan_map.resolution), render)
+    return report

@@ -38,6 +38,7 @@ from typing import BinaryIO, TextIO
 from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, parse_real
 from ..io import strict_json
+from ..io.maps import require_file
 from ..planning.planner import Planner
 from .plan import PlanMap, PlanReport, check_options, load_plan_map, make_planner
 
@@ -47,6 +48,8 @@ NO_PATH = "no path between start and goal"
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_LINE = 0, 1, 2
 #: The most bytes read from the query source at once (~4,000 lines).
 READ_BYTES = 1 << 16
+#: UTF-8's byte order mark, which some editors write at the start of a text file.
+BOM = "\ufeff".encode()
 
 def parse_query(text: str, *, world: bool = False):
     """One query line -> ``((sx, sy), (gx, gy))``: integer cells, or float
@@ -85,20 +88,25 @@ def read_batches(binary: BinaryIO) -> Iterator[list[str]]:
     """The lines of ``binary`` as text, in batches: each batch is the complete
     lines of one read of what has arrived (up to :data:`READ_BYTES`; a read
     waits only while nothing has), so a co-process that writes one line gets
-    it in a batch of its own at once."""
+    it in a batch of its own at once. A UTF-8 byte order mark before the
+    first line (as Windows editors write) is not part of it."""
     # read1: what is there, without waiting to fill the size asked for (a raw
     # stream's read does that too)
     read = binary.read1 if hasattr(binary, "read1") else binary.read
     pending: list[bytes] = []  # a line not yet ended, in pieces (so a long one costs no copying)
+    first = True  # the first line is still to come: a BOM may start it
     while data := read(READ_BYTES):
         if b"\n" not in data:
             pending.append(data)
             continue
         *lines, tail = b"".join([*pending, data]).split(b"\n")
         pending = [tail] if tail else []
+        if first:
+            lines[0], first = lines[0].removeprefix(BOM), False
         yield [_line_text(raw) for raw in lines]
     if pending:
-        yield [_line_text(b"".join(pending))]
+        last = b"".join(pending)
+        yield [_line_text(last.removeprefix(BOM) if first else last)]
 
 
 @dataclass(frozen=True)
@@ -218,10 +226,8 @@ def open_queries(spec: str) -> Iterator[BinaryIO]:
     if spec == "-":
         yield sys.stdin.buffer
         return
-    path = Path(spec)
-    if not path.is_file():
-        raise InputError(f"--queries: no such file: {spec}")
-    with path.open("rb") as handle:
+    require_file(spec, "--queries")
+    with Path(spec).open("rb") as handle:
         yield handle
 
 

@@ -134,8 +134,10 @@ def parse_size(text: str, what: str = "--max-memory") -> int:
     if match is None or len(text) > 32:
         raise InputError(f"bad {what} {text!r}: expected a size such as 8G, 512M or 4000000000 (bytes)")
     size = float(match[1]) * _UNITS[match[2].lower()]
-    if not 1 <= size < 2 ** 63:
+    if size < 1:
         raise InputError(f"bad {what} {text!r}: expected a size of at least one byte")
+    if size >= 2 ** 63:
+        raise InputError(f"bad {what} {text!r}: expected a size below 8 EiB (2^63 bytes)")
     return int(size)
 
 

@@ -30,6 +30,7 @@ the maps are not augmented; augmented copies get freshly drawn tasks.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -181,15 +182,25 @@ def _check_options(options: PrepareOptions) -> None:
                          f"got {options.min_obstacles}, {options.max_obstacles}")
 
 
-def copies_per_original(options: PrepareOptions, n_originals: int, default_copies: int) -> int:
+def copies_per_original(options: PrepareOptions, n_originals: int, default_copies: int, *,
+                        originals_option: bool = False) -> int:
     """How many augmented copies each original needs for ``--maps`` (the
-    builder's ``default_copies`` when ``--maps`` is not given)."""
+    builder's ``default_copies`` when ``--maps`` is not given);
+    ``originals_option``: ``--originals`` sets ``n_originals`` for this
+    data set, and a refusal says so."""
     if options.maps is None:
         return default_copies
     total = options.maps
     if total % n_originals:
-        raise InputError(f"--maps {total} is not a multiple of the {n_originals} originals; "
-                         "every original gets the same number of copies")
+        if not originals_option:
+            raise InputError(f"--maps {total} is not a multiple of the {n_originals} originals; "
+                             "every original gets the same number of copies")
+        fits = math.gcd(total, n_originals)  # a count of originals --maps is a multiple of
+        given = (f"--originals {n_originals}" if options.originals is not None
+                 else f"the {n_originals} originals (the default of --originals)")
+        advice = "e.g." if options.originals is not None else "give --originals too, e.g."
+        raise InputError(f"--maps {total} is not a multiple of {given}; every original gets the same number "
+                         f"of copies: {advice} --originals {fits}")
     return total // n_originals
 
 
@@ -286,7 +297,7 @@ def _mp_family(name: str, source, options: PrepareOptions, bars, *, types: tuple
     if unknown:
         raise InputError(f"unknown MP type {unknown[0]!r}; use some of {', '.join(MP_TYPES)}")
     n_originals = options.originals or 1000
-    copies = copies_per_original(options, n_originals, copies)
+    copies = copies_per_original(options, n_originals, copies, originals_option=True)
     per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
     maps, origin, encoding = _mp_originals(source, types, per_split, options.size or 64, bars)
     return Originals(maps, origin, source=f"MP maps (mohakbhardwaj/motion_planning_datasets) "
@@ -344,7 +355,7 @@ def build_tmp(source, options: PrepareOptions, bars) -> Originals:
     if options.size not in (None, 64):
         raise InputError(f"TMP maps are 2x2 tiles of 32x32 maps, so 64x64; got --size {options.size}")
     n_originals = options.originals or 4000
-    copies = copies_per_original(options, n_originals, 16)
+    copies = copies_per_original(options, n_originals, 16, originals_option=True)
     per_split = split_counts(n_originals, options.split_fractions or (0.8, 0.1, 0.1))
     rng = np.random.default_rng([options.seed, 2])
     maps, origin, tiles = {}, {}, {}
@@ -388,7 +399,7 @@ def _crops(name: str, label: str, source, options: PrepareOptions, bars) -> Orig
     size = options.size or 64
     fractions = options.split_fractions or (0.0, 0.0, 1.0)
     n_crops = options.originals or 1000
-    copies = copies_per_original(options, n_crops, 1)
+    copies = copies_per_original(options, n_crops, 1, originals_option=True)
     rng = np.random.default_rng([options.seed, 3])
     crop_counts = split_counts(n_crops, fractions)
     used = [split for split in SPLITS if crop_counts[split]]
@@ -470,7 +481,7 @@ def build_synthetic(source, options: PrepareOptions, bars) -> Originals:
         raise InputError(f"unknown synthetic kind {unknown[0]!r}; use some of {', '.join(ALL_SYNTHETIC_KINDS)} or all")
     size = options.size or 64
     n_originals = options.originals or 1000
-    copies = copies_per_original(options, n_originals, 1)
+    copies = copies_per_original(options, n_originals, 1, originals_option=True)
     rng = np.random.default_rng([options.seed, 4])
     advance = bars.step("generating maps", total=n_originals)
     maps = np.empty((n_originals, size, size), dtype=np.uint8)

@@ -242,8 +242,9 @@ def run_evaluation(data_path, *, split: str = "test", planner_names: list[str],
     if hide is not None:
         low, high = hide
         if not 0.0 <= low <= high < 1.0:
+            given = f"{low:g}" if low == high else f"{low:g},{high:g}"  # --hide 0.3 is (0.3, 0.3)
             raise InputError(f"--hide must be a share of the cells in [0, 1), or LOW,HIGH with LOW <= HIGH, "
-                             f"got {low:g},{high:g}")
+                             f"got {given}")
         if probmap_path is not None:
             raise InputError("--hide infers P from the observed maps: it takes --model (or the bundled "
                              "model), not a --probmap made of the whole maps")

@@ -7,7 +7,8 @@ A *map spec* names one map:
 - ``-``: an image on standard input;
 - ``maps.npy`` / ``maps.npz``: a 2-D array of 0/1, or ``maps.npy:INDEX`` for
   one map of an (N, H, W) stack; an ``.npz`` holds one array or one named
-  ``occupancy``;
+  ``occupancy``, or ``maps.npz:NAME`` names the array to read
+  (``maps.npz:NAME/INDEX`` one map of it);
 - ``map.map``: a MovingAI benchmark map ('.', 'G', 'S' passable; '@', 'O',
   'T', 'W' blocked; with or without the ``type/height/width/map`` header);
 - ``store.h5:INDEX`` or ``store.h5:SPLIT/INDEX``: a map from a vikpath map
@@ -47,6 +48,7 @@ class MapSpec:
     path: str
     split: str | None = None
     index: int | None = None
+    array: str | None = None  # the array of an .npz that ``FILE.npz:NAME`` names
 
     @classmethod
     def parse(cls, spec: str, *, default_split: str = "test") -> MapSpec:
@@ -58,6 +60,8 @@ class MapSpec:
         path, selector = match["path"], match["index"]
         store = path.lower().endswith(HDF5_SUFFIXES)
         split = default_split if store else None
+        if path.lower().endswith(".npz") and not _is_index(selector.split("/", 1)[0]):
+            return cls._npz_array(spec, path, selector)
         if "/" in selector:
             split, selector = selector.split("/", 1)
             if not store:
@@ -71,6 +75,37 @@ class MapSpec:
             raise InputError(f"bad index {shown(selector)} in {shown(spec, 80)}: expected an integer") from None
         return cls(path, split, index)
 
+    @classmethod
+    def _npz_array(cls, spec: str, path: str, selector: str) -> MapSpec:
+        """``FILE.npz:NAME`` or ``FILE.npz:NAME/INDEX``: the array NAME of the file (item INDEX of it)."""
+        name, _, selector = selector.partition("/")
+        if not _:
+            return cls(path, array=name)
+        try:
+            index = parse_int(selector, "index")
+        except InputError:
+            raise InputError(f"bad index {shown(selector)} in {shown(spec, 80)}: expected an integer") from None
+        return cls(path, index=index, array=name)
+
+
+def _is_index(selector: str) -> bool:
+    """Whether ``selector`` (what follows ``FILE:``) is an index, not an array's name."""
+    try:
+        parse_int(selector, "index")
+    except InputError:
+        return False
+    return True
+
+
+def require_file(path, what: str = "") -> None:
+    """An :class:`InputError` unless ``path`` is a file: "no such file", or
+    that it is a folder; ``what`` (an option) starts the message."""
+    lead = f"{what}: " if what else ""
+    if Path(path).is_dir():
+        raise InputError(f"{lead}{path} is a folder, not a file")
+    if not Path(path).is_file():
+        raise InputError(f"{lead}no such file: {path}")
+
 
 def is_ros_map(spec: str) -> bool:
     """Whether ``spec`` names a ROS map (its YAML file)."""
@@ -83,8 +118,8 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128,
     ``unknown`` (``"obstacle"`` or ``"free"``) is for ROS maps' unknown cells."""
     parsed = MapSpec.parse(spec)
     suffix = Path(parsed.path).suffix.lower()
-    if parsed.path != "-" and not Path(parsed.path).is_file():
-        raise InputError(f"no such file: {parsed.path}")
+    if parsed.path != "-":
+        require_file(parsed.path)
     if suffix in HDF5_SUFFIXES:
         from .store import read_map
 
@@ -126,6 +161,7 @@ def read_ros(path: str, *, invert: bool = False, threshold: int = 128):
     refused, because the map's YAML (``negate``, the thresholds) decides."""
     from .rosmap import read_ros_map
 
+    require_file(path)
     if invert or threshold != 128:
         raise InputError(f"{path}: --invert and --threshold do not apply to a ROS map "
                          "(its YAML's negate, occupied_thresh and free_thresh decide)")
@@ -157,15 +193,24 @@ def read_image(path: str, *, invert: bool = False, threshold: int = 128) -> np.n
 def read_array(spec: MapSpec, *, what: str = "maps", key: str = "occupancy") -> np.ndarray:
     """One 2-D array from a ``.npy``/``.npz`` spec: the file's array, or
     ``[INDEX]`` of an (N, H, W) stack; an ``.npz`` holds one array or one named
-    ``key``. ``what`` names the stack's items in error messages."""
+    ``key``, unless the spec names one (``FILE.npz:NAME``). ``what`` names
+    the stack's items in error messages."""
     loaded = load_numpy(spec.path)
+    if spec.array is not None and not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise InputError(f"{spec.path} holds a single array, not one named {spec.array!r}; drop ':{spec.array}'")
     if isinstance(loaded, np.lib.npyio.NpzFile):
         with loaded:
             keys = list(loaded.keys())
-            chosen = key if key in keys else (keys[0] if len(keys) == 1 else None)
+            listed = ", ".join(keys[:6]) + (", ..." if len(keys) > 6 else "")
+            if spec.array is not None:
+                if spec.array not in keys:
+                    raise InputError(f"{spec.path} has no array {spec.array!r} (it holds {listed})")
+                chosen = spec.array
+            else:
+                chosen = key if key in keys else (keys[0] if len(keys) == 1 else None)
             if chosen is None:
-                raise InputError(f"{spec.path} holds {len(keys)} arrays ({', '.join(keys[:6])}); "
-                                 f"name the one to use {key!r} or keep one array")
+                raise InputError(f"{spec.path} holds {len(keys)} arrays ({listed}); "
+                                 f"pick one with {spec.path}:NAME, or name the one to use {key!r}")
             try:
                 array = loaded[chosen]
             except MemoryError:

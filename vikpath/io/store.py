@@ -284,12 +284,24 @@ def _check_values(values: np.ndarray, where: str, name: str) -> None:
         if values.min() < 0 or values.max() > 1:
             raise InputError(f"{where} holds values other than 0 (free) and 1 (obstacle), "
                              f"e.g. {values.max() if values.max() > 1 else values.min()}")
-    if name == "P" and values.size:
+    if name == "P":
+        check_prob_field(values, where)
+
+
+def check_prob_field(values: np.ndarray, where: str) -> np.ndarray:
+    """``values``, P read from a file (a P store's, or ``--cost P.npy``),
+    or an :class:`InputError` starting with ``where``: floats (not the ints
+    or bools of a map given by mistake), finite, in [0, 1]."""
+    kinds, words = DATASET_RULES["P"][1], "P fields of floats in [0, 1]"
+    if values.dtype.kind not in kinds:
+        raise InputError(f"{where} holds {values.dtype}; expected {words}")
+    if values.size:
         finite = np.isfinite(values)
         if not finite.all():
             raise InputError(f"{where} holds {values.size - np.count_nonzero(finite)} NaN or infinite values")
         if values.min() < 0 or values.max() > 1:
             raise InputError(f"{where} holds values outside [0, 1] (range [{values.min():g}, {values.max():g}])")
+    return values
 
 
 @contextmanager

@@ -77,6 +77,20 @@ _PLAIN_INTEGERS = frozenset({int, np.int64, np.int32, np.intp, np.int16, np.int8
                              np.uint64, np.uint32, np.uint16, np.uint8})
 
 
+#: The least ``clearance`` (cells): P must reach at least the next cell.
+MIN_CLEARANCE = 1.0
+
+
+def robot_radius_limit(shape: tuple[int, int]) -> float:
+    """The largest ``robot_radius`` (cells) a map of ``shape`` takes: its width + height."""
+    return float(sum(shape))
+
+
+def clearance_limit(shape: tuple[int, int]) -> float:
+    """The largest ``clearance`` (cells) a map of ``shape`` takes: its longer side."""
+    return float(max(shape))
+
+
 def plain_point(point, height: int, width: int):
     """``point`` as ``(x, y)`` of Python ints when it is a tuple or list of
     two integers (Python's or numpy's, not bools) or an integer array of
@@ -218,9 +232,9 @@ class Planner:
                 raw = (validate_occupancy(raw) if not checked else raw) * visible  # unknown cells read free
                 checked = True
         self.robot_radius = 0.0 if robot_radius is None else check_real(
-            robot_radius, "robot_radius", low=0.0, high=float(sum(raw.shape)))
+            robot_radius, "robot_radius", low=0.0, high=robot_radius_limit(raw.shape))
         self.clearance = None if clearance is None else check_real(
-            clearance, "clearance", low=1.0, high=float(max(raw.shape)))
+            clearance, "clearance", low=MIN_CLEARANCE, high=clearance_limit(raw.shape))
         connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
             raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
             max_memory=max_memory)
