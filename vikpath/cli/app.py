@@ -154,6 +154,13 @@ def plan(
 
     Exit codes: 0 a path was found; 1 no path (the JSON is still printed,
     "found": false); 2 bad input, with one line on stderr naming it.
+
+    Examples (from the repository root; python examples/make_examples.py
+    makes the maps):
+
+    $ vikpath plan examples/forest_64.png --start 2,2 --goal 61,61
+
+    $ vikpath plan examples/ros_room.yaml --world --start 1.5,4.2 --goal 7,0.25
     """
     if queries is not None:
         if start is not None or goal is not None:
@@ -218,7 +225,12 @@ def prepare(
     kinds: str | None = typer.Option(None, help="MP types or synthetic kinds, comma-separated (synthetic: forest,bugtraps,gaps,maze by default; also rooms,corridors,streets,caves,open,mixed, or all)."),
     quiet: bool = typer.Option(False, help="No progress bars."),
 ) -> None:
-    """Build a map store (maps and start-goal tasks, HDF5) from a public data set."""
+    """Build a map store (maps and start-goal tasks, HDF5) from a public data set.
+
+    Example (synthetic maps, no download):
+
+    $ vikpath prepare synthetic --out maps.h5 --originals 200 --maps 200
+    """
     import shlex
 
     from ..data.builders import PrepareOptions
@@ -251,7 +263,12 @@ def inspect(
     count: int = typer.Option(4, parser=INT, help="How many maps to render."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
-    """Print what a prepared HDF5 file holds; optionally render a few maps."""
+    """Print what a prepared HDF5 file holds; optionally render a few maps.
+
+    Example:
+
+    $ vikpath inspect maps.h5 --render pictures/ --count 2
+    """
     from ..data.inspect import format_summary, render_maps, summarise
 
     summary = summarise(file)
@@ -300,7 +317,12 @@ def train(
                                                         "per map (default: the preset's, 0.15,0.20)."),
     lr: float | None = typer.Option(None, parser=REAL, help="Peak learning rate (default: the preset's)."),
 ) -> None:
-    """Train the Vision Kansformer P model by masked reconstruction (self-supervised)."""
+    """Train the Vision Kansformer P model by masked reconstruction (self-supervised).
+
+    Example (a toy run; needs torch):
+
+    $ vikpath train maps.h5 --out model.pt --epochs 1 --maps-per-epoch 100
+    """
     from ..commands.train import train_model
 
     with model_progress("loss", "rate") as progress:
@@ -347,7 +369,12 @@ def probmap(
                                           help="One map (not ROS): the cells observed (as plan --visible); "
                                                "the model infers the others."),
 ) -> None:
-    """Compute obstacle probability maps P with a trained model."""
+    """Compute obstacle probability maps P with a trained model.
+
+    Example (the bundled model; --model FILE for another):
+
+    $ vikpath probmap maps.h5 --split test --out P.h5
+    """
     from ..commands.startup import skip_numba_blas_probe
 
     skip_numba_blas_probe()
@@ -405,7 +432,12 @@ def evaluate(
                                                 "the robot and replanning when a wall it sees blocks the plan; "
                                                 "adds goal reached, driven length and replans."),
 ) -> None:
-    """Compare planners on a map store, as the paper's tables (docs/results.md)."""
+    """Compare planners on a map store, as the paper's tables (docs/results.md).
+
+    Example:
+
+    $ vikpath eval maps.h5 --probmap P.h5 --planners vikpath,astar --limit 100
+    """
     from ..commands.startup import skip_numba_blas_probe
 
     skip_numba_blas_probe()
@@ -434,7 +466,12 @@ def reconstruction(
     json_path: Path | None = typer.Option(None, "--json", help="Settings and scores as JSON."),
     paper: str | None = typer.Option(None, help="Show the paper's Table 4 values: MP, BF or TMP."),
 ) -> None:
-    """Score trained backbones on reconstructing R(I), as the paper's Table 4."""
+    """Score trained backbones on reconstructing R(I), as the paper's Table 4.
+
+    Example (needs torch):
+
+    $ vikpath reconstruction maps.h5 model.pt --limit 20
+    """
     from ..evaluate.reconstruction import reconstruction_command
     from ..model.inference import require_torch
 
@@ -455,7 +492,12 @@ def train_baseline(
     epochs: int | None = typer.Option(None, parser=COUNT, help="Epochs (per round for sail); default: the trainer's."),
     seed: int = typer.Option(39, parser=SEED, help="Seed for sampling and initialisation."),
 ) -> None:
-    """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md)."""
+    """Train the SAIL-SL or BB-A* baseline for vikpath eval (docs/baselines.md).
+
+    Example (needs torch):
+
+    $ vikpath train-baseline bbastar maps.h5 --out bb.pt --tasks 50 --epochs 1
+    """
     from ..commands.train_baseline import train_baseline_command
     from ..model.inference import require_torch
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..core.defaults import DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S
 from ..planning.planner import Planner
-from .plan import PlanMap, PlanReport, check_options, load_plan_map, make_planner
+from .plan import PlanMap, PlanReport, answer_query, check_options, load_plan_map, make_planner
 
 __all__ = ["MapPlanner"]
 
@@ -89,7 +89,7 @@ class MapPlanner:
         check_options(cost=cost, model=model, unknown=unknown, border=border)
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
                                  robot_radius=robot_radius, reach=clearance,
-                                 visible=None if visible is None else str(visible))
+                                 visible=None if visible is None else str(visible), cost=cost)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border, max_memory=max_memory)
         self.map: PlanMap = plan_map
@@ -113,8 +113,4 @@ class MapPlanner:
         on an obstacle or closer to one than the robot radius is an
         :class:`~vikpath.core.errors.InputError` naming it as ``names`` say;
         no path is a report whose ``found`` is False."""
-        start_name, goal_name = names
-        start = self.map.cell(start_name, start, self.planner)
-        goal = self.map.cell(goal_name, goal, self.planner)
-        result = self.planner.plan(start, goal)
-        return PlanReport.of(result, self.map, self.planner, smooth=smooth)
+        return answer_query(self.map, self.planner, start, goal, smooth=smooth, names=names)

@@ -9,7 +9,7 @@ which :mod:`vikpath.commands.plan_stream` does once for a whole stream of querie
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,10 +40,11 @@ class PlanReport:
     plan_map: PlanMap
     waypoints: Waypoints | None = None
     smooth: bool = False  # --smooth: the waypoint keys are there, null when no path was found
+    cells: tuple | None = None  # ((sx, sy), (gx, gy)): the start and goal cells planned between
 
     @classmethod
     def of(cls, result: PlanResult, plan_map: PlanMap, planner: Planner | None = None, *,
-           smooth: bool = False) -> PlanReport:
+           smooth: bool = False, cells: tuple | None = None) -> PlanReport:
         """The report of ``result``, with its smoothed waypoints when asked
         and a path was found (:mod:`vikpath.planning.smoothing`, on ``planner``'s
         border and obstacle distance, made once for every query)."""
@@ -54,7 +55,7 @@ class PlanReport:
             distance = planner.distance if planner.border == "free" else None
             waypoints = smooth_path(result.path, planner.occupancy, robot_radius=plan_map.robot_radius_cells or 0.0,
                                     border=planner.border, distance=distance)
-        return cls(result, plan_map, waypoints, smooth)
+        return cls(result, plan_map, waypoints, smooth, cells)
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -94,6 +95,8 @@ class PlanReport:
         if self.unknown is not None:
             answer["settings"] = {**answer["settings"], "unknown": self.unknown}
         plan_map = self.plan_map
+        if plan_map.prob_source is not None:
+            answer["settings"] = {**answer["settings"], "prob_map": dict(plan_map.prob_source)}
         if plan_map.visible_source is not None:
             answer["settings"] = {**answer["settings"], "visible": plan_map.visible_source}
         if plan_map.reach is not None:
@@ -159,9 +162,12 @@ def parse_metres(name: str, text: str) -> tuple[float, float]:
     return parse_pair(text, name, integers=False, example="1.0,2.5", unit="in metres (map frame)")
 
 
-def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
+def load_prob_map(cost_spec: str, map_spec: MapSpec) -> tuple[np.ndarray, dict]:
     """P from a P store ``FILE.h5[:SPLIT/INDEX]`` or a ``.npy``/``.npz`` array
-    (``FILE.npy:INDEX`` for one field of a stack).
+    (``FILE.npy:INDEX`` for one field of a stack), and what the answer
+    records of it: ``{"file": ...}`` naming the field read, and for a P store
+    the model that made it and the store's own attributes the plan checks
+    (``unknown``, ``visible_source``).
 
     A store spec with no index takes the map's own split and index when the
     map came from a map store too (``vikpath probmap STORE.h5`` keeps them).
@@ -191,11 +197,23 @@ def load_prob_map(cost_spec: str, map_spec: MapSpec) -> np.ndarray:
                     raise InputError(f"--cost {cost_spec}: it holds {sum(counts)} P fields, not one; say which, "
                                      f"e.g. {spec.path}:0")
                 split, index = fields[0][0], 0
-        return read_prob_map(spec.path, split or "test", index)
+        from ..io.store import read_attributes
+
+        prob_map = read_prob_map(spec.path, split or "test", index)
+        attributes = read_attributes(spec.path)
+        source = {"file": f"{spec.path}:{split or 'test'}/{index}"}
+        if attributes.get("model_sha256"):
+            source["model"] = (f"{Path(attributes.get('model_path', 'model')).name} "
+                               f"sha256:{attributes['model_sha256'][:12]}")
+        for key in ("unknown", "visible_source"):
+            if key in attributes:
+                source[key] = attributes[key]
+        return prob_map, source
     if suffix in (".npy", ".npz"):
         from ..io.store import check_prob_field
 
-        return check_prob_field(read_array(spec, what="P fields", key="P"), f"--cost {cost_spec}")
+        prob_map = check_prob_field(read_array(spec, what="P fields", key="P"), f"--cost {cost_spec}")
+        return prob_map, {"file": cost_spec}
     raise InputError(f"--cost {cost_spec!r}: expected 'model', 'geometric', 'target', a P store .h5 or a .npy file")
 
 
@@ -237,6 +255,8 @@ class PlanMap:
     reach: float | None = None  # --clearance as given: where P reaches 0, metres on a ROS map, else cells
     visible: np.ndarray | None = None  # 1 = observed (--unknown infer, --visible); None: all observed
     visible_source: str | None = None  # the --visible file, as given
+    prob_map: np.ndarray | None = None  # --cost FILE: the P read from it
+    prob_source: dict | None = None  # --cost FILE: which field, the model that made it (load_prob_map)
 
     @property
     def geometry(self) -> MapGeometry | None:
@@ -331,12 +351,49 @@ def check_options(*, cost: str, model: Path | None, unknown: str | None, border:
 def load_plan_map(map_spec: str, *, invert: bool = False, threshold: int = 128,
                   unknown: str | None = None, world: bool = False,
                   robot_radius: float | None = None, reach: float | None = None,
-                  visible: str | None = None) -> PlanMap:
+                  visible: str | None = None, cost: str | None = None) -> PlanMap:
     """Read ``map_spec`` as ``vikpath plan`` does (``unknown`` and ``world``:
     ROS maps only; ``world`` also needs a map with origin yaw 0;
     ``robot_radius``: metres on a ROS map, cells on any other). A partly
     observed map: ``unknown="infer"`` on a ROS map, ``visible`` (a mask
-    file, :func:`vikpath.io.maps.read_visible`) on any other."""
+    file, :func:`vikpath.io.maps.read_visible`) on any other. ``cost``: a P
+    file (``--cost FILE``) is read too and checked against the map as read
+    here (its size, and for a P store how it read the unknown cells)."""
+    plan_map = _read_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
+                              robot_radius=robot_radius, reach=reach, visible=visible)
+    if cost is None or cost in ("model", GEOMETRIC, TARGET):
+        return plan_map
+    prob_map, source = load_prob_map(cost, MapSpec.parse(map_spec))
+    if prob_map.shape != plan_map.occupancy.shape:
+        (h, w), (mh, mw) = prob_map.shape[-2:], plan_map.occupancy.shape
+        raise InputError(f"--cost {cost}: its P field is {w}x{h}, the map is {mw}x{mh} "
+                         "(a P computed for another map?)")
+    _check_unknown_agrees(cost, source, plan_map)
+    return replace(plan_map, prob_map=prob_map, prob_source=source)
+
+
+def _check_unknown_agrees(cost: str, source: dict, plan_map: PlanMap) -> None:
+    """An :class:`InputError` when the P store was made reading the unknown
+    cells otherwise than this plan does: P of a map whose unknown cells were
+    obstacles (or free) says nothing of what they hide, and a P inferred
+    with the mask belongs to a plan that knows the mask."""
+    made_with_mask = "visible_source" in source
+    plans_with_mask = plan_map.visible is not None
+    if plan_map.unknown is not None and "unknown" in source and source["unknown"] != plan_map.unknown:
+        raise InputError(f"--cost {cost}: its P was made with --unknown {source['unknown']}, this plan reads "
+                         f"the map with --unknown {plan_map.unknown}: make P with the same setting")
+    if plans_with_mask and not made_with_mask:
+        how = "--unknown infer" if plan_map.unknown == "infer" else f"--visible {plan_map.visible_source}"
+        raise InputError(f"--cost {cost}: its P was made without the unknown cells ({how} here): the P "
+                         f"of a partly observed map must be made told which they are (vikpath probmap MAP {how})")
+    if made_with_mask and not plans_with_mask:
+        raise InputError(f"--cost {cost}: its P was made for a partly observed map ({source['visible_source']}): "
+                         f"plan with the same {source['visible_source'].split()[0]}")
+
+
+def _read_plan_map(map_spec: str, *, invert: bool, threshold: int, unknown: str | None, world: bool,
+                   robot_radius: float | None, reach: float | None, visible: str | None) -> PlanMap:
+    """:func:`load_plan_map` without the P file."""
     if robot_radius is not None and not (math.isfinite(robot_radius) and robot_radius >= 0):
         raise InputError(f"bad --robot-radius {robot_radius!r}: expected a distance >= 0")
     if reach is not None and not (math.isfinite(reach) and reach > 0):
@@ -403,12 +460,10 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
         prob_map = None
     elif cost in (GEOMETRIC, TARGET):
         prob_map = cost
-    else:
-        prob_map = load_prob_map(cost, MapSpec.parse(map_spec))
-        if prob_map.shape != plan_map.occupancy.shape:
-            (h, w), (mh, mw) = prob_map.shape[-2:], plan_map.occupancy.shape
-            raise InputError(f"--cost {cost}: its P field is {w}x{h}, the map is {mw}x{mh} "
-                             "(a P computed for another map?)")
+    elif plan_map.prob_map is not None:  # read with the map (load_plan_map with cost=)
+        prob_map = plan_map.prob_map
+    else:  # a caller's mistake, not the user's
+        raise ValueError(f"make_planner: the P file {cost!r} is read with the map (load_plan_map(..., cost=...))")
     # every refusal before the notices, so that a bad option is one line
     check_planner_options(plan_map.occupancy.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
                           connectivity=connectivity, max_memory=max_memory)
@@ -419,6 +474,17 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
                    connectivity=connectivity, border=border, max_memory=max_memory,
                    robot_radius=plan_map.robot_radius_cells, clearance=plan_map.cells(plan_map.reach),
                    visible=plan_map.visible)
+
+
+def answer_query(plan_map: PlanMap, planner: Planner, start, goal, *, smooth: bool = False,
+                 names: tuple[str, str] = ("start", "goal")) -> PlanReport:
+    """One query on a map made ready (:func:`load_plan_map`, :func:`make_planner`):
+    ``start`` and ``goal`` as given (metres with ``--world``) turned into
+    cells (refusals naming them as ``names`` say), planned, and reported
+    (with waypoints when ``smooth``)."""
+    start = plan_map.cell(names[0], start, planner)
+    goal = plan_map.cell(names[1], goal, planner)
+    return PlanReport.of(planner.plan(start, goal), plan_map, planner, smooth=smooth, cells=(start, goal))
 
 
 def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path | None = None,
@@ -452,21 +518,19 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
 
         render_format(render)  # a name it cannot write is refused before any work
     plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
-                             robot_radius=robot_radius, reach=clearance, visible=visible)
+                             robot_radius=robot_radius, reach=clearance, visible=visible, cost=cost)
     # metres are checked before P is made, so that a bad point fails at once, and
     # again on the planner, which knows what P makes of unknown cells
     plan_map.cell("--start", start)
     plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                            connectivity=connectivity, border=border, max_memory=max_memory)
-    start, goal = plan_map.cell("--start", start, planner), plan_map.cell("--goal", goal, planner)
-    result = planner.plan(start, goal)
-    report = PlanReport.of(result, plan_map, planner, smooth=smooth)
+    report = answer_query(plan_map, planner, start, goal, smooth=smooth, names=("--start", "--goal"))
     if render is not None:
         from ..io.render import render_plan, save_render
 
         waypoints = None if report.waypoints is None else report.waypoints.points
-        save_render(render_plan(planner.occupancy, planner.prob_map, result.path, start, goal,
+        save_render(render_plan(planner.occupancy, planner.prob_map, report.result.path, *report.cells,
                                 waypoints=waypoints, visible=plan_map.visible, inferred=planner.inferred,
                                 resolution=plan_map.resolution), render)
     return report

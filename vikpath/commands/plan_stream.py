@@ -252,7 +252,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
         raise InputError(f"bad --workers {workers}: expected a number of threads >= 1")
     with open_queries(queries) as source:
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
-                                 robot_radius=robot_radius, reach=clearance, visible=visible)
+                                 robot_radius=robot_radius, reach=clearance, visible=visible, cost=cost)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                                connectivity=connectivity, border=border, max_memory=max_memory)
         answers = answer_queries(plan_map, planner, read_batches(source), workers=workers, smooth=smooth)

@@ -9,6 +9,7 @@ import sys
 from ..core.errors import InputError
 from ..core.memory import check_prob_map_memory
 from ..core.version import __version__
+from ..io.maps import is_ros_map
 from ..io.store import check_writable, read_maps, store_splits, write_prob_store
 from ..model.inference import load_model, model_attributes, predict_prob_maps
 from .startup import announce_first_compile, announce_large_prob_map
@@ -77,6 +78,8 @@ def compute_prob_store(source: str, out, *, model_path=None, device: str = "cpu"
         done += len(stack)
     attrs = {**model_attributes(model), "source": str(source), "command": " ".join(sys.argv),
              "vikpath_version": __version__, "batch_size": int(batch_size), "device": str(device)}
+    if is_ros_map(str(source)):  # how its unknown cells were read: a plan with --cost checks it reads them so
+        attrs["unknown"] = unknown or "obstacle"
     if masks is not None:
         attrs.update(unknown_cells=int(masks["test"].size - masks["test"].sum()),
                      visible_source=str(visible) if visible is not None else f"--unknown {unknown}")

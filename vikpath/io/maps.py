@@ -12,7 +12,8 @@ A *map spec* names one map:
 - ``map.map``: a MovingAI benchmark map ('.', 'G', 'S' passable; '@', 'O',
   'T', 'W' blocked; with or without the ``type/height/width/map`` header);
 - ``store.h5:INDEX`` or ``store.h5:SPLIT/INDEX``: a map from a vikpath map
-  store (split ``test`` unless named);
+  store (split ``test`` unless named); ``store.h5`` alone only for a store
+  whose test split holds one map (else it says which to name);
 - ``map.yaml`` / ``.yml``: a ROS ``map_server`` map (YAML + PGM/PNG), read as
   Nav2 reads it (:mod:`vikpath.io.rosmap`); its own ``negate`` and thresholds
   decide what is an obstacle, and ``unknown`` says what its unknown cells are.
@@ -121,10 +122,16 @@ def load_map(spec: str, *, invert: bool = False, threshold: int = 128,
     if parsed.path != "-":
         require_file(parsed.path)
     if suffix in HDF5_SUFFIXES:
-        from .store import read_map
+        from .store import read_map, store_map_count
 
-        occupancy = read_map(parsed.path, parsed.split or "test",
-                             0 if parsed.index is None else parsed.index)
+        split, index = parsed.split or "test", parsed.index
+        if index is None:  # a store of one map is that map; of more, which one must be said
+            count = store_map_count(parsed.path, split)
+            if count != 1:
+                raise InputError(f"{parsed.path} holds {count} maps in split {split!r}: say which, "
+                                 f"e.g. {parsed.path}:{split}/0")
+            index = 0
+        occupancy = read_map(parsed.path, split, index)
     elif suffix in (".npy", ".npz"):
         occupancy = read_array(parsed)
     elif suffix == ".map":

@@ -336,6 +336,14 @@ def read_map(path, split: str, index: int) -> np.ndarray:
         return store.read(split, "maps", index)
 
 
+def store_map_count(path, split: str) -> int:
+    """How many maps split ``split`` of a map store holds (0 when it has none)."""
+    with open_store(path) as store:
+        if split not in store.splits() or "maps" not in store.names(split):
+            return 0
+        return int(store.dataset(split, "maps").shape[0])
+
+
 def read_prob_map(path, split: str, index: int) -> np.ndarray:
     """One P field (H, W) float from a P store."""
     with open_store(path, (PROB_FORMAT,)) as store:
