@@ -54,6 +54,7 @@ from ..costs.costmaps import (
     ring_weights_reaching,
     target_field,
 )
+from ..costs.local import changed_rect, distance_near, geometric_near, grown, target_near, union
 from ..costs.observed import with_inferred_obstacles
 from ..model.prob_maps import learned_prob_map
 from ..search.astar import load_kernels, search_query, search_states, state_slots
@@ -62,6 +63,7 @@ from ..search.grid import (
     TURN_ANGLE,
     TURN_BOUND,
     column_distances,
+    column_distances_into,
     grid_from_padded,
     move_tables,
     prepare_checked,
@@ -89,6 +91,16 @@ def robot_radius_limit(shape: tuple[int, int]) -> float:
 def clearance_limit(shape: tuple[int, int]) -> float:
     """The largest ``clearance`` (cells) a map of ``shape`` takes: its longer side."""
     return float(max(shape))
+
+
+def _slices(rect) -> tuple[slice, slice]:
+    """A rectangle ``(y0, y1, x0, x1)`` of map cells as index slices."""
+    return slice(rect[0], rect[1]), slice(rect[2], rect[3])
+
+
+def _padded(rect) -> tuple[slice, slice]:
+    """The same rectangle in the (H + 2, W + 2) padded layout of the search."""
+    return slice(rect[0] + 1, rect[1] + 1), slice(rect[2] + 1, rect[3] + 1)
 
 
 def plain_point(point, height: int, width: int):
@@ -224,6 +236,12 @@ class Planner:
                  robot_radius: float | None = None, clearance: float | None = None,
                  visible=None) -> None:
         raw, checked = _raw_occupancy(occupancy)
+        # what update() rebuilds from: the options as given (the map and mask are kept below)
+        self._options = dict(prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
+                             prune_dominated=prune_dominated, turn_aware_heuristic=turn_aware_heuristic,
+                             workspace=workspace, border=border, max_memory=max_memory, robot_radius=robot_radius,
+                             clearance=clearance)
+        self._visible = None  # the visibility mask (uint8), None when every cell is observed
         if visible is not None:
             visible = check_visible(visible, raw.shape)
             if visible.all():
@@ -277,6 +295,9 @@ class Planner:
             if prob.shape != raw.shape:
                 raise InputError(f"prob_map has shape {prob.shape}, the map has shape {raw.shape}")
             self.cost_source = "prob_map"
+        self._visible = visible
+        self._observed_map = raw  # the observed map, before P's inferred obstacles (for update)
+        self._owned = False  # whether the arrays are this planner's own, not the caller's (update copies first)
         #: the unknown cells P makes obstacles (bool, the map's shape), or None
         self.inferred = None
         self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
@@ -339,6 +360,159 @@ class Planner:
         if self._distance is None:
             self._distance = distance_field(self.occupancy, walled=self._walled)
         return self._distance
+
+    def update(self, patch, at=(0, 0), *, visible=None, prob_map=None) -> tuple[int, int, int, int] | None:
+        """Change the map: ``patch`` (a 2-D 0/1 array, 1 = obstacle) replaces
+        the occupancy from cell ``at`` = ``(x, y)`` (its top-left corner) on;
+        ``visible`` (the patch's shape, 1 = observed) the same cells of the
+        visibility mask of a partly observed map; ``prob_map`` (the patch's
+        shape, in [0, 1]) the same cells of P for a planner made with a P
+        array (which vikpath cannot remake).
+
+        Afterwards the planner answers exactly as a :class:`Planner` made
+        from scratch on the changed map would: the same P to the last bit,
+        the same paths, costs and metrics. The geometric P, R(I), a P array,
+        the robot-radius zone, the obstacle distances the metrics start from
+        and the search's arrays are refreshed only where the change reaches
+        (the P's radius or rings, the robot radius); the learned P is made
+        again for the whole map (its per-map normalisation and windows are
+        not refreshed in part yet). Returns the rectangle of cells whose
+        occupancy or visibility changed, ``(y0, y1, x0, x1)`` half-open, or
+        None when nothing did.
+
+        >>> import numpy as np
+        >>> planner = Planner(np.zeros((3, 5), dtype=np.uint8), prob_map="geometric")
+        >>> planner.plan((0, 1), (4, 1)).path.tolist()
+        [[0, 1], [1, 1], [2, 1], [3, 1], [4, 1]]
+        >>> planner.update(np.ones((2, 1), dtype=np.uint8), at=(2, 0))  # a wall from the top
+        (0, 2, 2, 3)
+        >>> planner.plan((0, 1), (4, 1)).path.tolist()
+        [[0, 1], [0, 2], [1, 2], [2, 2], [3, 2], [4, 2], [4, 1]]
+        """
+        height, width = self._height, self._width
+        patch = validate_occupancy(patch)
+        x, y = at if isinstance(at, tuple | list) and len(at) == 2 else (None, None)
+        if not (type(x) in _PLAIN_INTEGERS and type(y) in _PLAIN_INTEGERS):
+            raise InputError(f"at must be a pair of integers (x, y), got {at!r}")
+        rows, cols = patch.shape
+        if not (0 <= x and 0 <= y and x + cols <= width and y + rows <= height):
+            raise InputError(f"a {cols}x{rows} patch at ({x}, {y}) does not fit the {width}x{height} map")
+        if visible is not None:
+            visible = check_visible(visible, patch.shape, name="visible")
+        if prob_map is not None:
+            if self._options["prob_map"] is None or isinstance(self._options["prob_map"], str):
+                raise InputError("prob_map patches are for a planner made with a P array; this one makes its P")
+            prob_map = validate_prob_map(prob_map, patch.shape)
+        elif self.cost_source == "prob_map":
+            raise InputError("this planner plans on the P array it was given: give the patch's P (prob_map=)")
+        self._own_arrays()
+        window = (slice(y, y + rows), slice(x, x + cols))
+        before_visible = None if self._visible is None else self._visible[window].copy()
+        if visible is not None and self._visible is None and not visible.all():
+            self._visible = np.ones((height, width), dtype=np.uint8)
+        if visible is not None and self._visible is not None:
+            self._visible[window] = visible
+        mask = None if self._visible is None else self._visible[window]
+        observed = patch if mask is None else patch * mask
+        before = self._observed_map[window].copy()
+        self._observed_map[window] = observed
+        changed = union(changed_rect(before, observed, (y, x)),
+                        None if before_visible is None and mask is None else
+                        changed_rect(np.ones_like(patch) if before_visible is None else before_visible,
+                                     np.ones_like(patch) if mask is None else mask, (y, x)))
+        if prob_map is not None:
+            changed_p = changed_rect(self.prob_map[window], prob_map, (y, x))
+            self.prob_map[window] = prob_map
+        else:
+            changed_p = None
+        if changed is None and changed_p is None:
+            return None
+        if self._visible is not None and self._visible.all():
+            self._visible = None  # as a planner made on this map: the plain map
+        if not self._local_update(changed, changed_p):
+            self._rebuild()
+        return changed if changed is not None else changed_p
+
+    def _own_arrays(self) -> None:
+        """The map, P and mask as this planner's own copies (they may be the
+        caller's arrays until the first update), every reference moved to them."""
+        if self._owned:
+            return
+        observed = validate_occupancy(self._observed_map).copy()
+        occupancy = self.occupancy.copy() if self.inferred is not None else observed
+        prob = self.prob_map.copy()
+        if getattr(self, "_observed", None) is not None:
+            self._observed = observed
+        self._observed_map, self.occupancy, self.prob_map = observed, occupancy, prob
+        self._metrics_map = (self._metrics_map[0], prob, self._metrics_map[2])
+        self._visible = None if self._visible is None else self._visible.copy()
+        self._owned = True
+
+    def _rebuild(self) -> None:
+        """The planner made again from its map and options (what :meth:`update`
+        does where it cannot refresh in part), keeping this object."""
+        options = dict(self._options)
+        if not (options["prob_map"] is None or isinstance(options["prob_map"], str)):
+            options["prob_map"] = self.prob_map
+        fresh = Planner(self._observed_map, visible=self._visible, **options)
+        fresh._options = self._options
+        self.__dict__.update(fresh.__dict__)
+        self._own_arrays()
+
+    def _local_update(self, changed, changed_p) -> bool:
+        """Refresh what the change of ``changed`` (the observed map or the
+        mask) and ``changed_p`` (a P array's cells) reaches; False where only
+        a rebuild is exact (the learned P; a P array on a partly observed map)."""
+        source = self._options["prob_map"]
+        if source is None or self.inferred is not None or (self._visible is not None and not isinstance(source, str)):
+            return False
+        shape = (self._height, self._width)
+        occupancy = self.occupancy = self._observed_map  # geometric P and R(I) infer nothing
+        kind = source if isinstance(source, str) else "array"
+        if changed is not None:  # P within its reach of the changed cells
+            if kind == GEOMETRIC:
+                radius = self.clearance or DEFAULT_CLEARANCE_RADIUS
+                reach = grown(changed, math.ceil(radius), shape)
+                self.prob_map[_slices(reach)] = geometric_near(occupancy, reach, radius, walled=self._walled)
+            elif kind == TARGET:
+                reach = grown(changed, len(self._rings) + 1, shape)
+                self.prob_map[_slices(reach)] = target_near(occupancy, reach, self._rings, walled=self._walled)
+            else:
+                reach = changed
+            changed_p = union(changed_p, reach)
+        height, width = shape
+        obstacle_passable = self._obstacle_passable.reshape(height + 2, width + 2)
+        # the search's padded arrays, as prepare_checked lays them out: passable where free, w_o·P to enter
+        obstacle_passable[_padded(changed_p)] = occupancy[_slices(changed_p)] == 0
+        self._grid.enter_cost.reshape(height + 2, width + 2)[_padded(changed_p)] = \
+            self.w_o * self.prob_map[_slices(changed_p)]
+        if changed is not None:
+            if self.robot_radius > 0:  # the zone within the radius of the changed cells
+                zone = grown(changed, math.ceil(self.robot_radius), shape)
+                far = distance_near(occupancy, zone, self.robot_radius, walled=self._walled) >= self.robot_radius
+                passable = self._grid.passable.reshape(height + 2, width + 2)
+                passable[_padded(zone)] = obstacle_passable[_padded(zone)] & far
+            if self._column_sq is not None:  # the metrics' column distances, column by column
+                x0, x1 = changed[2], changed[3]
+                block = np.ascontiguousarray(obstacle_passable[:, x0:x1 + 2]).ravel()
+                columns = np.empty((height, x1 - x0), dtype=self._column_sq.dtype)
+                column_distances_into(block, height, x1 - x0, self._walled, columns)
+                self._column_sq[:, x0:x1] = columns
+            self._distance = None  # the whole map's distance, made again when asked
+        self._through_inferred = None
+        self._observed_settings()
+        return True
+
+    def _observed_settings(self) -> None:
+        """``settings["observed"]`` as a planner made on the map now would have it."""
+        if self._visible is None:
+            self._settings.pop("observed", None)
+            return
+        observed = self._settings.get("observed", {"obstacle_threshold": None})
+        self._settings["observed"] = {
+            "unknown_cells": int(self._visible.size - np.count_nonzero(self._visible)),
+            "inferred_obstacles": 0 if self.inferred is None else int(self.inferred.sum()),
+            "obstacle_threshold": observed["obstacle_threshold"]}
 
     def _column_distances(self) -> np.ndarray:
         """The map's column distances the metrics start from, made on first use."""

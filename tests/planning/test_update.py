@@ -1,0 +1,166 @@
+"""Planner.update (vikpath/planning/planner.py): after any sequence of
+changes the planner answers exactly as a Planner made from scratch on the
+changed map: the same P to the last bit, the same search arrays, the same
+paths, costs, metrics and settings (issue 30)."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import vikpath
+from vikpath.core.errors import InputError
+
+TIMINGS = ("search_latency_ms", "prob_map_ms")
+
+
+def _same_answers(updated, fresh, queries):
+    np.testing.assert_array_equal(updated.occupancy, fresh.occupancy)
+    np.testing.assert_array_equal(updated.prob_map, fresh.prob_map)  # bit for bit
+    assert (updated.inferred is None) == (fresh.inferred is None)
+    if fresh.inferred is not None:
+        np.testing.assert_array_equal(updated.inferred, fresh.inferred)
+    assert updated.settings == fresh.settings
+    for start, goal in queries:
+        mine, theirs = (_answer(planner, start, goal) for planner in (updated, fresh))
+        assert mine == theirs, (start, goal)
+
+
+def _answer(planner, start, goal):
+    try:
+        result = planner.plan(start, goal)
+    except InputError as error:
+        return ("refused", str(error))
+    metrics = {k: v for k, v in result.metrics.items() if k not in TIMINGS}
+    path = None if result.path is None else result.path.tolist()
+    return result.found, path, result.cost, result.expanded, metrics, result.settings
+
+
+@st.composite
+def scenarios(draw):
+    height, width = draw(st.integers(4, 18)), draw(st.integers(4, 18))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    density = draw(st.sampled_from([0.0, 0.15, 0.35]))
+    occupancy = (rng.random((height, width)) < density).astype(np.uint8)
+    source = draw(st.sampled_from(["geometric", "target", "array", "learned"]))
+    options = {"connectivity": draw(st.sampled_from([4, 8])), "border": draw(st.sampled_from(["free", "obstacle"])),
+               "w_s": draw(st.sampled_from([0.0, 0.2]))}
+    if draw(st.booleans()):
+        options["robot_radius"] = draw(st.sampled_from([0.5, 1.0, 1.5, 2.3]))
+    if source in ("geometric", "target") and draw(st.booleans()):
+        options["clearance"] = draw(st.sampled_from([1.0, 2.5, 4.0, 9.0]))
+    visible = None
+    if source != "array" and draw(st.booleans()):
+        visible = (rng.random((height, width)) < 0.8).astype(np.uint8)
+    prob = rng.random((height, width)) if source == "array" else None
+    updates = []
+    for _ in range(draw(st.integers(1, 4))):
+        rows, cols = draw(st.integers(1, height)), draw(st.integers(1, width))
+        y, x = draw(st.integers(0, height - rows)), draw(st.integers(0, width - cols))
+        patch = (rng.random((rows, cols)) < draw(st.sampled_from([0.0, 0.5, 1.0]))).astype(np.uint8)
+        seen = None
+        if draw(st.booleans()) and source != "array":
+            seen = (rng.random((rows, cols)) < 0.7).astype(np.uint8)
+        patch_p = rng.random((rows, cols)) if source == "array" else None
+        updates.append((patch, (x, y), seen, patch_p))
+    queries = [((int(rng.integers(width)), int(rng.integers(height))),
+                (int(rng.integers(width)), int(rng.integers(height)))) for _ in range(3)]
+    return occupancy, source, options, visible, prob, updates, queries
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_an_updated_planner_answers_as_a_fresh_one(scenario):
+    occupancy, source, options, visible, prob, updates, queries = scenario
+    p_source = {"geometric": "geometric", "target": "target", "array": prob, "learned": None}[source]
+    truth, mask = occupancy.copy(), None if visible is None else visible.copy()
+    planner = vikpath.Planner(occupancy, prob_map=p_source, visible=visible, **options)
+    for patch, (x, y), seen, patch_p in updates:
+        planner.update(patch, at=(x, y), visible=seen, prob_map=patch_p)
+        rows, cols = patch.shape
+        truth[y:y + rows, x:x + cols] = patch
+        if seen is not None:
+            if mask is None:
+                mask = np.ones_like(truth)
+            mask[y:y + rows, x:x + cols] = seen
+        if patch_p is not None:
+            prob[y:y + rows, x:x + cols] = patch_p
+        fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, **options)
+        _same_answers(planner, fresh, queries)
+    # the caller's arrays are never written to
+    np.testing.assert_array_equal(occupancy, scenario[0])
+
+
+def test_metrics_after_an_update_use_the_changed_map():
+    """The column distances the metrics start from are made on the first
+    query with metrics; an update afterwards refreshes their columns."""
+    occupancy = np.zeros((9, 12), dtype=np.uint8)
+    planner = vikpath.Planner(occupancy, prob_map="geometric")
+    before = planner.plan((0, 4), (11, 4))
+    wall = np.ones((9, 1), dtype=np.uint8)
+    wall[8] = 0
+    planner.update(wall, at=(6, 0))
+    after = planner.plan((0, 4), (11, 4))
+    fresh = vikpath.Planner(np.hstack([occupancy[:, :6], wall, occupancy[:, 7:]]), prob_map="geometric")
+    assert _answer(planner, (0, 4), (11, 4)) == _answer(fresh, (0, 4), (11, 4))
+    assert after.length > before.length and after.metrics["min_clearance"] < before.metrics["min_clearance"]
+
+
+def test_bad_updates_are_refused_in_one_line():
+    planner = vikpath.Planner(np.zeros((5, 6), dtype=np.uint8), prob_map="geometric")
+    for patch, at, words in ((np.ones((2, 2)), (5, 0), "does not fit the 6x5 map"),
+                             (np.full((1, 1), 2), (0, 0), "occupancy must hold only 0"),
+                             (np.ones((1, 1)), (0.5, 0), "at must be a pair of integers"),
+                             (np.ones((1, 1)), (-1, 0), "does not fit")):
+        with pytest.raises(InputError, match=words):
+            planner.update(patch, at=at)
+    with pytest.raises(InputError, match="visible has shape"):
+        planner.update(np.ones((1, 1)), at=(0, 0), visible=np.ones((2, 2)))
+    with pytest.raises(InputError, match="prob_map patches are for a planner made with a P array"):
+        planner.update(np.ones((1, 1)), at=(0, 0), prob_map=np.ones((1, 1)))
+    arrayed = vikpath.Planner(np.zeros((5, 6), dtype=np.uint8), prob_map=np.zeros((5, 6)))
+    with pytest.raises(InputError, match="give the patch's P"):
+        arrayed.update(np.ones((1, 1)), at=(0, 0))
+    assert planner.update(np.zeros((2, 2), dtype=np.uint8), at=(1, 1)) is None  # nothing changed
+
+
+def test_ten_thousand_random_updates_leave_no_difference():
+    """Seeded random walks of updates on maps of every P source: after each
+    of 10,000 updates the P, the map the search sees and one query's answer
+    equal a fresh Planner's (the issue's exactness figure)."""
+    rng = np.random.default_rng(39)
+    done = 0
+    walks = [("geometric", {}), ("geometric", {"robot_radius": 1.5, "border": "obstacle"}),
+             ("target", {"connectivity": 8}), ("target", {"clearance": 3.0, "robot_radius": 1.0}),
+             ("geometric", {"clearance": 2.5, "visible": True}), ("array", {"w_s": 0.0}),
+             ("learned", {}), ("learned", {"visible": True})]
+    while done < 10_000:
+        for source, options in walks:
+            options = dict(options)
+            height, width = (int(v) for v in rng.integers(6, 20, size=2))
+            truth = (rng.random((height, width)) < 0.25).astype(np.uint8)
+            mask = (rng.random((height, width)) < 0.8).astype(np.uint8) if options.pop("visible", False) else None
+            prob = rng.random((height, width)) if source == "array" else None
+            p_source = {"geometric": "geometric", "target": "target", "array": prob, "learned": None}[source]
+            planner = vikpath.Planner(truth, prob_map=p_source, visible=mask, **options)
+            steps = 40 if source == "learned" else 400
+            for _ in range(steps):
+                rows, cols = int(rng.integers(1, 5)), int(rng.integers(1, 5))
+                y, x = int(rng.integers(0, height - rows + 1)), int(rng.integers(0, width - cols + 1))
+                patch = (rng.random((rows, cols)) < 0.4).astype(np.uint8)
+                seen = (rng.random((rows, cols)) < 0.7).astype(np.uint8) if mask is not None else None
+                patch_p = rng.random((rows, cols)) if source == "array" else None
+                planner.update(patch, at=(x, y), visible=seen, prob_map=patch_p)
+                truth[y:y + rows, x:x + cols] = patch
+                if seen is not None:
+                    mask[y:y + rows, x:x + cols] = seen
+                if patch_p is not None:
+                    prob[y:y + rows, x:x + cols] = patch_p
+                fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask,
+                                        **options)
+                assert np.array_equal(planner.prob_map, fresh.prob_map), (source, options, done)
+                assert np.array_equal(planner.occupancy, fresh.occupancy), (source, options, done)
+                start = (int(rng.integers(width)), int(rng.integers(height)))
+                goal = (int(rng.integers(width)), int(rng.integers(height)))
+                assert _answer(planner, start, goal) == _answer(fresh, start, goal), (source, options, done)
+                done += 1
