@@ -48,7 +48,7 @@ def scenarios(draw):
     if draw(st.booleans()):
         options["robot_radius"] = draw(st.sampled_from([0.5, 1.0, 1.5, 2.3]))
     if source in ("geometric", "target") and draw(st.booleans()):
-        options["clearance"] = draw(st.sampled_from([1.0, 2.5, 4.0, 9.0]))
+        options["clearance"] = min(draw(st.sampled_from([1.0, 2.5, 4.0, 9.0])), float(max(height, width)))
     visible = None
     if source != "array" and draw(st.booleans()):
         visible = (rng.random((height, width)) < 0.8).astype(np.uint8)
