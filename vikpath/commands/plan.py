@@ -311,6 +311,26 @@ class PlanMap:
                              f"the nearest {self._nearest}, closer than --robot-radius {self.robot_radius:g} m")
         return col, row
 
+    def top_left_cell(self, at) -> tuple[int, int]:
+        """An update's ``at``: a cell, or with ``world`` the cell under a point
+        in metres; an :class:`InputError` for one off the map or not whole."""
+        x, y = at
+        if self.world:
+            col, row = world_to_cell(self.ros_map.geometry, float(x), float(y))
+            if not self.ros_map.geometry.contains(col, row):
+                x0, x1, y0, y1 = self.ros_map.geometry.extent()
+                raise InputError(f"update: at {x:g},{y:g} m is outside the map "
+                                 f"(x in [{x0:g}, {x1:g}), y in [{y0:g}, {y1:g}) m)")
+            return int(col), int(row)
+        if not (is_integer(x) and is_integer(y)):
+            raise InputError(f"update: at {x},{y} must be a cell: two integers")
+        return int(x), int(y)
+
+    def changed_to(self, planner: Planner) -> PlanMap:
+        """This map after ``planner.update``: the planner's observed map and
+        mask, for the checks of the queries that follow."""
+        return replace(self, occupancy=planner.observed_map, visible=planner.visible, clearance=None)
+
     def _check_cell(self, name: str, point, planner: Planner | None) -> None:
         """The refusals of a cell ``point`` said as for metres: on a ROS map,
         a cell not known to be free (the planner sees an obstacle), and, given

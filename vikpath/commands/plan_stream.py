@@ -22,12 +22,33 @@ line, 1-based. Answers, in input order:
   the line is bad); the message for a bad line or a missing path goes to
   stderr as ``vikpath: line N: message``.
 
+Update lines change the map between queries (a door closes, a sensor
+reveals a room): a JSON object on one line,
+
+- ``{"update": {"at": [x, y], "cells": [[0, 1, ...], ...]}}``: the rows of
+  a rectangle of cells (1 = obstacle) whose top-left cell is ``at``;
+  ``"visible": [[...]]`` beside it, the same rectangle of the visibility
+  mask (1 = observed) of a partly observed map;
+- ``{"update": {"at": [x, y], "file": "door.png"}}``: the patch is a map
+  file, read as ``vikpath plan`` reads a map (an image, a ``.npy``);
+
+``at`` is a cell, or with ``--world`` a point in metres: the cell under it is
+the patch's top-left cell (rows run down the map image, as in the map
+file). They apply in order: the queries after an update plan on the
+changed map (:meth:`Planner.update <vikpath.planning.planner.Planner.update>`,
+which refreshes P only where the change reaches). Each update line is
+answered: ``{"line": N, "update": {"at": [x, y], "size": [w, h], "changed":
+[y0, y1, x0, x1] or null}}`` in JSON (``at`` in cells), ``# line N: updated
+WxH at x,y`` in csv/text; a bad update line gets its error and the stream
+goes on, on the map as it was.
+
 Exit status: 2 if any line was bad, else 1 if any query found no path, else 0.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -35,10 +56,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO, TextIO
 
+import numpy as np
+
 from ..core.errors import InputError, one_line
 from ..core.numbers import parse_int, parse_real
 from ..io import strict_json
-from ..io.maps import require_file
+from ..io.maps import load_map, require_file
 from ..planning.planner import Planner
 from .plan import PlanMap, PlanReport, check_options, load_plan_map, make_planner
 
@@ -111,11 +134,72 @@ def read_batches(binary: BinaryIO) -> Iterator[list[str]]:
 
 @dataclass(frozen=True)
 class QueryAnswer:
-    """One query line's outcome: its report, or the message saying why the line is bad."""
+    """One line's outcome: a query's report, an update's record, or the
+    message saying why the line is bad."""
 
     line: int
     report: PlanReport | None = None
     error: str | None = None
+    update: dict | None = None
+
+
+def is_update(text: str) -> bool:
+    """Whether a line is an update (a JSON object) rather than a query."""
+    return text.lstrip().startswith("{")
+
+
+def parse_update(text: str, plan_map: PlanMap) -> tuple[np.ndarray, tuple[int, int], np.ndarray | None]:
+    """An update line -> ``(patch, (x, y), visible)``: the patch's cells
+    (uint8, 1 = obstacle), its top-left cell and its mask (or None); an
+    :class:`InputError` naming what is wrong."""
+    try:
+        value = json.loads(text, parse_constant=_no_constant)
+    except ValueError as error:
+        raise InputError(f"an update line must be one JSON object: {error}") from None
+    update = value.get("update") if isinstance(value, dict) else None
+    if not isinstance(update, dict) or set(value) != {"update"}:
+        raise InputError('an update line is {"update": {"at": [x, y], "cells": [[...]]}} '
+                         '(or "file": PATH in place of "cells")')
+    unknown = set(update) - {"at", "cells", "file", "visible"}
+    if unknown:
+        raise InputError(f"update: unknown key {sorted(unknown)[0]!r} (at, cells, file, visible)")
+    at = update.get("at")
+    if not (isinstance(at, list) and len(at) == 2 and all(_number(v) for v in at)):
+        raise InputError('update: "at" must be [x, y]' + (" in metres" if plan_map.world else " (cells)"))
+    if ("cells" in update) == ("file" in update):
+        raise InputError('update: give one of "cells" (rows of 0/1) or "file" (a map file)')
+    if "cells" in update:
+        patch = _rows(update["cells"], "cells")
+    else:
+        if not isinstance(update["file"], str) or not update["file"]:
+            raise InputError('update: "file" must be the name of a map file')
+        patch = load_map(update["file"])
+    visible = None
+    if "visible" in update:
+        visible = _rows(update["visible"], "visible")
+        if visible.shape != patch.shape:
+            raise InputError(f"update: visible is {visible.shape[1]}x{visible.shape[0]}, "
+                             f"the patch {patch.shape[1]}x{patch.shape[0]}")
+    return patch, plan_map.top_left_cell(at), visible
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _rows(rows, name: str) -> np.ndarray:
+    """A JSON list of rows of 0/1 as a uint8 array, or an :class:`InputError`."""
+    if not (isinstance(rows, list) and rows and all(isinstance(row, list) and row for row in rows)):
+        raise InputError(f'update: "{name}" must be a non-empty list of rows of 0/1')
+    if len({len(row) for row in rows}) != 1:
+        raise InputError(f'update: the rows of "{name}" differ in length')
+    if not all(value in (0, 1) and not isinstance(value, float) for row in rows for value in row):
+        raise InputError(f'update: "{name}" holds only 0 and 1')
+    return np.array(rows, dtype=np.uint8)
 
 
 def _one_line(message) -> str:
@@ -131,40 +215,73 @@ def answer_queries(plan_map: PlanMap, planner: Planner, batches: Iterable[list[s
     groups: all that are ready before the next must be waited for."""
     number = 0
     for lines in batches:
-        entries: list[tuple[int, str | None]] = []  # per query line: its number, and what is wrong (None: to plan)
-        starts, goals = [], []
+        segment: list[tuple[int, str]] = []  # the query lines before the next update line
         for text in lines:
             number += 1
-            try:
-                query = parse_query(text, world=plan_map.world)
-                if query is None:
-                    continue
-                start, goal = plan_map.cell("start", query[0], planner), plan_map.cell("goal", query[1], planner)
-            except InputError as error:
-                entries.append((number, _one_line(error)))
+            if not is_update(text):
+                segment.append((number, text))
                 continue
-            entries.append((number, None))
-            starts.append(start)
-            goals.append(goal)
-        chunks = planner.chunks(starts, goals, workers=workers) if starts else iter(())
-        results: Iterator = iter(())  # of the chunk in hand
-        group: list[QueryAnswer] = []
-        for line, error in entries:
-            if error is None:
-                result = next(results, None)
-                if result is None:  # hand over what is ready, then wait for the next chunk
-                    if group:
-                        yield group
-                        group = []
-                    results = iter(next(chunks))
-                    result = next(results)
-                error = result.error
-            if error is not None:
-                group.append(QueryAnswer(line, error=error))
-            else:
-                group.append(QueryAnswer(line, PlanReport.of(result, plan_map, planner, smooth=smooth)))
-        if group:
-            yield group
+            yield from _answer_segment(plan_map, planner, segment, workers, smooth)
+            segment = []
+            plan_map, answer = _apply_update(plan_map, planner, number, text)
+            yield [answer]
+        yield from _answer_segment(plan_map, planner, segment, workers, smooth)
+
+
+def _apply_update(plan_map: PlanMap, planner: Planner, number: int, text: str) -> tuple[PlanMap, QueryAnswer]:
+    """Line ``number``, an update: applied to ``planner``, and the map the
+    next queries are checked on; or the line's error, the map as it was."""
+    try:
+        patch, (x, y), visible = parse_update(text, plan_map)
+        if plan_map.prob_map is not None:
+            raise InputError("--cost FILE: a P read from a file cannot follow a changed map "
+                             "(use --cost model, geometric or target)")
+        changed = planner.update(patch, at=(x, y), visible=visible)
+    except InputError as error:
+        return plan_map, QueryAnswer(number, error=_one_line(error))
+    record = {"at": [x, y], "size": [int(patch.shape[1]), int(patch.shape[0])],
+              "changed": None if changed is None else list(changed)}
+    return plan_map.changed_to(planner), QueryAnswer(number, update=record)
+
+
+def _answer_segment(plan_map: PlanMap, planner: Planner, lines: list[tuple[int, str]], workers: int | None,
+                    smooth: bool) -> Iterator[list[QueryAnswer]]:
+    """The query lines of ``lines`` (no update among them) planned on both cores, in groups as they are ready."""
+    if not lines:
+        return
+    entries: list[tuple[int, str | None]] = []  # per query line: its number, and what is wrong (None: to plan)
+    starts, goals = [], []
+    for number, text in lines:
+        try:
+            query = parse_query(text, world=plan_map.world)
+            if query is None:
+                continue
+            start, goal = plan_map.cell("start", query[0], planner), plan_map.cell("goal", query[1], planner)
+        except InputError as error:
+            entries.append((number, _one_line(error)))
+            continue
+        entries.append((number, None))
+        starts.append(start)
+        goals.append(goal)
+    chunks = planner.chunks(starts, goals, workers=workers) if starts else iter(())
+    results: Iterator = iter(())  # of the chunk in hand
+    group: list[QueryAnswer] = []
+    for line, error in entries:
+        if error is None:
+            result = next(results, None)
+            if result is None:  # hand over what is ready, then wait for the next chunk
+                if group:
+                    yield group
+                    group = []
+                results = iter(next(chunks))
+                result = next(results)
+            error = result.error
+        if error is not None:
+            group.append(QueryAnswer(line, error=error))
+        else:
+            group.append(QueryAnswer(line, PlanReport.of(result, plan_map, planner, smooth=smooth)))
+    if group:
+        yield group
 
 
 def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "json", *,
@@ -190,6 +307,13 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
     try:
         for group in groups:
             for answer in group:
+                if answer.update is not None:
+                    if output_format == "json":
+                        pending.append(strict_json.dumps({"line": answer.line, "update": answer.update}) + "\n")
+                    else:
+                        (x, y), (w, h) = answer.update["at"], answer.update["size"]
+                        pending.append(f"# line {answer.line}: updated {w}x{h} at {x},{y}\n")
+                    continue
                 if answer.error is not None:
                     bad = True
                     if output_format == "json":

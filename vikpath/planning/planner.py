@@ -514,6 +514,17 @@ class Planner:
             "inferred_obstacles": 0 if self.inferred is None else int(self.inferred.sum()),
             "obstacle_threshold": observed["obstacle_threshold"]}
 
+    @property
+    def observed_map(self) -> np.ndarray:
+        """The map as observed (1 = obstacle; unknown cells free), before the
+        obstacles P infers in unknown space (:attr:`occupancy` holds those too)."""
+        return self._observed_map
+
+    @property
+    def visible(self) -> np.ndarray | None:
+        """The visibility mask (1 = observed), None when every cell is."""
+        return self._visible
+
     def _column_distances(self) -> np.ndarray:
         """The map's column distances the metrics start from, made on first use."""
         if self._column_sq is None:
