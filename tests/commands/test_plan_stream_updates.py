@@ -6,9 +6,9 @@ import json
 
 import numpy as np
 import pytest
-from conftest import write_ros_map
 from support import OCCUPANCY, runner
 
+from conftest import write_ros_map
 from vikpath.cli.app import app
 
 

@@ -317,6 +317,10 @@ class Planner:
         self.occupancy = raw if raw.dtype == np.uint8 else raw.astype(np.uint8)  # 0/1 by now
         self.occupancy = np.ascontiguousarray(self.occupancy)
         self.prob_map = np.ascontiguousarray(prob)
+        # which arrays may be the caller's own (update copies those before it writes)
+        self._borrowed = (np.may_share_memory(self.occupancy, occupancy)
+                          or np.may_share_memory(self._observed_map, occupancy),
+                          isinstance(prob_map, np.ndarray) and np.may_share_memory(self.prob_map, prob_map))
         height, width = self.occupancy.shape
         self._height, self._width = height, width
         self._obstacle_passable = passable  # the map's own obstacles: the metrics' clearance
@@ -438,9 +442,12 @@ class Planner:
         caller's arrays until the first update), every reference moved to them."""
         if self._owned:
             return
-        observed = validate_occupancy(self._observed_map).copy()
-        occupancy = self.occupancy.copy() if self.inferred is not None else observed
-        prob = self.prob_map.copy()
+        borrowed_map, borrowed_p = self._borrowed
+        observed = validate_occupancy(self._observed_map)
+        if borrowed_map:
+            observed = observed.copy()
+        occupancy = self.occupancy if self.inferred is not None else observed
+        prob = self.prob_map.copy() if borrowed_p else self.prob_map
         if getattr(self, "_observed", None) is not None:
             self._observed = observed
         self._observed_map, self.occupancy, self.prob_map = observed, occupancy, prob
