@@ -117,6 +117,24 @@ class Baseline:
     def prepare(self, context: MapContext) -> QueryFunction:
         raise NotImplementedError
 
+    def follow(self, context: MapContext) -> Follower:
+        """What a drive (``eval --sensor``) plans with as the map it knows
+        changes: by default the planner prepared again on each change."""
+        return Follower(self, context)
+
+
+class Follower:
+    """A planner following a changing map: ``query(start, goal)`` on the map
+    as known, and ``update(context, changed)`` when it is known better
+    (``changed``: the rectangle ``(y0, y1, x0, x1)`` of cells newly observed)."""
+
+    def __init__(self, baseline: Baseline, context: MapContext) -> None:
+        self._baseline = baseline
+        self.query = baseline.prepare(context)
+
+    def update(self, context: MapContext, changed) -> None:
+        self.query = self._baseline.prepare(context)
+
 
 def _coerce(planner: str, key: str, value, default):
     """An override as the default's type, or :class:`InputError`."""
@@ -262,6 +280,16 @@ class VikPath(Baseline):
         A task the Planner refuses (its start or goal too close to an
         obstacle for the robot, or on an unknown cell P makes an obstacle)
         counts as not found."""
+        return _planner_query(self._planner(context))
+
+    def follow(self, context: MapContext) -> Follower:
+        """The same Planner through the drive, following each change with
+        :meth:`Planner.update <vikpath.planning.planner.Planner.update>`
+        (exact: the paths are a new Planner's)."""
+        return _VikPathFollower(self, context)
+
+    def _prob_source(self, context: MapContext):
+        """``(prob_map, visible)`` for the Planner: the P ``p`` names and the mask it is told."""
         p, w_o = self.params["p"], self.params["w_o"]
         visible = context.visible
         if p in ("geometric", "target"):
@@ -274,17 +302,46 @@ class VikPath(Baseline):
             prob_map = context.learned_p
         else:
             raise InputError(f"planner {self.name!r} needs a learned P (--probmap or --model)")
-        planner = Planner(context.occupancy, prob_map=prob_map, w_h=self.params["w_h"], w_o=w_o,
-                          w_s=self.params["w_s"], border=context.border,
-                          robot_radius=self.params["robot_radius"] or None, visible=visible)
+        return prob_map, visible
 
-        def query(start, goal):
-            try:
-                result = planner.plan(start, goal, with_metrics=False)
-            except InputError:  # an endpoint the robot or P rules out
-                return Attempt(False, None, 0)
-            return Attempt(result.found, result.path, result.expanded)
-        return query
+    def _planner(self, context: MapContext) -> Planner:
+        prob_map, visible = self._prob_source(context)
+        return Planner(context.occupancy, prob_map=prob_map, w_h=self.params["w_h"], w_o=self.params["w_o"],
+                       w_s=self.params["w_s"], border=context.border,
+                       robot_radius=self.params["robot_radius"] or None, visible=visible)
+
+
+def _planner_query(planner: Planner) -> QueryFunction:
+    """The evaluation's query function of a Planner: a refused endpoint is not found."""
+    def query(start, goal):
+        try:
+            result = planner.plan(start, goal, with_metrics=False)
+        except InputError:  # an endpoint the robot or P rules out
+            return Attempt(False, None, 0)
+        return Attempt(result.found, result.path, result.expanded)
+    return query
+
+
+class _VikPathFollower(Follower):
+    """VikPath's drive: one Planner, updated where the robot saw new cells
+    (the geometric P and R(I) refresh there; a learned P, which the drive
+    makes afresh for the new mask, is handed over whole)."""
+
+    def __init__(self, baseline: VikPath, context: MapContext) -> None:
+        self._baseline = baseline
+        self._planner = baseline._planner(context)
+        self.query = _planner_query(self._planner)
+
+    def update(self, context: MapContext, changed) -> None:
+        prob_map, visible = self._baseline._prob_source(context)
+        if isinstance(prob_map, str):  # made by the Planner from the map: the changed cells only
+            if changed is None:
+                return
+            y0, y1, x0, x1 = changed
+            self._planner.update(context.occupancy[y0:y1, x0:x1], at=(x0, y0),
+                                 visible=None if visible is None else visible[y0:y1, x0:x1])
+        else:  # a P array made for the whole map as now known
+            self._planner.update(context.occupancy, at=(0, 0), visible=visible, prob_map=prob_map)
 
 
 class VikPathNoProximity(VikPath):

@@ -25,6 +25,7 @@ TABLE_METRICS = (
     ("reached", "Goal Reached Driving (%)", "higher"),
     ("driven_ratio", "Driven Length Ratio to Shortest", "lower"),
     ("replans", "Replans Driving", "lower"),
+    ("replan_ms", "Time per Replan (ms)", "lower"),
     ("node_exploration_reduction", "Node Exploration Reduction (%)", "higher"),
     ("search_latency_ms", "Search Latency (ms)", "lower"),
     ("success_rate", "Success Rate (%)", "higher"),
@@ -64,7 +65,7 @@ def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
         through = through[np.isfinite(through)]
         entry["through_hidden"] = 100.0 * float(through.mean()) if through.size else float("nan")
         # --sensor only: the drives (every query's, reached or not; the ratio of those that reached the goal)
-        for key, scale in (("reached", 100.0), ("driven_ratio", 1.0), ("replans", 1.0)):
+        for key, scale in (("reached", 100.0), ("driven_ratio", 1.0), ("replans", 1.0), ("replan_ms", 1.0)):
             values = np.array([float(row[key]) for row in mine])
             values = values[np.isfinite(values)]
             entry[key] = scale * float(values.mean()) if values.size else float("nan")

@@ -15,13 +15,22 @@ It stops at the goal, when its planner finds no path, or after
 :data:`MAX_REPLANS` replans.
 
 What a drive reports: whether it reached the goal, the length driven
-(1 a side step, sqrt(2) a diagonal one) and the number of replans. The
+(1 a side step, sqrt(2) a diagonal one), the number of replans and the
+mean time of a replan (following the change and planning again). The
 rows compare the driven length with the whole map's shortest path.
+
+A planner follows the map through the drive
+(:meth:`~vikpath.baselines.planners.Baseline.follow`): VikPath's Planner is
+updated where the robot saw new cells
+(:meth:`Planner.update <vikpath.planning.planner.Planner.update>`, exact:
+the drive is the one a new Planner at each replan gives); the others are
+prepared again.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +53,7 @@ class Drive:
     length: float
     replans: int
     cells: list
+    replan_ms: float = math.nan  # the mean time of a replan: following the change, then planning
 
 
 class Knowledge:
@@ -59,11 +69,25 @@ class Knowledge:
         self._learned, self._blind = learned, blind
         height, width = occupancy.shape
         self._rows, self._cols = np.mgrid[0:height, 0:width]
+        self._changed = None  # the rectangle of cells observed since take_changes
 
     def see(self, cell: tuple[int, int], radius: float) -> None:
         """Observe every cell within ``radius`` of ``cell`` ``(x, y)``."""
         x, y = cell
-        self.visible[(self._cols - x) ** 2 + (self._rows - y) ** 2 <= radius * radius] = 1
+        seen = (self._cols - x) ** 2 + (self._rows - y) ** 2 <= radius * radius
+        new = seen & (self.visible == 0)
+        if new.any():
+            rows, cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
+            rect = (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
+            old = self._changed
+            self._changed = rect if old is None else (min(old[0], rect[0]), max(old[1], rect[1]),
+                                                      min(old[2], rect[2]), max(old[3], rect[3]))
+        self.visible[seen] = 1
+
+    def take_changes(self):
+        """The rectangle ``(y0, y1, x0, x1)`` of the cells observed since the last call, or None."""
+        changed, self._changed = self._changed, None
+        return changed
 
     def context(self, p_source: str | None) -> MapContext:
         """The map as known now, with the learned P ``p_source`` names
@@ -82,10 +106,20 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
     p_source = planner.params.get("p") if planner.needs_learned_p else None
     here, length, replans, cells = start, 0.0, 0, [start]
     knowledge.see(here, sensor_radius)
+    knowledge.take_changes()  # in the first context
+    follower = planner.follow(knowledge.context(p_source))
+    replan_s: list[float] = []
+
+    def done(reached: bool) -> Drive:
+        return Drive(reached, length, replans, cells, 1e3 * sum(replan_s) / len(replan_s) if replan_s else math.nan)
+
+    began = None
     while True:
-        attempt = planner.prepare(knowledge.context(p_source))(here, goal)
+        attempt = follower.query(here, goal)
+        if began is not None:
+            replan_s.append(time.perf_counter() - began)
         if not attempt.found:
-            return Drive(False, length, replans, cells)
+            return done(False)
         path = [tuple(int(v) for v in cell) for cell in attempt.path]
         blocked = False
         for step in range(1, len(path)):
@@ -100,7 +134,9 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
                 blocked = True
                 break
         if not blocked:
-            return Drive(here == goal, length, replans, cells)
+            return done(here == goal)
         replans += 1
         if replans >= MAX_REPLANS:
-            return Drive(False, length, replans, cells)
+            return done(False)
+        began = time.perf_counter()
+        follower.update(knowledge.context(p_source), knowledge.take_changes())

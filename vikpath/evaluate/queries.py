@@ -20,7 +20,7 @@ from ..search.path_metrics import PATH_METRICS, exploration_reduction, path_metr
 
 #: The columns ``--hide`` and ``--sensor`` fill (NaN otherwise), which CSVs
 #: written before them lack.
-HIDDEN_COLUMNS = ("through_hidden", "reached", "driven_ratio", "replans")
+HIDDEN_COLUMNS = ("through_hidden", "reached", "driven_ratio", "replans", "replan_ms")
 #: The columns of a per-query row, in CSV order.
 ROW_COLUMNS = (
     "task", "map_index", "start_x", "start_y", "goal_x", "goal_y", "planner", "found",
@@ -139,7 +139,7 @@ def _driven(chunk: Chunk, planner, occupancy, visible, start, goal, shortest_len
     observed as ``visible``; NaN without it, and the ratio NaN for a drive
     that did not reach the goal."""
     if chunk.explore is None:
-        return {"reached": np.nan, "driven_ratio": np.nan, "replans": np.nan}
+        return {"reached": np.nan, "driven_ratio": np.nan, "replans": np.nan, "replan_ms": np.nan}
     from .exploration import Knowledge, drive
     from .learned_p import model_prob_maps
 
@@ -155,7 +155,8 @@ def _driven(chunk: Chunk, planner, occupancy, visible, start, goal, shortest_len
                           blind if has_model else None)
     done = drive(planner, knowledge, start, goal, radius)
     ratio = done.length / shortest_length if done.reached and shortest_length > 0 else np.nan
-    return {"reached": float(done.reached), "driven_ratio": ratio, "replans": float(done.replans)}
+    return {"reached": float(done.reached), "driven_ratio": ratio, "replans": float(done.replans),
+            "replan_ms": done.replan_ms}
 
 
 def _through(attempt, hidden_obstacles) -> float:

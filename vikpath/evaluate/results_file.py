@@ -66,13 +66,15 @@ def read_csv(path) -> EvaluationResult:
                 raise InputError(f"{path}: the settings line is not a vikpath eval's")
             reader = csv.DictReader(handle)
             columns = tuple(reader.fieldnames or ())
-            missing = {} if columns == ROW_COLUMNS else dict.fromkeys(HIDDEN_COLUMNS, math.nan)
-            if columns != ROW_COLUMNS and columns != tuple(c for c in ROW_COLUMNS if c not in HIDDEN_COLUMNS):
+            # a CSV from before some of the optional columns (--hide, --sensor, the replan time): NaN there
+            absent = [c for c in ROW_COLUMNS if c not in columns]
+            if columns != tuple(c for c in ROW_COLUMNS if c in columns) or not set(absent) <= set(HIDDEN_COLUMNS):
                 raise InputError(f"{path}: unexpected columns {reader.fieldnames}")
+            missing = dict.fromkeys(absent, math.nan)
             rows = []
             for row in reader:
                 try:
-                    rows.append({**_parse_row(row), **missing})  # a CSV from before --hide: NaN there
+                    rows.append({**_parse_row(row), **missing})
                 except (ValueError, TypeError):
                     raise InputError(f"{path}:{reader.line_num}: a malformed row") from None
     except FileNotFoundError:
