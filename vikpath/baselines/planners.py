@@ -323,9 +323,9 @@ def _planner_query(planner: Planner) -> QueryFunction:
 
 
 class _VikPathFollower(Follower):
-    """VikPath's drive: one Planner, updated where the robot saw new cells
-    (the geometric P and R(I) refresh there; a learned P, which the drive
-    makes afresh for the new mask, is handed over whole)."""
+    """VikPath's drive: with the geometric P or R(I), one Planner updated
+    where the robot saw new cells (they refresh there); with a learned P,
+    which the drive makes afresh for the new mask, a new Planner on it."""
 
     def __init__(self, baseline: VikPath, context: MapContext) -> None:
         self._baseline = baseline
@@ -340,8 +340,9 @@ class _VikPathFollower(Follower):
             y0, y1, x0, x1 = changed
             self._planner.update(context.occupancy[y0:y1, x0:x1], at=(x0, y0),
                                  visible=None if visible is None else visible[y0:y1, x0:x1])
-        else:  # a P array made for the whole map as now known
-            self._planner.update(context.occupancy, at=(0, 0), visible=visible, prob_map=prob_map)
+        else:  # a P array made afresh for the whole map as now known: a new Planner is the cheaper way
+            self._planner = self._baseline._planner(context)
+            self.query = _planner_query(self._planner)
 
 
 class VikPathNoProximity(VikPath):

@@ -29,6 +29,7 @@ prepared again.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -67,22 +68,25 @@ class Knowledge:
         self.visible = visible.copy()
         self.border = border
         self._learned, self._blind = learned, blind
-        height, width = occupancy.shape
-        self._rows, self._cols = np.mgrid[0:height, 0:width]
         self._changed = None  # the rectangle of cells observed since take_changes
 
     def see(self, cell: tuple[int, int], radius: float) -> None:
         """Observe every cell within ``radius`` of ``cell`` ``(x, y)``."""
         x, y = cell
-        seen = (self._cols - x) ** 2 + (self._rows - y) ** 2 <= radius * radius
-        new = seen & (self.visible == 0)
+        height, width = self.visible.shape
+        disc = _disc(radius)  # only the sensor's square: a drive sees a few cells a step
+        reach = disc.shape[0] // 2
+        y0, y1, x0, x1 = max(0, y - reach), min(height, y + reach + 1), max(0, x - reach), min(width, x + reach + 1)
+        seen = disc[y0 - y + reach:y1 - y + reach, x0 - x + reach:x1 - x + reach]
+        window = self.visible[y0:y1, x0:x1]
+        new = seen & (window == 0)
         if new.any():
-            rows, cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
-            rect = (int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1)
+            new_rows, new_cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
+            rect = (y0 + int(new_rows[0]), y0 + int(new_rows[-1]) + 1, x0 + int(new_cols[0]), x0 + int(new_cols[-1]) + 1)
             old = self._changed
             self._changed = rect if old is None else (min(old[0], rect[0]), max(old[1], rect[1]),
                                                       min(old[2], rect[2]), max(old[3], rect[3]))
-        self.visible[seen] = 1
+            window[seen] = 1
 
     def take_changes(self):
         """The rectangle ``(y0, y1, x0, x1)`` of the cells observed since the last call, or None."""
@@ -97,6 +101,16 @@ class Knowledge:
         blind = self._blind(observed) if p_source == "blind" and self._blind else None
         return MapContext(observed, obstacle_distance(observed, border=self.border), learned, self.border,
                           visible=self.visible.copy(), blind_p=blind)
+
+
+@functools.lru_cache(maxsize=8)
+def _disc(radius: float) -> np.ndarray:
+    """The cells within ``radius`` of the centre of a (2r + 1)-square, r = floor(radius) (read-only)."""
+    reach = int(math.floor(radius))
+    rows, cols = np.ogrid[-reach:reach + 1, -reach:reach + 1]
+    disc = cols * cols + rows * rows <= radius * radius
+    disc.flags.writeable = False
+    return disc
 
 
 def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int, int],
@@ -120,7 +134,10 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
             replan_s.append(time.perf_counter() - began)
         if not attempt.found:
             return done(False)
-        path = [tuple(int(v) for v in cell) for cell in attempt.path]
+        path_xy = np.asarray(attempt.path, dtype=np.int64).reshape(-1, 2)
+        path = path_xy.tolist()
+        # the plan's cells that are obstacles: whether the robot knows it yet is what it sees
+        on_obstacle = knowledge.occupancy[path_xy[:, 1], path_xy[:, 0]] != 0
         blocked = False
         for step in range(1, len(path)):
             x, y = path[step]
@@ -128,9 +145,8 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
             here = (x, y)
             cells.append(here)
             knowledge.see(here, sensor_radius)
-            ahead = np.asarray(path[step + 1:], dtype=np.int64).reshape(-1, 2)
-            if ahead.size and (knowledge.occupancy[ahead[:, 1], ahead[:, 0]]
-                               & knowledge.visible[ahead[:, 1], ahead[:, 0]]).any():
+            ahead = np.flatnonzero(on_obstacle[step + 1:]) + step + 1
+            if ahead.size and knowledge.visible[path_xy[ahead, 1], path_xy[ahead, 0]].any():
                 blocked = True
                 break
         if not blocked:
