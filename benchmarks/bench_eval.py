@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from vikpath.baselines.planners import NON_LEARNED_PLANNERS
-from vikpath.data.synthetic import synthetic_maps
+from vikpath.data.synthetic import SYNTHETIC_KINDS, synthetic_map
 from vikpath.io.store import write_map_store
 
 TARGET_S = 5.0
@@ -32,8 +32,10 @@ TARGET_S = 5.0
 
 def write_store(path: Path, n_queries: int, per_map: int = 10, side: int = 64, seed: int = 39) -> None:
     n_maps = -(-n_queries // per_map)
-    maps = synthetic_maps(n_maps, side, side, seed=seed)
     rng = np.random.default_rng(seed)
+    # the default kinds in turn, as `vikpath prepare synthetic` draws them
+    maps = np.stack([synthetic_map(SYNTHETIC_KINDS[index % len(SYNTHETIC_KINDS)], side, side, rng=rng)
+                     for index in range(n_maps)])
     tasks = []
     for index, occupancy in enumerate(maps):
         free = np.argwhere(occupancy == 0)

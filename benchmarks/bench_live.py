@@ -10,7 +10,9 @@ On three maps, for the geometric P and the learned P (the bundled model):
 - ``4096``: a generated 4096 x 4096 map of random blocks, at 0.03 m a cell.
 
 A long query is planned; then a door of 2 m x 2 m closes on the middle of
-its path (``update`` of that block to obstacles) and opens again. Reported,
+its path (``update`` of that block to obstacles) and opens again (the first
+time untimed in the table and reported apart: a learned-P planner's first
+update makes its P's parts, the windows' scores, once). Reported,
 as medians: a new Planner on the changed map (``build``), the ``update``,
 and the replan (``plan`` after it), with the ratios update / build and
 (update + replan) / (build + plan). Then a loop of ``--loop`` doors closing
@@ -106,6 +108,9 @@ def measure(name: str, occupancy: np.ndarray, resolution: float, cost, loop: int
     changed = occupancy.copy()
     changed[at[1]:at[1] + patch.shape[0], at[0]:at[0] + patch.shape[1]] = 1
     open_patch = occupancy[at[1]:at[1] + patch.shape[0], at[0]:at[0] + patch.shape[1]].copy()
+    # the first update of a learned-P planner makes the P's parts (its windows' scores) once: timed apart
+    first_update_s, _ = timed(lambda: planner.update(patch, at=at))
+    planner.update(open_patch, at=at)
     builds, plans, updates, replans = [], [], [], []
     for _ in range(repeats):
         seconds, fresh = timed(lambda: vikpath.Planner(changed, prob_map=prob_map))
@@ -120,7 +125,8 @@ def measure(name: str, occupancy: np.ndarray, resolution: float, cost, loop: int
         planner.update(open_patch, at=at)  # the door opens again
     build, plan, update, replan = (statistics.median(v) for v in (builds, plans, updates, replans))
     record = {"map": name, "cells": int(occupancy.size), "resolution_m": resolution, "cost": cost,
-              "door_cells": list(patch.shape), "build_s": build, "plan_s": plan, "update_s": update,
+              "door_cells": list(patch.shape), "build_s": build, "plan_s": plan, "first_update_s": first_update_s,
+              "update_s": update,
               "replan_s": replan, "update_over_build": update / build,
               "update_replan_over_build_plan": (update + replan) / (build + plan)}
     if loop:
@@ -165,13 +171,16 @@ def main() -> None:
     parser.add_argument("--loop", type=int, default=100, help="doors in the loop (geometric P)")
     parser.add_argument("--learned-loop", type=int, default=10, help="doors in the loop with the learned P")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--maps", default="big,depot,4096", help="which maps, comma-separated")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    maps = [("big", *big_map())]
-    if args.depot is not None:
+    chosen = args.maps.split(",")
+    maps = [("big", *big_map())] if "big" in chosen else []
+    if args.depot is not None and "depot" in chosen:
         depot = read_ros_map(args.depot)
         maps.append(("depot", depot.occupancy("obstacle"), depot.metadata.resolution))
-    maps.append(("4096", *block_map()))
+    if "4096" in chosen:
+        maps.append(("4096", *block_map()))
     vikpath.plan(np.zeros((8, 8), dtype=np.uint8), (0, 0), (7, 7), prob_map="geometric")  # compile first
     print(machine())
     records = []
@@ -180,7 +189,8 @@ def main() -> None:
     for name, occupancy, resolution in maps:
         for cost in ("geometric", "learned"):
             loop = args.loop if cost == "geometric" else args.learned_loop
-            record = measure(name, occupancy, resolution, cost, loop, args.repeats if cost == "geometric" else 1)
+            record = measure(name, occupancy, resolution, cost, loop,
+                             args.repeats if cost == "geometric" or name != "4096" else 2)
             records.append(record)
             if "error" in record:
                 print(f"{name:>6} {cost:>9} {record['error']}")

@@ -164,3 +164,33 @@ def test_ten_thousand_random_updates_leave_no_difference():
                 goal = (int(rng.integers(width)), int(rng.integers(height)))
                 assert _answer(planner, start, goal) == _answer(fresh, start, goal), (source, options, done)
                 done += 1
+
+
+@pytest.mark.parametrize("border", ["free", "obstacle"])
+@pytest.mark.parametrize("masked", [False, True])
+def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(border, masked):
+    """On a map of several windows the learned P is refreshed where the
+    change reaches (its windows re-scored, the blend and bounds redone
+    there) and equals a new Planner's to the bit after every update."""
+    rng = np.random.default_rng(7)
+    height, width = 90, 150
+    truth = (rng.random((height, width)) < 0.2).astype(np.uint8)
+    mask = (rng.random((height, width)) < 0.8).astype(np.uint8) if masked else None
+    options = {"border": border, "robot_radius": 1.5}
+    planner = vikpath.Planner(truth, visible=mask, **options)
+    refreshed_in_part = 0
+    for step in range(8):
+        rows, cols = int(rng.integers(1, 15)), int(rng.integers(1, 15))
+        y, x = int(rng.integers(0, height - rows + 1)), int(rng.integers(0, width - cols + 1))
+        patch = (rng.random((rows, cols)) < 0.5).astype(np.uint8)
+        seen = (rng.random((rows, cols)) < 0.7).astype(np.uint8) if masked else None
+        before = planner.prob_map.copy()
+        planner.update(patch, at=(x, y), visible=seen)
+        truth[y:y + rows, x:x + cols] = patch
+        if masked:
+            mask[y:y + rows, x:x + cols] = seen
+        fresh = vikpath.Planner(truth, visible=mask, **options)
+        _same_answers(planner, fresh, [((0, 0), (width - 1, height - 1)), ((5, 80), (140, 3))])
+        if step and (planner.prob_map != before).any() and (planner.prob_map == before).sum() > truth.size // 2:
+            refreshed_in_part += 1
+    assert refreshed_in_part > 0  # some updates changed P only in part (the map's score range held)

@@ -376,7 +376,7 @@ def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     return np.clip(prob, 0.0, 1.0, out=prob)
 
 
-def _finite(prob: np.ndarray, model) -> np.ndarray:
+def finite_prob(prob: np.ndarray, model) -> np.ndarray:
     """``prob``, unless the model gave NaN or infinite scores (then P would be
     NaN, which no search can use): an :class:`InputError` naming the model."""
     if not np.isfinite(prob).all():
@@ -445,7 +445,7 @@ def infer_prob_maps(model: ProbabilityModel, maps: np.ndarray, *, visible: np.nd
 
     def finished(prob, index):
         """P of map ``index`` from its normalised scores: checked, then open space and the known cells."""
-        prob = _finite(prob, model)
+        prob = finite_prob(prob, model)
         if visible is None or visible[index].all():
             return zero_in_open_space(prob, stack[index])
         return bounded_by_known(prob, stack[index], visible[index])

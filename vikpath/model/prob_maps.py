@@ -91,3 +91,129 @@ def learned_prob_stack(occupancy: np.ndarray, model, border: str, visible: np.nd
                                            visible=None if visible is None else visible[good])
     elapsed_ms = (time.perf_counter() - began) * 1e3 / max(len(good), 1)
     return prob, model_label(network), elapsed_ms, errors
+
+
+class LearnedField:
+    """The learned P of one map (:attr:`prob`, float32, the map's shape),
+    kept with what made it so that a change of some cells refreshes it in
+    part (:meth:`update`), to the same bits as making it again.
+
+    It is :func:`predict_within_border`'s P (no clearance): the map inside
+    its obstacle ring when ``border="obstacle"``; a map larger than the
+    model's window blended from windows that are each scored alone
+    (:class:`~vikpath.model.windows.BlendedScores`), so that re-scoring the
+    windows a change touches gives what scoring them all gave; the
+    min-max normalisation over the whole map, from its blended scores, which
+    are kept (when a change moves the map's lowest or highest score, every
+    cell's P changes: a pass over memory, not the model); then P clipped to
+    zero in open space, or to what the observed cells prove."""
+
+    def __init__(self, network, occupancy: np.ndarray, *, border: str = "free",
+                 visible: np.ndarray | None = None) -> None:
+        from .inference import OPEN_SPACE_REACH
+        from .windows import BlendedScores
+
+        self._network = network
+        self._pad = LEARNED_BORDER_WIDTH if check_border(border) else 0
+        pad = self._pad
+        self._grid = np.pad(occupancy, pad, constant_values=1) if pad else occupancy.astype(np.uint8, copy=True)
+        self._mask = None if visible is None else (np.pad(visible, pad, constant_values=1) if pad
+                                                   else visible.astype(np.uint8, copy=True))
+        self._observed = self._grid if self._mask is None else self._grid * self._mask
+        window = network.config.image_size
+        self._windowed = self._grid.shape[0] > window or self._grid.shape[1] > window
+        self._reach = OPEN_SPACE_REACH
+        if self._windowed:
+            self._blend = BlendedScores(network.scores, self._observed, window, visible=self._mask)
+            self._scores = self._blend.total
+        else:
+            self._blend = None
+            self._scores = self._whole_scores()
+        self._prob = self._finished_whole()
+
+    @property
+    def prob(self) -> np.ndarray:
+        """P of the map (a view inside the ring of a walled map)."""
+        pad = self._pad
+        return self._prob[pad:-pad, pad:-pad] if pad else self._prob
+
+    def _whole_scores(self) -> np.ndarray:
+        """A of a map no larger than the window: one forward pass, as
+        :func:`~vikpath.model.inference.infer_prob_maps` makes it."""
+        chunk = np.ascontiguousarray(self._observed[None], dtype=np.float32)
+        return self._network.scores(chunk, None if self._mask is None else self._mask[None])[0]
+
+    def _told(self) -> bool:
+        return self._mask is not None and not self._mask.all()
+
+    def _finished_whole(self) -> np.ndarray:
+        from .inference import bounded_by_known, normalise, zero_in_open_space
+
+        self._low_high = (self._scores.min(), self._scores.max())
+        prob = self._checked(normalise(self._scores, self._network.config.delta))
+        if not self._told():
+            return zero_in_open_space(prob, self._observed)
+        return bounded_by_known(prob, self._observed, self._mask)
+
+    def _checked(self, prob: np.ndarray) -> np.ndarray:
+        from .inference import finite_prob
+
+        return finite_prob(prob, self._network)
+
+    def update(self, occupancy: np.ndarray, visible: np.ndarray | None, changed) -> tuple[int, int, int, int]:
+        """The map (and mask) now, of which the cells of ``changed``
+        ``(y0, y1, x0, x1)`` changed: :attr:`prob` refreshed; returns the
+        rectangle of the map's cells whose P may have changed."""
+        from ..costs.costmaps import DEFAULT_RING_WEIGHTS, dilated
+        from ..costs.local import grown, target_near
+
+        pad = self._pad
+        height, width = occupancy.shape
+        y0, y1, x0, x1 = changed
+        inner = (slice(pad + y0, pad + y1), slice(pad + x0, pad + x1))
+        told_before = self._told()
+        self._grid[inner] = occupancy[y0:y1, x0:x1]
+        if self._mask is not None:
+            self._mask[inner] = 1 if visible is None else visible[y0:y1, x0:x1]
+            self._observed[inner] = self._grid[inner] * self._mask[inner]
+        rect = (pad + y0, pad + y1, pad + x0, pad + x1)
+        shape = self._grid.shape
+        if self._windowed:
+            region = self._blend.update(self._observed, self._mask, rect)
+        else:
+            self._scores[...] = self._whole_scores()
+            region = (0, shape[0], 0, shape[1])
+        if (self._scores.min(), self._scores.max()) != self._low_high or self._told() != told_before:
+            self._prob[...] = self._finished_whole()  # a new lowest or highest score: every cell's P moves
+            return 0, height, 0, width
+        # P where the scores changed, and where the open space or the proven bounds may have
+        reach = max(self._reach, len(DEFAULT_RING_WEIGHTS) + 1)
+        ry0, ry1, rx0, rx1 = grown(rect, reach, shape)
+        ry0, ry1, rx0, rx1 = min(ry0, region[0]), max(ry1, region[1]), min(rx0, region[2]), max(rx1, region[3])
+        part = (slice(ry0, ry1), slice(rx0, rx1))
+        low, high = (np.asarray(value, dtype=np.float32).reshape(1, 1) for value in self._low_high)
+        prob = (self._scores[part] - low) / (high - low + np.float32(self._network.config.delta))
+        prob = self._checked(np.clip(prob, 0.0, 1.0, out=prob))
+        if not self._told():
+            window = grown((ry0, ry1, rx0, rx1), self._reach, shape)
+            near = dilated(self._observed[window[0]:window[1], window[2]:window[3]], self._reach)
+            prob[~near[ry0 - window[0]:ry1 - window[0], rx0 - window[2]:rx1 - window[2]]] = 0.0
+        else:
+            lower = target_near(self._observed, (ry0, ry1, rx0, rx1), DEFAULT_RING_WEIGHTS)
+            upper = target_near(np.maximum(self._observed, 1 - self._mask), (ry0, ry1, rx0, rx1),
+                                DEFAULT_RING_WEIGHTS)
+            np.clip(prob, lower, upper, out=prob)
+        self._prob[part] = prob
+        return max(0, ry0 - pad), min(height, ry1 - pad), max(0, rx0 - pad), min(width, rx1 - pad)
+
+
+def learned_field(occupancy: np.ndarray, model=None, *, border: str = "free", visible: np.ndarray | None = None
+                  ) -> tuple[LearnedField, str, float]:
+    """:func:`learned_prob_map` kept as a :class:`LearnedField` (no
+    clearance): the field, the model's label and the inference time in ms."""
+    from .inference import load_model
+
+    network = load_model(model)
+    began = time.perf_counter()
+    field = LearnedField(network, occupancy, border=border, visible=visible)
+    return field, model_label(network), (time.perf_counter() - began) * 1e3

@@ -30,6 +30,9 @@ axis (padded by the network to the patch grid, as before).
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from ..core.errors import InputError
@@ -83,33 +86,131 @@ def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap
     """Score map A (H, W) of one map from windows; ``score_windows(stack,
     visible_stack)`` maps a float32 stack (B, h, w) and its visibility mask
     (the windows of ``visible``, or None) to its A (B, h, w). ``overlap``
-    and ``margin`` in cells, None for the defaults."""
-    overlap = default_overlap(window) if overlap is None else overlap
-    margin = default_margin(overlap) if margin is None else margin
-    if not 0 <= 2 * margin < overlap < window:
-        raise InputError(f"windows need 0 <= 2 * margin < overlap < window, got margin {margin}, "
-                         f"overlap {overlap}, window {window}")
-    height, width = occupancy.shape
-    row_starts, col_starts = window_starts(height, window, overlap), window_starts(width, window, overlap)
-    row_weights = axis_weights(height, window, overlap, margin)
-    col_weights = axis_weights(width, window, overlap, margin)
-    win_h, win_w = min(window, height), min(window, width)
-    places = [(r, c) for r in range(len(row_starts)) for c in range(len(col_starts))]
-    total = np.zeros((height, width), dtype=np.float32)
-    for begin in range(0, len(places), batch_size):
-        chunk = places[begin:begin + batch_size]
-        def cut(planes):  # used at once, on this iteration's chunk
-            return np.stack([planes[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w]
-                             for r, c in chunk]).astype(np.float32)  # noqa: B023
+    and ``margin`` in cells, None for the defaults. (``batch_size`` is
+    kept for callers; the windows are scored one by one, see
+    :class:`BlendedScores`.)"""
+    return BlendedScores(score_windows, occupancy, window, overlap=overlap, margin=margin, visible=visible).total
 
-        scores = score_windows(cut(occupancy), None if visible is None else cut(visible))
-        for (r, c), score in zip(chunk, scores):
-            weighted = score * row_weights[r][:, None].astype(np.float32) * col_weights[c][None, :].astype(np.float32)
-            total[row_starts[r]:row_starts[r] + win_h, col_starts[c]:col_starts[c] + win_w] += weighted
-    # A window's weight is the product of its axes' weights, so their sum
-    # over the windows is the product of the axes' sums: no second map.
-    total /= np.outer(_axis_total(height, row_starts, row_weights), _axis_total(width, col_starts, col_weights))
-    return total
+
+#: Windows scored together, always the same ones (see :class:`BlendedScores`).
+SCORE_GROUP = 8
+
+
+class BlendedScores:
+    """The blended score map A of one map (``total``) and the scores of each
+    of its windows, kept so that a change of some cells re-scores only the
+    windows it touches (:meth:`update`) and re-blends only the cells they
+    cover, to the same bits as blending the whole map again.
+
+    The windows are scored in fixed groups of :data:`SCORE_GROUP` (windows
+    0-7, 8-15, ... in row-major order), each group a batch, with the linear
+    algebra's threads held to one, a group per core at a time. A window's
+    scores depend, in the last bits, on its place in its batch, the batch's
+    size and BLAS's threads (the numpy engine's batch rows are blocked
+    differently), not on the other windows' contents: so re-scoring the
+    groups that hold a changed window gives every window of them what the
+    whole map's pass gave it. (Eight windows a batch run within 5 % of the
+    sixteen of a pass over the whole map in one go; one a batch runs a third
+    slower.) The windows are summed into A in one order
+    (row of windows by row, then column), cell by cell the same in a part
+    as in the whole."""
+
+    def __init__(self, score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
+                 margin: int | None = None, visible: np.ndarray | None = None) -> None:
+        overlap = default_overlap(window) if overlap is None else overlap
+        margin = default_margin(overlap) if margin is None else margin
+        if not 0 <= 2 * margin < overlap < window:
+            raise InputError(f"windows need 0 <= 2 * margin < overlap < window, got margin {margin}, "
+                             f"overlap {overlap}, window {window}")
+        height, width = occupancy.shape
+        self._score_windows = score_windows
+        self.row_starts, self.col_starts = window_starts(height, window, overlap), window_starts(width, window, overlap)
+        self._row_weights = [w.astype(np.float32) for w in axis_weights(height, window, overlap, margin)]
+        self._col_weights = [w.astype(np.float32) for w in axis_weights(width, window, overlap, margin)]
+        self.win_h, self.win_w = min(window, height), min(window, width)
+        self.places = [(r, c) for r in range(len(self.row_starts)) for c in range(len(self.col_starts))]
+        self._weight_total = np.outer(_axis_total(height, self.row_starts, axis_weights(height, window, overlap, margin)),
+                                      _axis_total(width, self.col_starts, axis_weights(width, window, overlap, margin)))
+        self.scores = np.empty((len(self.places), self.win_h, self.win_w), dtype=np.float32)
+        self._score(range(len(self.places)), occupancy, visible)
+        self.total = np.zeros((height, width), dtype=np.float32)
+        self._blend((0, height, 0, width))
+
+    def _extent(self, index: int) -> tuple[int, int, int, int]:
+        r, c = self.places[index]
+        y0, x0 = self.row_starts[r], self.col_starts[c]
+        return y0, y0 + self.win_h, x0, x0 + self.win_w
+
+    def _score(self, indices, occupancy: np.ndarray, visible: np.ndarray | None) -> None:
+        """Score the groups of windows that hold one of ``indices``, on the map as it is now."""
+        def group(first: int) -> None:
+            members = range(first, min(first + SCORE_GROUP, len(self.places)))
+            extents = [self._extent(index) for index in members]
+            cut = np.stack([occupancy[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
+            mask = None if visible is None else np.stack(
+                [visible[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
+            self.scores[first:first + len(members)] = self._score_windows(cut, mask)
+
+        firsts = sorted({index - index % SCORE_GROUP for index in indices})
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            if len(firsts) > 1 and _cores() > 1:
+                list(_pool().map(group, firsts))
+            else:
+                for first in firsts:
+                    group(first)
+
+    def _blend(self, region: tuple[int, int, int, int]) -> None:
+        """A on ``region`` ``(y0, y1, x0, x1)`` from the windows' scores."""
+        ry0, ry1, rx0, rx1 = region
+        part = np.zeros((ry1 - ry0, rx1 - rx0), dtype=np.float32)
+        for index, (r, c) in enumerate(self.places):
+            y0, y1, x0, x1 = self._extent(index)
+            top, bottom, left, right = max(y0, ry0), min(y1, ry1), max(x0, rx0), min(x1, rx1)
+            if top >= bottom or left >= right:
+                continue
+            weighted = self.scores[index] * self._row_weights[r][:, None] * self._col_weights[c][None, :]
+            part[top - ry0:bottom - ry0, left - rx0:right - rx0] += weighted[top - y0:bottom - y0, left - x0:right - x0]
+        # A window's weight is the product of its axes' weights, so their sum
+        # over the windows is the product of the axes' sums: no second map.
+        part /= self._weight_total[ry0:ry1, rx0:rx1]
+        self.total[ry0:ry1, rx0:rx1] = part
+
+    def update(self, occupancy: np.ndarray, visible: np.ndarray | None, changed: tuple[int, int, int, int]):
+        """Re-score the windows that hold a cell of ``changed`` (the map and
+        mask as they are now) and re-blend the cells they cover: the
+        rectangle of A that may have changed, ``(y0, y1, x0, x1)``."""
+        cy0, cy1, cx0, cx1 = changed
+        touched = [index for index in range(len(self.places))
+                   if (lambda e: e[0] < cy1 and cy0 < e[1] and e[2] < cx1 and cx0 < e[3])(self._extent(index))]
+        self._score(touched, occupancy, visible)
+        extents = [self._extent(index) for index in touched]
+        region = (min(e[0] for e in extents), max(e[1] for e in extents),
+                  min(e[2] for e in extents), max(e[3] for e in extents))
+        self._blend(region)
+        return region
+
+
+_POOL: list = []
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One pool of a thread per core for the process, made on first use."""
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=_cores(), thread_name_prefix="vikpath-windows"))
+    return _POOL[0]
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_POOL.clear)  # a forked child has none of the parent's threads
 
 
 def _axis_total(length: int, starts: list[int], weights: list[np.ndarray]) -> np.ndarray:

@@ -55,8 +55,8 @@ from ..costs.costmaps import (
     target_field,
 )
 from ..costs.local import changed_rect, distance_near, geometric_near, grown, target_near, union
-from ..costs.observed import with_inferred_obstacles
-from ..model.prob_maps import learned_prob_map
+from ..costs.observed import inferred_obstacles, obstacle_threshold, with_inferred_obstacles
+from ..model.prob_maps import learned_field, learned_prob_map
 from ..search.astar import load_kernels, search_query, search_states, state_slots
 from ..search.grid import (
     STEP_LENGTHS,
@@ -298,6 +298,7 @@ class Planner:
         self._visible = visible
         self._observed_map = raw  # the observed map, before P's inferred obstacles (for update)
         self._owned = False  # whether the arrays are this planner's own, not the caller's (update copies first)
+        self._learned_field = None  # the learned P's parts, made on the first update (LearnedField)
         #: the unknown cells P makes obstacles (bool, the map's shape), or None
         self.inferred = None
         self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
@@ -378,11 +379,17 @@ class Planner:
         the same paths, costs and metrics. The geometric P, R(I), a P array,
         the robot-radius zone, the obstacle distances the metrics start from
         and the search's arrays are refreshed only where the change reaches
-        (the P's radius or rings, the robot radius); the learned P is made
-        again for the whole map (its per-map normalisation and windows are
-        not refreshed in part yet). Returns the rectangle of cells whose
-        occupancy or visibility changed, ``(y0, y1, x0, x1)`` half-open, or
-        None when nothing did.
+        (the P's radius or rings, the robot radius). The learned P too: the
+        model's windows that hold a changed cell are scored again and
+        blended where they lie (:class:`~vikpath.model.prob_maps.LearnedField`;
+        when the change moves the map's lowest or highest score, every cell's
+        P is normalised again from the kept scores: a pass over memory, not
+        the model); its first update makes those parts once, as long as
+        making P. A learned P with ``clearance`` (inferred on a resampled
+        map), a P array on a partly observed map, and a map that becomes (or
+        stops being) partly observed are made again whole. Returns the
+        rectangle of cells whose occupancy or visibility changed,
+        ``(y0, y1, x0, x1)`` half-open, or None when nothing did.
 
         >>> import numpy as np
         >>> planner = Planner(np.zeros((3, 5), dtype=np.uint8), prob_map="geometric")
@@ -410,6 +417,7 @@ class Planner:
         elif self.cost_source == "prob_map":
             raise InputError("this planner plans on the P array it was given: give the patch's P (prob_map=)")
         self._own_arrays()
+        was_masked = self._visible is not None
         window = (slice(y, y + rows), slice(x, x + cols))
         before_visible = None if self._visible is None else self._visible[window].copy()
         if visible is not None and self._visible is None and not visible.all():
@@ -433,8 +441,8 @@ class Planner:
             return None
         if self._visible is not None and self._visible.all():
             self._visible = None  # as a planner made on this map: the plain map
-        if not self._local_update(changed, changed_p):
-            self._rebuild()
+        if was_masked != (self._visible is not None) or not self._local_update(changed, changed_p):
+            self._rebuild()  # a map that became (or stopped being) partly observed: made again
         return changed if changed is not None else changed_p
 
     def _own_arrays(self) -> None:
@@ -469,38 +477,77 @@ class Planner:
     def _local_update(self, changed, changed_p) -> bool:
         """Refresh what the change of ``changed`` (the observed map or the
         mask) and ``changed_p`` (a P array's cells) reaches; False where only
-        a rebuild is exact (the learned P; a P array on a partly observed map)."""
+        a rebuild is exact (a learned P with a clearance; a P array on a
+        partly observed map)."""
         source = self._options["prob_map"]
-        if source is None or self.inferred is not None or (self._visible is not None and not isinstance(source, str)):
-            return False
         shape = (self._height, self._width)
-        occupancy = self.occupancy = self._observed_map  # geometric P and R(I) infer nothing
-        kind = source if isinstance(source, str) else "array"
-        if changed is not None:  # P within its reach of the changed cells
-            if kind == GEOMETRIC:
-                radius = self.clearance or DEFAULT_CLEARANCE_RADIUS
-                reach = grown(changed, math.ceil(radius), shape)
-                self.prob_map[_slices(reach)] = geometric_near(occupancy, reach, radius, walled=self._walled)
-            elif kind == TARGET:
-                reach = grown(changed, len(self._rings) + 1, shape)
-                self.prob_map[_slices(reach)] = target_near(occupancy, reach, self._rings, walled=self._walled)
+        search_changed = changed  # the cells of the map the search sees that may have changed
+        if source is None:  # the learned P, refreshed where the change reaches
+            if self.clearance is not None:
+                return False
+            changed_p = self._refresh_learned(changed)
+            if self._visible is not None:  # P's inferred obstacles follow it
+                cells = _slices(changed_p)
+                self.inferred[cells] = inferred_obstacles(self.prob_map[cells], self._visible[cells],
+                                                          obstacle_threshold(self._rings))
+                self.occupancy[cells] = np.maximum(self._observed_map[cells], self.inferred[cells].view(np.uint8))
+                search_changed = union(changed, changed_p)
             else:
-                reach = changed
-            changed_p = union(changed_p, reach)
+                self.occupancy = self._observed_map
+        elif self.inferred is not None or (self._visible is not None and not isinstance(source, str)):
+            return False
+        else:
+            self.occupancy = self._observed_map  # geometric P and R(I) infer nothing
+            kind = source if isinstance(source, str) else "array"
+            if changed is not None and kind in (GEOMETRIC, TARGET):  # P within its reach of the changed cells
+                if kind == GEOMETRIC:
+                    radius = self.clearance or DEFAULT_CLEARANCE_RADIUS
+                    reach = grown(changed, math.ceil(radius), shape)
+                    self.prob_map[_slices(reach)] = geometric_near(self.occupancy, reach, radius, walled=self._walled)
+                else:
+                    reach = grown(changed, len(self._rings) + 1, shape)
+                    self.prob_map[_slices(reach)] = target_near(self.occupancy, reach, self._rings,
+                                                                walled=self._walled)
+                changed_p = union(changed_p, reach)
+            changed_p = union(changed_p, changed)
+        self._refresh_search(union(changed_p, search_changed), search_changed)
+        return True
+
+    def _refresh_learned(self, changed):
+        """The learned P after a change of ``changed``: its windows, blend and
+        bounds refreshed where the change reaches (:class:`LearnedField`, made
+        on the first update: then P is made once more, whole); the rectangle
+        of cells whose P may have changed."""
+        if self._learned_field is None:
+            self._learned_field, _, _ = learned_field(self._observed_map, self._options["model"], border=self.border,
+                                                      visible=self._visible)
+            changed_p = (0, self._height, 0, self._width)
+        else:
+            changed_p = self._learned_field.update(self._observed_map, self._visible, changed)
+        cells = _slices(changed_p)
+        self.prob_map[cells] = self._learned_field.prob[cells]
+        return changed_p
+
+    def _refresh_search(self, refresh, search_changed) -> None:
+        """The search's arrays on ``refresh`` (cells whose P or map may have
+        changed), the robot-radius zone and the metrics' column distances
+        around ``search_changed`` (cells of the map the search sees)."""
+        shape = (self._height, self._width)
         height, width = shape
+        occupancy = self.occupancy
         obstacle_passable = self._obstacle_passable.reshape(height + 2, width + 2)
-        # the search's padded arrays, as prepare_checked lays them out: passable where free, w_o·P to enter
-        obstacle_passable[_padded(changed_p)] = occupancy[_slices(changed_p)] == 0
-        self._grid.enter_cost.reshape(height + 2, width + 2)[_padded(changed_p)] = \
-            self.w_o * self.prob_map[_slices(changed_p)]
-        if changed is not None:
+        if refresh is not None:  # as prepare_checked lays them out: passable where free, w_o·P to enter
+            obstacle_passable[_padded(refresh)] = occupancy[_slices(refresh)] == 0
+            self._grid.enter_cost.reshape(height + 2, width + 2)[_padded(refresh)] = \
+                self.w_o * self.prob_map[_slices(refresh)]
+        if search_changed is not None:
             if self.robot_radius > 0:  # the zone within the radius of the changed cells
-                zone = grown(changed, math.ceil(self.robot_radius), shape)
+                zone = grown(search_changed, math.ceil(self.robot_radius), shape)
                 far = distance_near(occupancy, zone, self.robot_radius, walled=self._walled) >= self.robot_radius
                 passable = self._grid.passable.reshape(height + 2, width + 2)
                 passable[_padded(zone)] = obstacle_passable[_padded(zone)] & far
             if self._column_sq is not None:  # the metrics' column distances, column by column
-                x0, x1 = changed[2], changed[3]
+                x0, x1 = search_changed[2], search_changed[3]
                 block = np.ascontiguousarray(obstacle_passable[:, x0:x1 + 2]).ravel()
                 columns = np.empty((height, x1 - x0), dtype=self._column_sq.dtype)
                 column_distances_into(block, height, x1 - x0, self._walled, columns)
@@ -508,7 +555,6 @@ class Planner:
             self._distance = None  # the whole map's distance, made again when asked
         self._through_inferred = None
         self._observed_settings()
-        return True
 
     def _observed_settings(self) -> None:
         """``settings["observed"]`` as a planner made on the map now would have it."""
