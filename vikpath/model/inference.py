@@ -376,6 +376,16 @@ def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     return np.clip(prob, 0.0, 1.0, out=prob)
 
 
+def window_grouping(model: ProbabilityModel, batch_size: int = 64) -> dict:
+    """How a map's windows are batched (:class:`~vikpath.model.windows.BlendedScores`):
+    the numpy engine in its fixed groups, a group per core, so that a window
+    re-scored alone gives its whole-map scores (the Planner's updates rely
+    on it); a torch engine in batches of ``batch_size`` on its device."""
+    if model.engine == "numpy":
+        return {"group": None, "parallel": True}
+    return {"group": batch_size, "parallel": False}
+
+
 def finite_prob(prob: np.ndarray, model) -> np.ndarray:
     """``prob``, unless the model gave NaN or infinite scores (then P would be
     NaN, which no search can use): an :class:`InputError` naming the model."""
@@ -456,6 +466,7 @@ def infer_prob_maps(model: ProbabilityModel, maps: np.ndarray, *, visible: np.nd
         if windowed:
             for index, occupancy in enumerate(stack):
                 scores = blended_scores(model.scores, occupancy, window, overlap=overlap, margin=margin,
+                                        **window_grouping(model, batch_size),
                                         batch_size=batch_size, visible=None if visible is None else visible[index])
                 out[index] = finished(normalise(scores, model.config.delta), index)
                 if progress is not None:

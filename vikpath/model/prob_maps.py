@@ -124,7 +124,10 @@ class LearnedField:
         self._windowed = self._grid.shape[0] > window or self._grid.shape[1] > window
         self._reach = OPEN_SPACE_REACH
         if self._windowed:
-            self._blend = BlendedScores(network.scores, self._observed, window, visible=self._mask)
+            from .inference import window_grouping
+
+            self._blend = BlendedScores(network.scores, self._observed, window, visible=self._mask,
+                                        **window_grouping(network))
             self._scores = self._blend.total
         else:
             self._blend = None

@@ -82,14 +82,16 @@ def axis_weights(length: int, window: int, overlap: int, margin: int) -> list[np
 
 
 def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
-                   margin: int | None = None, batch_size: int = 64, visible: np.ndarray | None = None) -> np.ndarray:
+                   margin: int | None = None, batch_size: int = 64, visible: np.ndarray | None = None,
+                   group: int | None = None, parallel: bool = True) -> np.ndarray:
     """Score map A (H, W) of one map from windows; ``score_windows(stack,
     visible_stack)`` maps a float32 stack (B, h, w) and its visibility mask
     (the windows of ``visible``, or None) to its A (B, h, w). ``overlap``
-    and ``margin`` in cells, None for the defaults. (``batch_size`` is
-    kept for callers; the windows are scored one by one, see
-    :class:`BlendedScores`.)"""
-    return BlendedScores(score_windows, occupancy, window, overlap=overlap, margin=margin, visible=visible).total
+    and ``margin`` in cells, None for the defaults; ``group`` and
+    ``parallel`` as for :class:`BlendedScores` (``batch_size`` is kept for
+    callers that pass it)."""
+    return BlendedScores(score_windows, occupancy, window, overlap=overlap, margin=margin, visible=visible,
+                         group=group, parallel=parallel).total
 
 
 #: Windows scored together, always the same ones (see :class:`BlendedScores`).
@@ -116,7 +118,12 @@ class BlendedScores:
     as in the whole."""
 
     def __init__(self, score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
-                 margin: int | None = None, visible: np.ndarray | None = None) -> None:
+                 margin: int | None = None, visible: np.ndarray | None = None, group: int | None = None,
+                 parallel: bool = True) -> None:
+        # ``group``: windows a batch (default :data:`SCORE_GROUP`, the numpy engine's); ``parallel``: a
+        # group per core at a time (the numpy engine; a torch engine batches on its own device)
+        self._group = SCORE_GROUP if group is None else group
+        self._parallel = parallel
         overlap = default_overlap(window) if overlap is None else overlap
         margin = default_margin(overlap) if margin is None else margin
         if not 0 <= 2 * margin < overlap < window:
@@ -143,19 +150,21 @@ class BlendedScores:
 
     def _score(self, indices, occupancy: np.ndarray, visible: np.ndarray | None) -> None:
         """Score the groups of windows that hold one of ``indices``, on the map as it is now."""
+        size = self._group
+
         def group(first: int) -> None:
-            members = range(first, min(first + SCORE_GROUP, len(self.places)))
+            members = range(first, min(first + size, len(self.places)))
             extents = [self._extent(index) for index in members]
             cut = np.stack([occupancy[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
             mask = None if visible is None else np.stack(
                 [visible[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
             self.scores[first:first + len(members)] = self._score_windows(cut, mask)
 
-        firsts = sorted({index - index % SCORE_GROUP for index in indices})
+        firsts = sorted({index - index % size for index in indices})
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1, user_api="blas"):
-            if len(firsts) > 1 and _cores() > 1:
+            if self._parallel and len(firsts) > 1 and _cores() > 1:
                 list(_pool().map(group, firsts))
             else:
                 for first in firsts:
