@@ -29,7 +29,7 @@ import numpy as np
 
 from ..core.defaults import DEFAULT_CONNECTIVITY, DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S
 from ..planning.planner import Planner
-from .plan import PlanMap, PlanReport, answer_query, check_options, load_plan_map, make_planner
+from .plan import PlanMap, PlanReport, answer_on_map, check_options, load_plan_map, make_planner
 
 __all__ = ["MapPlanner"]
 
@@ -113,4 +113,4 @@ class MapPlanner:
         on an obstacle or closer to one than the robot radius is an
         :class:`~vikpath.core.errors.InputError` naming it as ``names`` say;
         no path is a report whose ``found`` is False."""
-        return answer_query(self.map, self.planner, start, goal, smooth=smooth, names=names)
+        return answer_on_map(self.map, self.planner, start, goal, smooth=smooth, names=names)

@@ -496,7 +496,7 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
                    visible=plan_map.visible)
 
 
-def answer_query(plan_map: PlanMap, planner: Planner, start, goal, *, smooth: bool = False,
+def answer_on_map(plan_map: PlanMap, planner: Planner, start, goal, *, smooth: bool = False,
                  names: tuple[str, str] = ("start", "goal")) -> PlanReport:
     """One query on a map made ready (:func:`load_plan_map`, :func:`make_planner`):
     ``start`` and ``goal`` as given (metres with ``--world``) turned into
@@ -545,7 +545,7 @@ def plan_on_map(map_spec: str, start, goal, *, cost: str = "model", model: Path 
     plan_map.cell("--goal", goal)
     planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                            connectivity=connectivity, border=border, max_memory=max_memory)
-    report = answer_query(plan_map, planner, start, goal, smooth=smooth, names=("--start", "--goal"))
+    report = answer_on_map(plan_map, planner, start, goal, smooth=smooth, names=("--start", "--goal"))
     if render is not None:
         from ..io.render import render_plan, save_render
 

@@ -386,6 +386,17 @@ def window_grouping(model: ProbabilityModel, batch_size: int = 64) -> dict:
     return {"group": batch_size, "parallel": False}
 
 
+def finished_prob(prob: np.ndarray, observed: np.ndarray, visible: np.ndarray | None, model) -> np.ndarray:
+    """P of one map from its normalised scores: checked finite, then 0 in
+    open space, or, on a partly observed map, clipped to what its observed
+    cells prove (``observed``: the map, hidden cells free; ``visible``: its
+    mask or None)."""
+    prob = finite_prob(prob, model)
+    if visible is None or visible.all():
+        return zero_in_open_space(prob, observed)
+    return bounded_by_known(prob, observed, visible)
+
+
 def finite_prob(prob: np.ndarray, model) -> np.ndarray:
     """``prob``, unless the model gave NaN or infinite scores (then P would be
     NaN, which no search can use): an :class:`InputError` naming the model."""
@@ -454,11 +465,7 @@ def infer_prob_maps(model: ProbabilityModel, maps: np.ndarray, *, visible: np.nd
     out = np.empty(stack.shape, dtype=np.float32)
 
     def finished(prob, index):
-        """P of map ``index`` from its normalised scores: checked, then open space and the known cells."""
-        prob = finite_prob(prob, model)
-        if visible is None or visible[index].all():
-            return zero_in_open_space(prob, stack[index])
-        return bounded_by_known(prob, stack[index], visible[index])
+        return finished_prob(prob, stack[index], None if visible is None else visible[index], model)
 
     # damaged weights can overflow in the numpy engine: no warnings, the
     # finite check refuses the P in one line

@@ -25,12 +25,10 @@ observed): all ones unless ``scores`` is given one, then hidden cells
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.threads import CorePool, usable_cores
 from .numpy_layers import (
     GELU,
     NO_ACTIVATION,
@@ -47,27 +45,8 @@ from .presets import ModelConfig
 #: Maps per pass through the network (see ``NumpyNetwork.scores``).
 CHUNK_MAPS = 16
 
-_POOL: list = []
-
-
-def _workers() -> int:
-    """Threads for batches: the cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not on Linux
-        return os.cpu_count() or 1
-
-
-def _pool() -> ThreadPoolExecutor:
-    """One pool for the process, made on first use."""
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=_workers(), thread_name_prefix="vikpath-p"))
-    return _POOL[0]
-
-
-# A forked child (vikpath eval's workers) has none of the parent's threads:
-# it makes its own pool if it needs one.
-os.register_at_fork(after_in_child=_POOL.clear)
+#: The threads that run the chunks of a batch, one per core.
+_CHUNK_POOL = CorePool("vikpath-p")
 
 #: The backbones this module runs.
 NUMPY_BACKBONES = ("kansformer", "vit")
@@ -231,9 +210,9 @@ class NumpyNetwork:
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1, user_api="blas"):
-            if _workers() == 1:
+            if usable_cores() == 1:
                 return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
-            return np.concatenate(list(_pool().map(self._chunk_scores, chunks)))
+            return np.concatenate(list(_CHUNK_POOL.get().map(self._chunk_scores, chunks)))
 
     def _patches(self, planes: np.ndarray, height: int, width: int) -> np.ndarray:
         """(B, T, p * p): each map's cells, patch by patch (row-major patches)."""

@@ -150,13 +150,11 @@ class LearnedField:
         return self._mask is not None and not self._mask.all()
 
     def _finished_whole(self) -> np.ndarray:
-        from .inference import bounded_by_known, normalise, zero_in_open_space
+        from .inference import finished_prob, normalise
 
         self._low_high = (self._scores.min(), self._scores.max())
-        prob = self._checked(normalise(self._scores, self._network.config.delta))
-        if not self._told():
-            return zero_in_open_space(prob, self._observed)
-        return bounded_by_known(prob, self._observed, self._mask)
+        return finished_prob(normalise(self._scores, self._network.config.delta), self._observed, self._mask,
+                             self._network)
 
     def _checked(self, prob: np.ndarray) -> np.ndarray:
         from .inference import finite_prob

@@ -30,12 +30,10 @@ axis (padded by the network to the patch grid, as before).
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.threads import CorePool, usable_cores
 
 #: The defaults as fractions: cells shared by neighbouring windows, per cell
 #: of window, and cells next to an inner edge that never count, per cell of
@@ -164,8 +162,8 @@ class BlendedScores:
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(limits=1, user_api="blas"):
-            if self._parallel and len(firsts) > 1 and _cores() > 1:
-                list(_pool().map(group, firsts))
+            if self._parallel and len(firsts) > 1 and usable_cores() > 1:
+                list(_GROUP_POOL.get().map(group, firsts))
             else:
                 for first in firsts:
                     group(first)
@@ -201,25 +199,9 @@ class BlendedScores:
         return region
 
 
-_POOL: list = []
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
-
-def _pool() -> ThreadPoolExecutor:
-    """One pool of a thread per core for the process, made on first use."""
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=_cores(), thread_name_prefix="vikpath-windows"))
-    return _POOL[0]
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_POOL.clear)  # a forked child has none of the parent's threads
+#: The threads that score groups of windows, one per core (not the engine's
+#: own pool: a group's batch may use that one).
+_GROUP_POOL = CorePool("vikpath-windows")
 
 
 def _axis_total(length: int, starts: list[int], weights: list[np.ndarray]) -> np.ndarray:

@@ -1,0 +1,35 @@
+"""A thread per core, for the numpy model engine's batches and windows."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity on Linux)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class CorePool:
+    """A pool of :func:`usable_cores` threads named ``name``, made on first
+    use and kept for the process; a forked child (vikpath eval's workers),
+    which has none of the parent's threads, makes its own. Each user keeps
+    its own pool, so that a task of one never waits on a task of the other."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+        self._pool: ThreadPoolExecutor | None = None
+        if hasattr(os, "register_at_fork"):  # (not on Windows, which has no fork)
+            os.register_at_fork(after_in_child=self._forget)
+
+    def _forget(self) -> None:
+        self._pool = None
+
+    def get(self) -> ThreadPoolExecutor:
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=usable_cores(), thread_name_prefix=self._name)
+        return self._pool
