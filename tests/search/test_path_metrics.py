@@ -65,3 +65,12 @@ def test_exploration_reduction_is_clipped_at_zero():
     assert exploration_reduction(40, 160) == 75.0
     assert exploration_reduction(200, 160) == 0.0
     assert exploration_reduction(5, 0) == 0.0
+
+
+def test_a_straight_diagonal_path_has_exactly_zero_deviation():
+    """E[x^2] - E[x]^2 cancelled to 3e-8 on three segments at -3*pi/4 (a
+    CI run's hypothesis example); the running mean gives 0."""
+    occupancy = np.zeros((16, 16), np.uint8); occupancy[0, 0] = 1
+    path = np.array([[11, 9], [10, 8], [9, 7], [8, 6]])
+    metrics = path_metrics(path, euclidean_distance(occupancy), np.zeros((16, 16)))
+    assert metrics["angular_deviation"] == 0.0

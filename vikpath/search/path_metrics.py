@@ -60,8 +60,10 @@ def _path_values(path, clearance, prob_map):
         total_clearance += clearance[i]
         least_clearance = min(least_clearance, clearance[i])
         cost += prob_map[path[i, 1], path[i, 0]]
-    angle_sum = 0.0
-    angle_sq = 0.0
+    # Welford's running mean and sum of squared deviations: E[x^2] - E[x]^2
+    # cancels (a straight diagonal path gave 3e-8, not 0)
+    angle_mean = 0.0
+    angle_m2 = 0.0
     n_seg = n - 1
     previous_raw = 0.0
     unwrapped = 0.0
@@ -83,12 +85,12 @@ def _path_values(path, clearance, prob_map):
                 turn += 2.0 * math.pi
             unwrapped += turn
         previous_raw = raw
-        angle_sum += unwrapped
-        angle_sq += unwrapped * unwrapped
+        delta = unwrapped - angle_mean
+        angle_mean += delta / (i + 1)
+        angle_m2 += delta * (unwrapped - angle_mean)
     deviation = 0.0
     if n_seg >= 2:
-        mean = angle_sum / n_seg
-        deviation = math.sqrt(max(angle_sq / n_seg - mean * mean, 0.0))
+        deviation = math.sqrt(max(angle_m2 / n_seg, 0.0))
     return (total_clearance, total_clearance / n, deviation, cost / n, path_length(path),
             float(turns), least_clearance)
 
