@@ -117,3 +117,22 @@ def test_bad_window_settings_are_input_errors():
         blended_scores(lambda s, v: s, np.zeros((100, 100), np.uint8), 64, overlap=8, margin=4)
     with pytest.raises(InputError, match="overlap"):
         blended_scores(lambda s, v: s, np.zeros((100, 100), np.uint8), 64, overlap=64, margin=4)
+
+
+@settings(max_examples=20, deadline=None)
+@given(batch=st.integers(2, 12), place=st.data(), masked=st.booleans(), seed=st.integers(0, 2**16))
+def test_the_numpy_engine_scores_a_window_alone_to_the_bits_of_any_batch(batch, place, masked, seed):
+    """What lets a Planner's update re-score only the windows a change
+    touches (BlendedScores(independent=True)): no last-bit drift with a
+    window's place in its batch or the batch's size."""
+    from vikpath.core.threads import blas_held_to_one
+
+    model = inference.load_model(None)
+    rng = np.random.default_rng(seed)
+    maps = (rng.random((batch, 64, 64)) < rng.uniform(0.05, 0.4)).astype(np.float32)
+    visible = (rng.random((batch, 64, 64)) < 0.8).astype(np.float32) if masked else None
+    index = place.draw(st.integers(0, batch - 1))
+    with blas_held_to_one():
+        together = model.scores(maps, visible)
+        alone = model.scores(maps[index:index + 1], None if visible is None else visible[index:index + 1])
+    assert np.array_equal(alone[0], together[index])

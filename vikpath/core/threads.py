@@ -1,9 +1,11 @@
-"""A thread per core, for the numpy model engine's batches and windows."""
+"""A thread per core, for the numpy model engine's batches and windows, and
+BLAS held to one thread while they run."""
 
 from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import AbstractContextManager
 
 
 def usable_cores() -> int:
@@ -33,3 +35,20 @@ class CorePool:
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=usable_cores(), thread_name_prefix=self._name)
         return self._pool
+
+
+_controller = None
+
+
+def blas_held_to_one() -> AbstractContextManager:
+    """A context in which numpy's BLAS runs on one thread (our own threads
+    share the cores out instead). The libraries are looked up once per
+    process: ``threadpoolctl.threadpool_limits`` reads the process's memory
+    map at every call (1.7 ms here, most of a small map's update). Imported
+    on first use: threadpoolctl's import alone takes ~50 ms."""
+    global _controller
+    if _controller is None:
+        from threadpoolctl import ThreadpoolController
+
+        _controller = ThreadpoolController()
+    return _controller.limit(limits=1, user_api="blas")

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..baselines.planners import AStar, MapContext, make_planner
+from ..core.threads import blas_held_to_one
 from ..costs.costmaps import obstacle_distance
 from ..search.path_metrics import PATH_METRICS, exploration_reduction, path_metrics
 
@@ -76,9 +77,7 @@ def evaluate_chunk(chunk: Chunk) -> list[dict]:
     # the drives infer P map by map: one BLAS thread, as the workers already
     # take every core (with a BLAS pool each, two workers ran 20 times slower
     # than one); held for the chunk, not a drive (0.5 ms each time)
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
+    with blas_held_to_one():
         return _chunk_rows(chunk)
 
 

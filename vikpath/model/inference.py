@@ -362,9 +362,13 @@ def bounded_by_known(prob: np.ndarray, observed: np.ndarray, visible: np.ndarray
     the truth: within R(I)'s rings of a hidden cell the model decides
     between them; farther away they meet, and P is R(I) exactly (open
     space 0, observed obstacles 1)."""
-    lower = target_field(observed, ring_weights)
-    upper = target_field(np.maximum(observed, 1 - visible), ring_weights)
-    return np.clip(prob, lower, upper, out=prob)
+    return np.clip(prob, *known_bounds(observed, visible, ring_weights=ring_weights), out=prob)
+
+
+def known_bounds(observed: np.ndarray, visible: np.ndarray, *, ring_weights=DEFAULT_RING_WEIGHTS
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """R(I)'s lower and upper bound on a partly observed map (:func:`bounded_by_known`)."""
+    return target_field(observed, ring_weights), target_field(np.maximum(observed, 1 - visible), ring_weights)
 
 
 def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
@@ -378,11 +382,12 @@ def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
 
 def window_grouping(model: ProbabilityModel, batch_size: int = 64) -> dict:
     """How a map's windows are batched (:class:`~vikpath.model.windows.BlendedScores`):
-    the numpy engine in its fixed groups, a group per core, so that a window
-    re-scored alone gives its whole-map scores (the Planner's updates rely
-    on it); a torch engine in batches of ``batch_size`` on its device."""
+    the numpy engine in its fixed groups, a group per core, its windows
+    independent of their batches (an update re-scores only those a change
+    touches); a torch engine in batches of ``batch_size`` on its device,
+    an update re-scoring the whole batches that hold a touched window."""
     if model.engine == "numpy":
-        return {"group": None, "parallel": True}
+        return {"group": None, "parallel": True, "independent": True}
     return {"group": batch_size, "parallel": False}
 
 

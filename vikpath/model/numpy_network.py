@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.threads import CorePool, usable_cores
+from ..core.threads import CorePool, blas_held_to_one, usable_cores
 from .numpy_layers import (
     GELU,
     NO_ACTIVATION,
@@ -207,9 +207,7 @@ class NumpyNetwork:
                   for begin in range(0, len(occupancy), CHUNK_MAPS)]
         if len(chunks) == 1:
             return self._chunk_scores(chunks[0])
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(limits=1, user_api="blas"):
+        with blas_held_to_one():
             if usable_cores() == 1:
                 return np.concatenate([self._chunk_scores(chunk) for chunk in chunks])
             return np.concatenate(list(_CHUNK_POOL.get().map(self._chunk_scores, chunks)))

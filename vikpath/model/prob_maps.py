@@ -132,6 +132,7 @@ class LearnedField:
         else:
             self._blend = None
             self._scores = self._whole_scores()
+        self._bounds_whole()
         self._prob = self._finished_whole()
 
     @property
@@ -149,24 +150,59 @@ class LearnedField:
     def _told(self) -> bool:
         return self._mask is not None and not self._mask.all()
 
-    def _finished_whole(self) -> np.ndarray:
-        from .inference import finished_prob, normalise
+    def _bounds_whole(self) -> None:
+        """What P is held to, kept so that a change refreshes it in part: the
+        cells near an obstacle (P is 0 beyond, in open space) or, on a
+        partly observed map, R(I)'s two bounds from the observed cells, as
+        :func:`~vikpath.model.inference.finished_prob` makes them."""
+        from ..costs.costmaps import dilated
+        from .inference import known_bounds
 
-        self._low_high = (self._scores.min(), self._scores.max())
-        return finished_prob(normalise(self._scores, self._network.config.delta), self._observed, self._mask,
-                             self._network)
+        if self._told():
+            self._near = None
+            self._lower, self._upper = known_bounds(self._observed, self._mask)
+        else:
+            self._near, self._lower, self._upper = dilated(self._observed, self._reach), None, None
 
-    def _checked(self, prob: np.ndarray) -> np.ndarray:
+    def _bounds_near(self, rect) -> None:
+        """The bounds on ``rect`` ``(y0, y1, x0, x1)`` of the map as it is now."""
+        from ..costs.costmaps import DEFAULT_RING_WEIGHTS, dilated
+        from ..costs.local import grown, target_near
+
+        y0, y1, x0, x1 = rect
+        if self._near is not None:
+            wy0, wy1, wx0, wx1 = grown(rect, self._reach, self._grid.shape)
+            near = dilated(self._observed[wy0:wy1, wx0:wx1], self._reach)
+            self._near[y0:y1, x0:x1] = near[y0 - wy0:y1 - wy0, x0 - wx0:x1 - wx0]
+        else:
+            self._lower[y0:y1, x0:x1] = target_near(self._observed, rect, DEFAULT_RING_WEIGHTS)
+            self._upper[y0:y1, x0:x1] = target_near(np.maximum(self._observed, 1 - self._mask), rect,
+                                                    DEFAULT_RING_WEIGHTS)
+
+    def _finished(self, scores: np.ndarray, part=(slice(None), slice(None))) -> np.ndarray:
+        """P of the cells ``part`` from their blended ``scores``: normalised by
+        the map's lowest and highest score, checked finite, held to the bounds."""
         from .inference import finite_prob
 
-        return finite_prob(prob, self._network)
+        low, high = (np.asarray(value, dtype=np.float32).reshape(1, 1) for value in self._low_high)
+        prob = (scores - low) / (high - low + np.float32(self._network.config.delta))
+        prob = finite_prob(np.clip(prob, 0.0, 1.0, out=prob), self._network)
+        if self._near is not None:
+            prob[~self._near[part]] = 0.0
+        else:
+            np.clip(prob, self._lower[part], self._upper[part], out=prob)
+        return prob
+
+    def _finished_whole(self) -> np.ndarray:
+        self._low_high = (self._scores.min(), self._scores.max())
+        return self._finished(self._scores)
 
     def update(self, occupancy: np.ndarray, visible: np.ndarray | None, changed) -> tuple[int, int, int, int]:
         """The map (and mask) now, of which the cells of ``changed``
         ``(y0, y1, x0, x1)`` changed: :attr:`prob` refreshed; returns the
         rectangle of the map's cells whose P may have changed."""
-        from ..costs.costmaps import DEFAULT_RING_WEIGHTS, dilated
-        from ..costs.local import grown, target_near
+        from ..costs.costmaps import DEFAULT_RING_WEIGHTS
+        from ..costs.local import grown
 
         pad = self._pad
         height, width = occupancy.shape
@@ -184,27 +220,19 @@ class LearnedField:
         else:
             self._scores[...] = self._whole_scores()
             region = (0, shape[0], 0, shape[1])
+        # the bounds where the change reaches: the open space, or R(I)'s rings
+        bounds = grown(rect, max(self._reach, len(DEFAULT_RING_WEIGHTS) + 1), shape)
+        if self._told() != told_before:
+            self._bounds_whole()
+        else:
+            self._bounds_near(bounds)
         if (self._scores.min(), self._scores.max()) != self._low_high or self._told() != told_before:
             self._prob[...] = self._finished_whole()  # a new lowest or highest score: every cell's P moves
             return 0, height, 0, width
-        # P where the scores changed, and where the open space or the proven bounds may have
-        reach = max(self._reach, len(DEFAULT_RING_WEIGHTS) + 1)
-        ry0, ry1, rx0, rx1 = grown(rect, reach, shape)
-        ry0, ry1, rx0, rx1 = min(ry0, region[0]), max(ry1, region[1]), min(rx0, region[2]), max(rx1, region[3])
+        ry0, ry1 = min(bounds[0], region[0]), max(bounds[1], region[1])
+        rx0, rx1 = min(bounds[2], region[2]), max(bounds[3], region[3])
         part = (slice(ry0, ry1), slice(rx0, rx1))
-        low, high = (np.asarray(value, dtype=np.float32).reshape(1, 1) for value in self._low_high)
-        prob = (self._scores[part] - low) / (high - low + np.float32(self._network.config.delta))
-        prob = self._checked(np.clip(prob, 0.0, 1.0, out=prob))
-        if not self._told():
-            window = grown((ry0, ry1, rx0, rx1), self._reach, shape)
-            near = dilated(self._observed[window[0]:window[1], window[2]:window[3]], self._reach)
-            prob[~near[ry0 - window[0]:ry1 - window[0], rx0 - window[2]:rx1 - window[2]]] = 0.0
-        else:
-            lower = target_near(self._observed, (ry0, ry1, rx0, rx1), DEFAULT_RING_WEIGHTS)
-            upper = target_near(np.maximum(self._observed, 1 - self._mask), (ry0, ry1, rx0, rx1),
-                                DEFAULT_RING_WEIGHTS)
-            np.clip(prob, lower, upper, out=prob)
-        self._prob[part] = prob
+        self._prob[part] = self._finished(self._scores[part], part)
         return max(0, ry0 - pad), min(height, ry1 - pad), max(0, rx0 - pad), min(width, rx1 - pad)
 
 

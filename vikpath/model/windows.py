@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.threads import CorePool, usable_cores
+from ..core.threads import CorePool, blas_held_to_one, usable_cores
 
 #: The defaults as fractions: cells shared by neighbouring windows, per cell
 #: of window, and cells next to an inner edge that never count, per cell of
@@ -81,15 +81,15 @@ def axis_weights(length: int, window: int, overlap: int, margin: int) -> list[np
 
 def blended_scores(score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
                    margin: int | None = None, batch_size: int = 64, visible: np.ndarray | None = None,
-                   group: int | None = None, parallel: bool = True) -> np.ndarray:
+                   group: int | None = None, parallel: bool = True, independent: bool = False) -> np.ndarray:
     """Score map A (H, W) of one map from windows; ``score_windows(stack,
     visible_stack)`` maps a float32 stack (B, h, w) and its visibility mask
     (the windows of ``visible``, or None) to its A (B, h, w). ``overlap``
-    and ``margin`` in cells, None for the defaults; ``group`` and
-    ``parallel`` as for :class:`BlendedScores` (``batch_size`` is kept for
-    callers that pass it)."""
+    and ``margin`` in cells, None for the defaults; ``group``, ``parallel``
+    and ``independent`` as for :class:`BlendedScores` (``batch_size`` is
+    kept for callers that pass it)."""
     return BlendedScores(score_windows, occupancy, window, overlap=overlap, margin=margin, visible=visible,
-                         group=group, parallel=parallel).total
+                         group=group, parallel=parallel, independent=independent).total
 
 
 #: Windows scored together, always the same ones (see :class:`BlendedScores`).
@@ -102,26 +102,23 @@ class BlendedScores:
     windows it touches (:meth:`update`) and re-blends only the cells they
     cover, to the same bits as blending the whole map again.
 
-    The windows are scored in fixed groups of :data:`SCORE_GROUP` (windows
-    0-7, 8-15, ... in row-major order), each group a batch, with the linear
-    algebra's threads held to one, a group per core at a time. A window's
-    scores depend, in the last bits, on its place in its batch, the batch's
-    size and BLAS's threads (the numpy engine's batch rows are blocked
-    differently), not on the other windows' contents: so re-scoring the
-    groups that hold a changed window gives every window of them what the
-    whole map's pass gave it. (Eight windows a batch run within 5 % of the
-    sixteen of a pass over the whole map in one go; one a batch runs a third
-    slower.) The windows are summed into A in one order
-    (row of windows by row, then column), cell by cell the same in a part
-    as in the whole."""
+    The windows are scored in batches of ``group`` (:data:`SCORE_GROUP` by
+    default: windows 0-7, 8-15, ... in row-major order), a batch per core at
+    a time with the linear algebra's threads held to one when ``parallel``.
+    With ``independent`` (the numpy engine: a window's scores are the same
+    bits alone as in any batch, :class:`~vikpath.model.numpy_layers.KANWeights`)
+    an update re-scores just the windows a change touches; otherwise (a
+    torch engine, whose kernels may block a batch by its size) it re-scores
+    the whole fixed batches that hold them, each as the whole map's pass
+    scored it. The windows are summed into A in one order (row of windows
+    by row, then column), cell by cell the same in a part as in the whole."""
 
     def __init__(self, score_windows, occupancy: np.ndarray, window: int, *, overlap: int | None = None,
                  margin: int | None = None, visible: np.ndarray | None = None, group: int | None = None,
-                 parallel: bool = True) -> None:
-        # ``group``: windows a batch (default :data:`SCORE_GROUP`, the numpy engine's); ``parallel``: a
-        # group per core at a time (the numpy engine; a torch engine batches on its own device)
+                 parallel: bool = True, independent: bool = False) -> None:
         self._group = SCORE_GROUP if group is None else group
         self._parallel = parallel
+        self._independent = independent
         overlap = default_overlap(window) if overlap is None else overlap
         margin = default_margin(overlap) if margin is None else margin
         if not 0 <= 2 * margin < overlap < window:
@@ -137,7 +134,7 @@ class BlendedScores:
         self._weight_total = np.outer(_axis_total(height, self.row_starts, axis_weights(height, window, overlap, margin)),
                                       _axis_total(width, self.col_starts, axis_weights(width, window, overlap, margin)))
         self.scores = np.empty((len(self.places), self.win_h, self.win_w), dtype=np.float32)
-        self._score(range(len(self.places)), occupancy, visible)
+        self._score(range(len(self.places)), occupancy, visible, whole=True)
         self.total = np.zeros((height, width), dtype=np.float32)
         self._blend((0, height, 0, width))
 
@@ -146,27 +143,31 @@ class BlendedScores:
         y0, x0 = self.row_starts[r], self.col_starts[c]
         return y0, y0 + self.win_h, x0, x0 + self.win_w
 
-    def _score(self, indices, occupancy: np.ndarray, visible: np.ndarray | None) -> None:
-        """Score the groups of windows that hold one of ``indices``, on the map as it is now."""
-        size = self._group
-
-        def group(first: int) -> None:
-            members = range(first, min(first + size, len(self.places)))
+    def _score(self, indices, occupancy: np.ndarray, visible: np.ndarray | None, *, whole: bool = False) -> None:
+        """Score the windows ``indices`` on the map as it is now: in the
+        fixed batches that hold them, or, for an update of independent
+        windows, just them, shared out among the cores."""
+        def batch(members) -> None:
             extents = [self._extent(index) for index in members]
             cut = np.stack([occupancy[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
             mask = None if visible is None else np.stack(
                 [visible[y0:y1, x0:x1] for y0, y1, x0, x1 in extents]).astype(np.float32)
-            self.scores[first:first + len(members)] = self._score_windows(cut, mask)
+            self.scores[list(members)] = self._score_windows(cut, mask)
 
-        firsts = sorted({index - index % size for index in indices})
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(limits=1, user_api="blas"):
-            if self._parallel and len(firsts) > 1 and usable_cores() > 1:
-                list(_GROUP_POOL.get().map(group, firsts))
+        size = self._group
+        if self._independent and not whole:
+            indices = sorted(indices)
+            share = -(-len(indices) // (usable_cores() if self._parallel else 1))
+            batches = [indices[first:first + share] for first in range(0, len(indices), share)]
+        else:
+            batches = [range(first, min(first + size, len(self.places)))
+                       for first in sorted({index - index % size for index in indices})]
+        with blas_held_to_one():
+            if self._parallel and len(batches) > 1 and usable_cores() > 1:
+                list(_GROUP_POOL.get().map(batch, batches))
             else:
-                for first in firsts:
-                    group(first)
+                for members in batches:
+                    batch(members)
 
     def _blend(self, region: tuple[int, int, int, int]) -> None:
         """A on ``region`` ``(y0, y1, x0, x1)`` from the windows' scores."""
