@@ -48,14 +48,23 @@ def test_a_drive_that_follows_with_update_is_the_drive_prepared_afresh(name):
     assert replanned > 0  # the drives did replan: the update path ran
 
 
-def test_knowledge_says_which_cells_it_saw_since_it_was_last_asked():
-    occupancy = np.zeros((10, 10), dtype=np.uint8)
-    visible = np.zeros((10, 10), dtype=np.uint8)
-    knowledge = Knowledge(occupancy, visible, "free")
-    knowledge.see((5, 5), 1.5)
-    assert knowledge.take_changes() == (4, 7, 4, 7) and knowledge.take_changes() is None
-    knowledge.see((5, 5), 1.5)  # nothing new
+def test_knowledge_says_where_it_saw_cells_since_it_was_last_asked():
+    """take_changes holds every cell newly observed since the last call (the
+    sensor's squares: Planner.update finds the changed cells inside)."""
+    rng = np.random.default_rng(39)
+    occupancy = (rng.random((20, 30)) < 0.3).astype(np.uint8)
+    knowledge = Knowledge(occupancy, np.zeros((20, 30), dtype=np.uint8), "free")
     assert knowledge.take_changes() is None
-    knowledge.see((9, 0), 1.0)
-    knowledge.see((0, 9), 1.0)
-    assert knowledge.take_changes() == (0, 10, 0, 10)
+    for _ in range(200):
+        before = knowledge.visible.copy()
+        for _ in range(int(rng.integers(1, 4))):
+            knowledge.see((int(rng.integers(0, 30)), int(rng.integers(0, 20))), float(rng.uniform(1.0, 4.0)))
+        y0, y1, x0, x1 = knowledge.take_changes()
+        new = knowledge.visible != before
+        outside = new.copy()
+        outside[y0:y1, x0:x1] = False
+        assert not outside.any() and (knowledge.visible >= before).all()
+        assert knowledge.take_changes() is None
+    knowledge.see((5, 5), 1.5)
+    assert knowledge.take_changes() == (4, 7, 4, 7)
+    assert knowledge.visible[4:7, 4:7].all()

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +37,7 @@ import numpy as np
 from ..core.defaults import DEFAULT_W_H, DEFAULT_W_O, DEFAULT_W_S, GEOMETRIC, MAX_WEIGHT, TARGET, check_connectivity
 from ..core.errors import InputError
 from ..core.numbers import check_int, check_real, parse_int, parse_real
-from ..costs.costmaps import geometric_prob_map
+from ..costs.costmaps import geometric_prob_map, obstacle_distance
 from ..planning.planner import Planner
 from ..search.astar import search
 from ..search.grid import prepare_grid
@@ -48,22 +48,35 @@ from .jps import jump_point_search, padded_distance
 from .names import PLANNER_NAMES
 
 
-@dataclass
 class MapContext:
     """What planners may use about one map. ``learned_p`` is ``None`` when
-    the evaluation has no learned P; ``geometric_p`` is made on first use."""
+    the evaluation has no learned P.
 
-    occupancy: np.ndarray  # (H, W) uint8, 1 = obstacle
-    distance: np.ndarray  # (H, W) Euclidean distance to the nearest obstacle
-    learned_p: np.ndarray | None = None
-    border: str = "free"  # what lies outside the map; ``distance`` was made with it
-    #: on a partly observed map (``vikpath eval --hide``): 1 = observed; then
-    #: ``occupancy`` is the observed map (unknown cells free), ``learned_p``
-    #: the model's P told which cells are unknown and ``blind_p`` its P of
-    #: the observed map, not told
-    visible: np.ndarray | None = None
-    blind_p: np.ndarray | None = None
-    _geometric_p: np.ndarray | None = field(default=None, repr=False)
+    ``occupancy``: (H, W) uint8, 1 = obstacle; ``border``: what lies outside
+    the map. On a partly observed map (``vikpath eval --hide``) ``visible``
+    is 1 where a cell was observed, ``occupancy`` the observed map (unknown
+    cells free), ``learned_p`` the model's P told which cells are unknown
+    and ``blind_p`` its P of the observed map, not told. ``distance`` (the
+    Euclidean distance to the nearest obstacle, with ``border``) and
+    ``geometric_p`` are made on first use unless given: a drive's replans
+    make a context at each one, and most planners need neither."""
+
+    def __init__(self, occupancy: np.ndarray, distance: np.ndarray | None = None,
+                 learned_p: np.ndarray | None = None, border: str = "free", *,
+                 visible: np.ndarray | None = None, blind_p: np.ndarray | None = None) -> None:
+        self.occupancy = occupancy
+        self._distance = distance
+        self.learned_p = learned_p
+        self.border = border
+        self.visible = visible
+        self.blind_p = blind_p
+        self._geometric_p: np.ndarray | None = None
+
+    @property
+    def distance(self) -> np.ndarray:
+        if self._distance is None:
+            self._distance = obstacle_distance(self.occupancy, border=self.border)
+        return self._distance
 
     @property
     def geometric_p(self) -> np.ndarray:

@@ -37,7 +37,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..baselines.planners import MapContext
-from ..costs.costmaps import obstacle_distance
 
 #: A drive that has replanned this often is stopped (it counts as not reaching the goal).
 MAX_REPLANS = 200
@@ -77,19 +76,15 @@ class Knowledge:
         disc = _disc(radius)  # only the sensor's square: a drive sees a few cells a step
         reach = disc.shape[0] // 2
         y0, y1, x0, x1 = max(0, y - reach), min(height, y + reach + 1), max(0, x - reach), min(width, x + reach + 1)
-        seen = disc[y0 - y + reach:y1 - y + reach, x0 - x + reach:x1 - x + reach]
         window = self.visible[y0:y1, x0:x1]
-        new = seen & (window == 0)
-        if new.any():
-            new_rows, new_cols = np.flatnonzero(new.any(axis=1)), np.flatnonzero(new.any(axis=0))
-            rect = (y0 + int(new_rows[0]), y0 + int(new_rows[-1]) + 1, x0 + int(new_cols[0]), x0 + int(new_cols[-1]) + 1)
-            old = self._changed
-            self._changed = rect if old is None else (min(old[0], rect[0]), max(old[1], rect[1]),
-                                                      min(old[2], rect[2]), max(old[3], rect[3]))
-            window[seen] = 1
+        np.bitwise_or(window, disc[y0 - y + reach:y1 - y + reach, x0 - x + reach:x1 - x + reach], out=window)
+        # the sensor's square, not its new cells: Planner.update finds those (and it is one step of many)
+        old = self._changed
+        self._changed = (y0, y1, x0, x1) if old is None else (min(old[0], y0), max(old[1], y1),
+                                                              min(old[2], x0), max(old[3], x1))
 
     def take_changes(self):
-        """The rectangle ``(y0, y1, x0, x1)`` of the cells observed since the last call, or None."""
+        """A rectangle ``(y0, y1, x0, x1)`` that holds every cell observed since the last call, or None."""
         changed, self._changed = self._changed, None
         return changed
 
@@ -99,8 +94,7 @@ class Knowledge:
         observed = self.occupancy * self.visible
         learned = self._learned(self.visible) if p_source == "learned" and self._learned else None
         blind = self._blind(observed) if p_source == "blind" and self._blind else None
-        return MapContext(observed, obstacle_distance(observed, border=self.border), learned, self.border,
-                          visible=self.visible.copy(), blind_p=blind)
+        return MapContext(observed, None, learned, self.border, visible=self.visible.copy(), blind_p=blind)
 
 
 @functools.lru_cache(maxsize=8)
@@ -137,7 +131,8 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
         path_xy = np.asarray(attempt.path, dtype=np.int64).reshape(-1, 2)
         path = path_xy.tolist()
         # the plan's cells that are obstacles: whether the robot knows it yet is what it sees
-        on_obstacle = knowledge.occupancy[path_xy[:, 1], path_xy[:, 0]] != 0
+        obstacles = np.flatnonzero(knowledge.occupancy[path_xy[:, 1], path_xy[:, 0]] != 0).tolist()
+        visible = knowledge.visible
         blocked = False
         for step in range(1, len(path)):
             x, y = path[step]
@@ -145,8 +140,9 @@ def drive(planner, knowledge: Knowledge, start: tuple[int, int], goal: tuple[int
             here = (x, y)
             cells.append(here)
             knowledge.see(here, sensor_radius)
-            ahead = np.flatnonzero(on_obstacle[step + 1:]) + step + 1
-            if ahead.size and knowledge.visible[path_xy[ahead, 1], path_xy[ahead, 0]].any():
+            while obstacles and obstacles[0] <= step:  # passed (a drive stops before one it knows)
+                obstacles.pop(0)
+            if any(visible[path[index][1], path[index][0]] for index in obstacles):
                 blocked = True
                 break
         if not blocked:
