@@ -50,7 +50,7 @@ def scenarios(draw):
     if source in ("geometric", "target") and draw(st.booleans()):
         options["clearance"] = min(draw(st.sampled_from([1.0, 2.5, 4.0, 9.0])), float(max(height, width)))
     visible = None
-    if source != "array" and draw(st.booleans()):
+    if draw(st.booleans()):
         visible = (rng.random((height, width)) < 0.8).astype(np.uint8)
     prob = rng.random((height, width)) if source == "array" else None
     updates = []
@@ -59,7 +59,7 @@ def scenarios(draw):
         y, x = draw(st.integers(0, height - rows)), draw(st.integers(0, width - cols))
         patch = (rng.random((rows, cols)) < draw(st.sampled_from([0.0, 0.5, 1.0]))).astype(np.uint8)
         seen = None
-        if draw(st.booleans()) and source != "array":
+        if draw(st.booleans()):
             seen = (rng.random((rows, cols)) < 0.7).astype(np.uint8)
         patch_p = rng.random((rows, cols)) if source == "array" else None
         updates.append((patch, (x, y), seen, patch_p))
@@ -133,6 +133,7 @@ def test_ten_thousand_random_updates_leave_no_difference():
     walks = [("geometric", {}), ("geometric", {"robot_radius": 1.5, "border": "obstacle"}),
              ("target", {"connectivity": 8}), ("target", {"clearance": 3.0, "robot_radius": 1.0}),
              ("geometric", {"clearance": 2.5, "visible": True}), ("array", {"w_s": 0.0}),
+             ("array", {"visible": True, "robot_radius": 1.0}),
              ("learned", {}), ("learned", {"visible": True})]
     while done < 10_000:
         for source, options in walks:
@@ -194,3 +195,29 @@ def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(bord
         if step and (planner.prob_map != before).any() and (planner.prob_map == before).sum() > truth.size // 2:
             refreshed_in_part += 1
     assert refreshed_in_part > 0  # some updates changed P only in part (the map's score range held)
+
+
+@pytest.mark.parametrize("source", ["geometric", "target", "array", "learned"])
+def test_a_partly_observed_map_is_refreshed_in_part_not_made_again(monkeypatch, source):
+    """Every P source but a learned P with a clearance follows a change of a
+    partly observed map in part (a P array's inferred obstacles too), never
+    through a whole new Planner."""
+    rng = np.random.default_rng(3)
+    truth = (rng.random((30, 40)) < 0.2).astype(np.uint8)
+    mask = (rng.random((30, 40)) < 0.7).astype(np.uint8)
+    prob = rng.random((30, 40))
+    p_source = {"geometric": "geometric", "target": "target", "array": prob, "learned": None}[source]
+    planner = vikpath.Planner(truth, prob_map=p_source, visible=mask, robot_radius=1.0)
+    monkeypatch.setattr(vikpath.Planner, "_rebuild", lambda self: pytest.fail("made again whole"))
+    for _ in range(20):
+        y, x = int(rng.integers(0, 27)), int(rng.integers(0, 37))
+        patch, seen = (rng.random((3, 3)) < 0.5).astype(np.uint8), (rng.random((3, 3)) < 0.6).astype(np.uint8)
+        seen[0, 0] = 0  # the map stays partly observed
+        patch_p = rng.random((3, 3)) if source == "array" else None
+        planner.update(patch, at=(x, y), visible=seen, prob_map=patch_p)
+        truth[y:y + 3, x:x + 3], mask[y:y + 3, x:x + 3] = patch, seen
+        if patch_p is not None:
+            prob[y:y + 3, x:x + 3] = patch_p
+    monkeypatch.undo()
+    fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, robot_radius=1.0)
+    _same_answers(planner, fresh, [((0, 0), (39, 29)), ((5, 20), (30, 3))])

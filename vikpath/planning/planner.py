@@ -385,9 +385,10 @@ class Planner:
         when the change moves the map's lowest or highest score, every cell's
         P is normalised again from the kept scores: a pass over memory, not
         the model); its first update makes those parts once, as long as
-        making P. A learned P with ``clearance`` (inferred on a resampled
-        map), a P array on a partly observed map, and a map that becomes (or
-        stops being) partly observed are made again whole. Returns the
+        making P. The inferred obstacles of a partly observed map (a learned
+        P or a P array told the mask) follow P where it changed. A learned P
+        with ``clearance`` (inferred on a resampled map) and a map that
+        becomes (or stops being) partly observed are made again whole. Returns the
         rectangle of cells whose occupancy or visibility changed,
         ``(y0, y1, x0, x1)`` half-open, or None when nothing did.
 
@@ -477,40 +478,33 @@ class Planner:
     def _local_update(self, changed, changed_p) -> bool:
         """Refresh what the change of ``changed`` (the observed map or the
         mask) and ``changed_p`` (a P array's cells) reaches; False where only
-        a rebuild is exact (a learned P with a clearance; a P array on a
-        partly observed map)."""
+        a rebuild is exact (a learned P with a clearance)."""
         source = self._options["prob_map"]
         shape = (self._height, self._width)
-        search_changed = changed  # the cells of the map the search sees that may have changed
         if source is None:  # the learned P, refreshed where the change reaches
             if self.clearance is not None:
                 return False
             changed_p = self._refresh_learned(changed)
-            if self._visible is not None:  # P's inferred obstacles follow it
-                cells = _slices(changed_p)
-                self.inferred[cells] = inferred_obstacles(self.prob_map[cells], self._visible[cells],
-                                                          obstacle_threshold(self._rings))
-                self.occupancy[cells] = np.maximum(self._observed_map[cells], self.inferred[cells].view(np.uint8))
-                search_changed = union(changed, changed_p)
+        elif isinstance(source, str) and changed is not None:  # the geometric P or R(I) within its reach
+            if source == GEOMETRIC:
+                radius = self.clearance or DEFAULT_CLEARANCE_RADIUS
+                reach = grown(changed, math.ceil(radius), shape)
+                self.prob_map[_slices(reach)] = geometric_near(self._observed_map, reach, radius, walled=self._walled)
             else:
-                self.occupancy = self._observed_map
-        elif self.inferred is not None or (self._visible is not None and not isinstance(source, str)):
-            return False
-        else:
-            self.occupancy = self._observed_map  # geometric P and R(I) infer nothing
-            kind = source if isinstance(source, str) else "array"
-            if changed is not None and kind in (GEOMETRIC, TARGET):  # P within its reach of the changed cells
-                if kind == GEOMETRIC:
-                    radius = self.clearance or DEFAULT_CLEARANCE_RADIUS
-                    reach = grown(changed, math.ceil(radius), shape)
-                    self.prob_map[_slices(reach)] = geometric_near(self.occupancy, reach, radius, walled=self._walled)
-                else:
-                    reach = grown(changed, len(self._rings) + 1, shape)
-                    self.prob_map[_slices(reach)] = target_near(self.occupancy, reach, self._rings,
-                                                                walled=self._walled)
-                changed_p = union(changed_p, reach)
-            changed_p = union(changed_p, changed)
-        self._refresh_search(union(changed_p, search_changed), search_changed)
+                reach = grown(changed, len(self._rings) + 1, shape)
+                self.prob_map[_slices(reach)] = target_near(self._observed_map, reach, self._rings,
+                                                            walled=self._walled)
+            changed_p = union(changed_p, reach)
+        search_changed = changed  # the cells of the map the search sees that may have changed
+        if self.inferred is not None:  # P's inferred obstacles (a learned P or a P array told a mask) follow it
+            search_changed = union(changed, changed_p)
+            cells = _slices(search_changed)
+            self.inferred[cells] = inferred_obstacles(self.prob_map[cells], self._visible[cells],
+                                                      obstacle_threshold(self._rings))
+            self.occupancy[cells] = np.maximum(self._observed_map[cells], self.inferred[cells].view(np.uint8))
+        else:  # the geometric P and R(I) infer nothing, nor does any P on a fully observed map
+            self.occupancy = self._observed_map
+        self._refresh_search(union(changed_p, changed), search_changed)
         return True
 
     def _refresh_learned(self, changed):
