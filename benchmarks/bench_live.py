@@ -1,8 +1,10 @@
 """A map that changes while the robot drives: ``Planner.update`` against a new Planner (issue 30).
 
-    python benchmarks/bench_live.py [--depot DEPOT.yaml] [--loop 100] [--json FILE]
+    python benchmarks/bench_live.py [--depot DEPOT.yaml] [--loop 100] [--costs geometric,learned,learned+clearance] [--json FILE]
 
-On three maps, for the geometric P and the learned P (the bundled model):
+On three maps, for the geometric P, the learned P (the bundled model) and
+the learned P with a clearance of 0.3 m (inferred on the map resampled so
+that the model's reach spans it; ``--costs`` picks):
 
 - ``big``: ``examples/ros_room`` scaled to 1674 x 1006 cells at 0.03 m (what
   ``bench_robot_map.py --make`` plans on);
@@ -96,10 +98,12 @@ def same(result, fresh) -> bool:
 
 
 def measure(name: str, occupancy: np.ndarray, resolution: float, cost, loop: int, repeats: int) -> dict:
-    prob_map = "geometric" if cost == "geometric" else None
+    options = {"prob_map": "geometric"} if cost == "geometric" else {}
+    if cost == "learned+clearance":  # the learned P reaching 0 at 0.3 m (Nav2's inflation radius, say)
+        options["clearance"] = round(0.3 / resolution, 2)
     start, goal = far_free_cells(occupancy)
     side = max(1, round(2.0 / resolution))
-    build_s, planner = timed(lambda: vikpath.Planner(occupancy, prob_map=prob_map))
+    build_s, planner = timed(lambda: vikpath.Planner(occupancy, **options))
     plan_s, result = timed(lambda: planner.plan(start, goal, with_metrics=False))
     if not result.found:
         return {"map": name, "cost": cost, "error": f"no path from {start} to {goal}"}
@@ -113,7 +117,7 @@ def measure(name: str, occupancy: np.ndarray, resolution: float, cost, loop: int
     planner.update(open_patch, at=at)
     builds, plans, updates, replans = [], [], [], []
     for _ in range(repeats):
-        seconds, fresh = timed(lambda: vikpath.Planner(changed, prob_map=prob_map))
+        seconds, fresh = timed(lambda: vikpath.Planner(changed, **options))
         builds.append(seconds)
         seconds, fresh_result = timed(lambda: fresh.plan(start, goal, with_metrics=False))
         plans.append(seconds)
@@ -149,7 +153,7 @@ def measure(name: str, occupancy: np.ndarray, resolution: float, cost, loop: int
             latencies.append(time.perf_counter() - began)
             current[at[1]:at[1] + patch.shape[0], at[0]:at[0] + patch.shape[1]] = patch
             if step % 10 == 0:  # against a new Planner on the map as it now is
-                fresh = vikpath.Planner(current, prob_map=prob_map).plan(start, goal, with_metrics=False)
+                fresh = vikpath.Planner(current, **options).plan(start, goal, with_metrics=False)
                 assert same(result, fresh), f"{name} {cost}: loop step {step} differs from a new Planner's"
                 checked += 1
         latencies.sort()
@@ -172,6 +176,8 @@ def main() -> None:
     parser.add_argument("--learned-loop", type=int, default=10, help="doors in the loop with the learned P")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--maps", default="big,depot,4096", help="which maps, comma-separated")
+    parser.add_argument("--costs", default="geometric,learned,learned+clearance",
+                        help="which P, comma-separated (learned+clearance: the learned P with a 0.3 m clearance)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     chosen = args.maps.split(",")
@@ -187,7 +193,7 @@ def main() -> None:
     print(f"{'map':>6} {'P':>9} {'build':>9} {'update':>9} {'ratio':>7} {'replan':>8} "
           f"{'(u+r)/(b+p)':>11} {'loop p50':>9} {'p95':>8}")
     for name, occupancy, resolution in maps:
-        for cost in ("geometric", "learned"):
+        for cost in args.costs.split(","):
             loop = args.loop if cost == "geometric" else args.learned_loop
             record = measure(name, occupancy, resolution, cost, loop,
                              args.repeats if cost == "geometric" or name != "4096" else 2)

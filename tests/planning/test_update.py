@@ -47,7 +47,7 @@ def scenarios(draw):
                "w_s": draw(st.sampled_from([0.0, 0.2]))}
     if draw(st.booleans()):
         options["robot_radius"] = draw(st.sampled_from([0.5, 1.0, 1.5, 2.3]))
-    if source in ("geometric", "target") and draw(st.booleans()):
+    if draw(st.booleans()) and source != "array":
         options["clearance"] = min(draw(st.sampled_from([1.0, 2.5, 4.0, 9.0])), float(max(height, width)))
     visible = None
     if draw(st.booleans()):
@@ -134,7 +134,8 @@ def test_ten_thousand_random_updates_leave_no_difference():
              ("target", {"connectivity": 8}), ("target", {"clearance": 3.0, "robot_radius": 1.0}),
              ("geometric", {"clearance": 2.5, "visible": True}), ("array", {"w_s": 0.0}),
              ("array", {"visible": True, "robot_radius": 1.0}),
-             ("learned", {}), ("learned", {"visible": True})]
+             ("learned", {}), ("learned", {"visible": True}), ("learned", {"clearance": 8.0}),
+             ("learned", {"clearance": 2.0, "visible": True, "border": "obstacle"})]
     while done < 10_000:
         for source, options in walks:
             options = dict(options)
@@ -169,7 +170,8 @@ def test_ten_thousand_random_updates_leave_no_difference():
 
 @pytest.mark.parametrize("border", ["free", "obstacle"])
 @pytest.mark.parametrize("masked", [False, True])
-def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(border, masked):
+@pytest.mark.parametrize("clearance", [None, 3.0, 12.0])
+def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(border, masked, clearance):
     """On a map of several windows the learned P is refreshed where the
     change reaches (its windows re-scored, the blend and bounds redone
     there) and equals a new Planner's to the bit after every update."""
@@ -177,7 +179,7 @@ def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(bord
     height, width = 90, 150
     truth = (rng.random((height, width)) < 0.2).astype(np.uint8)
     mask = (rng.random((height, width)) < 0.8).astype(np.uint8) if masked else None
-    options = {"border": border, "robot_radius": 1.5}
+    options = {"border": border, "robot_radius": 1.5, "clearance": clearance}
     planner = vikpath.Planner(truth, visible=mask, **options)
     refreshed_in_part = 0
     for step in range(8):
@@ -194,20 +196,23 @@ def test_the_learned_p_of_a_map_larger_than_the_window_is_refreshed_in_part(bord
         _same_answers(planner, fresh, [((0, 0), (width - 1, height - 1)), ((5, 80), (140, 3))])
         if step and (planner.prob_map != before).any() and (planner.prob_map == before).sum() > truth.size // 2:
             refreshed_in_part += 1
-    assert refreshed_in_part > 0  # some updates changed P only in part (the map's score range held)
+    # some updates changed P only in part (the map's score range held); with a
+    # clearance of 12 cells the resampled map is one window, re-scored whole
+    assert refreshed_in_part > 0 or clearance == 12.0
 
 
-@pytest.mark.parametrize("source", ["geometric", "target", "array", "learned"])
-def test_a_partly_observed_map_is_refreshed_in_part_not_made_again(monkeypatch, source):
-    """Every P source but a learned P with a clearance follows a change of a
-    partly observed map in part (a P array's inferred obstacles too), never
-    through a whole new Planner."""
+@pytest.mark.parametrize("source, clearance", [("geometric", None), ("target", None), ("array", None),
+                                               ("learned", None), ("learned", 2.0), ("learned", 9.0)])
+def test_a_partly_observed_map_is_refreshed_in_part_not_made_again(monkeypatch, source, clearance):
+    """Every P source follows a change of a partly observed map in part (a P
+    array's inferred obstacles too; a learned P with a clearance on its
+    resampled map), never through a whole new Planner."""
     rng = np.random.default_rng(3)
     truth = (rng.random((30, 40)) < 0.2).astype(np.uint8)
     mask = (rng.random((30, 40)) < 0.7).astype(np.uint8)
     prob = rng.random((30, 40))
     p_source = {"geometric": "geometric", "target": "target", "array": prob, "learned": None}[source]
-    planner = vikpath.Planner(truth, prob_map=p_source, visible=mask, robot_radius=1.0)
+    planner = vikpath.Planner(truth, prob_map=p_source, visible=mask, robot_radius=1.0, clearance=clearance)
     monkeypatch.setattr(vikpath.Planner, "_rebuild", lambda self: pytest.fail("made again whole"))
     for _ in range(20):
         y, x = int(rng.integers(0, 27)), int(rng.integers(0, 37))
@@ -219,5 +224,6 @@ def test_a_partly_observed_map_is_refreshed_in_part_not_made_again(monkeypatch, 
         if patch_p is not None:
             prob[y:y + 3, x:x + 3] = patch_p
     monkeypatch.undo()
-    fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, robot_radius=1.0)
+    fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, robot_radius=1.0,
+                            clearance=clearance)
     _same_answers(planner, fresh, [((0, 0), (39, 29)), ((5, 20), (30, 3))])

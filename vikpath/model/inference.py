@@ -299,43 +299,94 @@ def resampled_prob_map(model, occupancy: np.ndarray, scale: float, *, visible: n
     map's cells. A coarser map is also cheaper: ``scale`` 3 infers on a
     ninth of the cells. ``model``, ``occupancy`` and ``visible`` already
     checked, as for :func:`infer_prob_maps`."""
-    height, width = occupancy.shape
     observed = occupancy if visible is None else occupancy * visible
-    coarse_h, coarse_w = max(1, round(height / scale)), max(1, round(width / scale))
-    rows = np.minimum((np.arange(coarse_h + 1) * height / coarse_h).astype(np.int64), height)
-    cols = np.minimum((np.arange(coarse_w + 1) * width / coarse_w).astype(np.int64), width)
-
-    def coarse(planes, combine):
-        if scale >= 1:  # each coarse cell covers one or more fine cells
-            return combine.reduceat(combine.reduceat(planes, rows[:-1], axis=0), cols[:-1], axis=1)
-        # finer: each coarse cell takes the fine cell it lies in
-        return planes[np.minimum(((np.arange(coarse_h) + 0.5) * height / coarse_h).astype(int), height - 1)][
-            :, np.minimum(((np.arange(coarse_w) + 0.5) * width / coarse_w).astype(int), width - 1)]
-
-    coarse_observed = np.ascontiguousarray(coarse(observed, np.maximum), dtype=np.uint8)
-    coarse_visible = None
-    if visible is not None:  # hidden where any fine cell is, unless an observed obstacle lies there
-        coarse_visible = np.maximum(coarse(visible, np.minimum), coarse_observed)
-    prob = infer_prob_maps(model, coarse_observed, visible=coarse_visible)
-    # bilinear, as two linear passes (rows, then columns), at the fine cells' centres
-    fine = _linear(_linear(prob, height, axis=0), width, axis=1)
+    layout = CoarseLayout(occupancy.shape, scale)
+    coarse_observed, coarse_visible = layout.coarse(observed, visible)
+    fine = layout.fine(infer_prob_maps(model, coarse_observed, visible=coarse_visible))
     # interpolation spreads the coarse P a coarse cell farther: open space is 0 at the scaled reach
     if visible is None or visible.all():
         return zero_in_open_space(fine, occupancy, reach=max(1, round(OPEN_SPACE_REACH * scale)))
     return bounded_by_known(fine, observed, visible, ring_weights=ring_weights_reaching(DEFAULT_TARGET_REACH * scale))
 
 
-def _linear(values: np.ndarray, size: int, *, axis: int) -> np.ndarray:
-    """``values`` resampled linearly to ``size`` along ``axis``, sampled at
-    the centres of ``size`` equal cells (edges held)."""
-    n = values.shape[axis]
+class CoarseLayout:
+    """How :func:`resampled_prob_map` resamples an (H, W) map by 1 / ``scale``
+    and interpolates P back, on the whole map or on a rectangle of it (the
+    same values, cell by cell: a Planner's update re-makes only the cells a
+    change reaches)."""
+
+    def __init__(self, shape: tuple[int, int], scale: float) -> None:
+        height, width = shape
+        self.shape = shape
+        self.coarse_shape = max(1, round(height / scale)), max(1, round(width / scale))
+        self._pooled = scale >= 1  # each coarse cell covers one or more fine cells, else samples one
+        coarse_h, coarse_w = self.coarse_shape
+        if self._pooled:  # coarse cell i covers fine rows edges[i] .. edges[i + 1]
+            self._edges = [np.minimum((np.arange(n + 1) * size / n).astype(np.int64), size)
+                           for n, size in ((coarse_h, height), (coarse_w, width))]
+        else:  # coarse cell i takes the fine cell it lies in
+            self._samples = [np.minimum(((np.arange(n) + 0.5) * size / n).astype(int), size - 1)
+                             for n, size in ((coarse_h, height), (coarse_w, width))]
+        self._linear = [_linear_table(n, size) for n, size in ((coarse_h, height), (coarse_w, width))]
+
+    def _coarse(self, planes: np.ndarray, combine, rect) -> np.ndarray:
+        y0, y1, x0, x1 = rect
+        if self._pooled:
+            rows, cols = self._edges
+            block = planes[rows[y0]:rows[y1], cols[x0]:cols[x1]]
+            if block.size == 0:
+                return np.zeros((y1 - y0, x1 - x0), dtype=planes.dtype)
+            return combine.reduceat(combine.reduceat(block, rows[y0:y1] - rows[y0], axis=0),
+                                    cols[x0:x1] - cols[x0], axis=1)
+        rows, cols = self._samples
+        return planes[rows[y0:y1]][:, cols[x0:x1]]
+
+    def coarse(self, observed: np.ndarray, visible: np.ndarray | None, rect=None):
+        """The coarse map (uint8, 1 = obstacle) and its mask (None without
+        one) over the coarse cells ``rect`` ``(y0, y1, x0, x1)`` (default all)."""
+        rect = (0, self.coarse_shape[0], 0, self.coarse_shape[1]) if rect is None else rect
+        coarse_observed = np.ascontiguousarray(self._coarse(observed, np.maximum, rect), dtype=np.uint8)
+        if visible is None:
+            return coarse_observed, None
+        # hidden where any fine cell is, unless an observed obstacle lies there
+        return coarse_observed, np.maximum(self._coarse(visible, np.minimum, rect), coarse_observed)
+
+    def coarse_cells(self, rect) -> tuple[int, int, int, int]:
+        """The coarse cells made from a fine cell of ``rect`` (maybe none)."""
+        (y0, y1), (x0, x1) = (rect[0], rect[1]), (rect[2], rect[3])
+        if self._pooled:
+            rows, cols = self._edges
+            return (int(np.searchsorted(rows, y0, "right")) - 1, int(np.searchsorted(rows, y1, "left")),
+                    int(np.searchsorted(cols, x0, "right")) - 1, int(np.searchsorted(cols, x1, "left")))
+        rows, cols = self._samples
+        return (int(np.searchsorted(rows, y0)), int(np.searchsorted(rows, y1)),
+                int(np.searchsorted(cols, x0)), int(np.searchsorted(cols, x1)))
+
+    def fine(self, prob: np.ndarray, rect=None) -> np.ndarray:
+        """P of the fine cells ``rect`` (default all), bilinear from the coarse
+        P, as two linear passes (rows, then columns) at the fine cells' centres."""
+        rect = (0, self.shape[0], 0, self.shape[1]) if rect is None else rect
+        (low_r, high_r, w_r), (low_c, high_c, w_c) = self._linear
+        rows, cols = slice(rect[0], rect[1]), slice(rect[2], rect[3])
+        first, last = (int(low_c[cols].min()), int(high_c[cols].max()) + 1) if rect[3] > rect[2] else (0, 0)
+        part = prob[:, first:last]
+        by_rows = part[low_r[rows]] * (1 - w_r[rows])[:, None] + part[high_r[rows]] * w_r[rows][:, None]
+        return by_rows[:, low_c[cols] - first] * (1 - w_c[cols])[None, :] + by_rows[:, high_c[cols] - first] * w_c[cols][None, :]
+
+    def fine_cells(self, rect) -> tuple[int, int, int, int]:
+        """The fine cells whose P reads a coarse cell of ``rect``."""
+        (low_r, high_r, _), (low_c, high_c, _) = self._linear
+        return (int(np.searchsorted(high_r, rect[0])), int(np.searchsorted(low_r, rect[1])),
+                int(np.searchsorted(high_c, rect[2])), int(np.searchsorted(low_c, rect[3])))
+
+
+def _linear_table(n: int, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For ``n`` values resampled linearly to ``size``, sampled at the centres
+    of ``size`` equal cells (edges held): each cell's two source indices and
+    the second one's weight (float32)."""
     position = np.clip((np.arange(size) + 0.5) * n / size - 0.5, 0.0, n - 1)
     low = np.floor(position).astype(np.int64)
-    high = np.minimum(low + 1, n - 1)
-    weight = (position - low).astype(np.float32)
-    shape = (-1, 1) if axis == 0 else (1, -1)
-    return (np.take(values, low, axis=axis) * (1 - weight).reshape(shape)
-            + np.take(values, high, axis=axis) * weight.reshape(shape))
+    return low, np.minimum(low + 1, n - 1), (position - low).astype(np.float32)
 
 
 def zero_in_open_space(prob: np.ndarray, maps: np.ndarray, *, reach: int = OPEN_SPACE_REACH) -> np.ndarray:

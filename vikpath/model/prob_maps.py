@@ -93,6 +93,63 @@ def learned_prob_stack(occupancy: np.ndarray, model, border: str, visible: np.nd
     return prob, model_label(network), elapsed_ms, errors
 
 
+def _told(mask: np.ndarray | None) -> bool:
+    """Whether a mask hides any cell (else P's bounds are the open space's)."""
+    return mask is not None and not mask.all()
+
+
+class Bounds:
+    """What a learned P is held to, kept so that a change refreshes it in
+    part, as :func:`~vikpath.model.inference.finished_prob` makes it: the
+    cells within ``reach`` (8-connected steps) of an obstacle, P being 0
+    beyond (open space), or, on a partly observed map, R(I)'s two bounds
+    (``ring_weights``) from the observed cells."""
+
+    def __init__(self, observed: np.ndarray, mask: np.ndarray | None, reach: int, ring_weights) -> None:
+        self._reach, self._rings = reach, tuple(ring_weights)
+        self._whole(observed, mask)
+
+    def _whole(self, observed: np.ndarray, mask: np.ndarray | None) -> None:
+        from ..costs.costmaps import dilated
+        from .inference import known_bounds
+
+        self._told = _told(mask)
+        if self._told:
+            self._near = None
+            self._lower, self._upper = known_bounds(observed, mask, ring_weights=self._rings)
+        else:
+            self._near, self._lower, self._upper = dilated(observed, self._reach), None, None
+
+    def refresh(self, observed: np.ndarray, mask: np.ndarray | None, rect) -> tuple[int, int, int, int]:
+        """The bounds after a change of ``rect`` ``(y0, y1, x0, x1)`` (the map
+        and mask as they are now); returns the rectangle where they may have
+        changed (the whole map when the mask stopped, or started, hiding cells)."""
+        from ..costs.costmaps import dilated
+        from ..costs.local import grown, target_near
+
+        if _told(mask) != self._told:
+            self._whole(observed, mask)
+            return 0, observed.shape[0], 0, observed.shape[1]
+        reach = grown(rect, max(self._reach, len(self._rings) + 1), observed.shape)
+        y0, y1, x0, x1 = reach
+        if self._near is not None:
+            wy0, wy1, wx0, wx1 = grown(reach, self._reach, observed.shape)
+            near = dilated(observed[wy0:wy1, wx0:wx1], self._reach)
+            self._near[y0:y1, x0:x1] = near[y0 - wy0:y1 - wy0, x0 - wx0:x1 - wx0]
+        else:
+            self._lower[y0:y1, x0:x1] = target_near(observed, reach, self._rings)
+            self._upper[y0:y1, x0:x1] = target_near(np.maximum(observed, 1 - mask), reach, self._rings)
+        return reach
+
+    def hold(self, prob: np.ndarray, part=(slice(None), slice(None))) -> np.ndarray:
+        """``prob`` (the cells ``part`` of the map) held to the bounds, in place."""
+        if self._near is not None:
+            prob[~self._near[part]] = 0.0
+        else:
+            np.clip(prob, self._lower[part], self._upper[part], out=prob)
+        return prob
+
+
 class LearnedField:
     """The learned P of one map (:attr:`prob`, float32, the map's shape),
     kept with what made it so that a change of some cells refreshes it in
@@ -110,6 +167,7 @@ class LearnedField:
 
     def __init__(self, network, occupancy: np.ndarray, *, border: str = "free",
                  visible: np.ndarray | None = None) -> None:
+        from ..costs.costmaps import DEFAULT_RING_WEIGHTS
         from .inference import OPEN_SPACE_REACH
         from .windows import BlendedScores
 
@@ -132,7 +190,7 @@ class LearnedField:
         else:
             self._blend = None
             self._scores = self._whole_scores()
-        self._bounds_whole()
+        self._bounds = Bounds(self._observed, self._mask, self._reach, DEFAULT_RING_WEIGHTS)
         self._prob = self._finished_whole()
 
     @property
@@ -148,36 +206,7 @@ class LearnedField:
         return self._network.scores(chunk, None if self._mask is None else self._mask[None])[0]
 
     def _told(self) -> bool:
-        return self._mask is not None and not self._mask.all()
-
-    def _bounds_whole(self) -> None:
-        """What P is held to, kept so that a change refreshes it in part: the
-        cells near an obstacle (P is 0 beyond, in open space) or, on a
-        partly observed map, R(I)'s two bounds from the observed cells, as
-        :func:`~vikpath.model.inference.finished_prob` makes them."""
-        from ..costs.costmaps import dilated
-        from .inference import known_bounds
-
-        if self._told():
-            self._near = None
-            self._lower, self._upper = known_bounds(self._observed, self._mask)
-        else:
-            self._near, self._lower, self._upper = dilated(self._observed, self._reach), None, None
-
-    def _bounds_near(self, rect) -> None:
-        """The bounds on ``rect`` ``(y0, y1, x0, x1)`` of the map as it is now."""
-        from ..costs.costmaps import DEFAULT_RING_WEIGHTS, dilated
-        from ..costs.local import grown, target_near
-
-        y0, y1, x0, x1 = rect
-        if self._near is not None:
-            wy0, wy1, wx0, wx1 = grown(rect, self._reach, self._grid.shape)
-            near = dilated(self._observed[wy0:wy1, wx0:wx1], self._reach)
-            self._near[y0:y1, x0:x1] = near[y0 - wy0:y1 - wy0, x0 - wx0:x1 - wx0]
-        else:
-            self._lower[y0:y1, x0:x1] = target_near(self._observed, rect, DEFAULT_RING_WEIGHTS)
-            self._upper[y0:y1, x0:x1] = target_near(np.maximum(self._observed, 1 - self._mask), rect,
-                                                    DEFAULT_RING_WEIGHTS)
+        return _told(self._mask)
 
     def _finished(self, scores: np.ndarray, part=(slice(None), slice(None))) -> np.ndarray:
         """P of the cells ``part`` from their blended ``scores``: normalised by
@@ -187,11 +216,7 @@ class LearnedField:
         low, high = (np.asarray(value, dtype=np.float32).reshape(1, 1) for value in self._low_high)
         prob = (scores - low) / (high - low + np.float32(self._network.config.delta))
         prob = finite_prob(np.clip(prob, 0.0, 1.0, out=prob), self._network)
-        if self._near is not None:
-            prob[~self._near[part]] = 0.0
-        else:
-            np.clip(prob, self._lower[part], self._upper[part], out=prob)
-        return prob
+        return self._bounds.hold(prob, part)
 
     def _finished_whole(self) -> np.ndarray:
         self._low_high = (self._scores.min(), self._scores.max())
@@ -201,9 +226,6 @@ class LearnedField:
         """The map (and mask) now, of which the cells of ``changed``
         ``(y0, y1, x0, x1)`` changed: :attr:`prob` refreshed; returns the
         rectangle of the map's cells whose P may have changed."""
-        from ..costs.costmaps import DEFAULT_RING_WEIGHTS
-        from ..costs.local import grown
-
         pad = self._pad
         height, width = occupancy.shape
         y0, y1, x0, x1 = changed
@@ -220,12 +242,7 @@ class LearnedField:
         else:
             self._scores[...] = self._whole_scores()
             region = (0, shape[0], 0, shape[1])
-        # the bounds where the change reaches: the open space, or R(I)'s rings
-        bounds = grown(rect, max(self._reach, len(DEFAULT_RING_WEIGHTS) + 1), shape)
-        if self._told() != told_before:
-            self._bounds_whole()
-        else:
-            self._bounds_near(bounds)
+        bounds = self._bounds.refresh(self._observed, self._mask, rect)
         if (self._scores.min(), self._scores.max()) != self._low_high or self._told() != told_before:
             self._prob[...] = self._finished_whole()  # a new lowest or highest score: every cell's P moves
             return 0, height, 0, width
@@ -236,13 +253,86 @@ class LearnedField:
         return max(0, ry0 - pad), min(height, ry1 - pad), max(0, rx0 - pad), min(width, rx1 - pad)
 
 
-def learned_field(occupancy: np.ndarray, model=None, *, border: str = "free", visible: np.ndarray | None = None
-                  ) -> tuple[LearnedField, str, float]:
-    """:func:`learned_prob_map` kept as a :class:`LearnedField` (no
-    clearance): the field, the model's label and the inference time in ms."""
+class ResampledField:
+    """The learned P of one map with a ``clearance`` (:attr:`prob`), kept so
+    that a change of some cells refreshes it in part (:meth:`update`), to
+    the same bits as :func:`predict_within_border` with that clearance
+    makes it (:func:`~vikpath.model.inference.resampled_prob_map`): the map
+    (inside its obstacle ring when ``border="obstacle"``) resampled by
+    1 / scale, its P a :class:`LearnedField` of that coarse map, then
+    interpolated back bilinearly and held to the bounds at the scaled reach.
+    A change re-makes the coarse cells over it, refreshes the coarse field,
+    and interpolates again the fine cells that read a changed coarse one."""
+
+    def __init__(self, network, occupancy: np.ndarray, clearance: float, *, border: str = "free",
+                 visible: np.ndarray | None = None) -> None:
+        from ..costs.costmaps import ring_weights_reaching
+        from .inference import OPEN_SPACE_REACH, CoarseLayout
+
+        self._pad = int(np.ceil(clearance)) if check_border(border) else 0
+        pad = self._pad
+        self._grid = np.pad(occupancy, pad, constant_values=1) if pad else occupancy.astype(np.uint8, copy=True)
+        self._mask = None if visible is None else (np.pad(visible, pad, constant_values=1) if pad
+                                                   else visible.astype(np.uint8, copy=True))
+        self._observed = self._grid if self._mask is None else self._grid * self._mask
+        scale = clearance / DEFAULT_TARGET_REACH
+        self._layout = CoarseLayout(self._grid.shape, scale)
+        coarse_observed, coarse_visible = self._layout.coarse(self._observed, self._mask)
+        self._coarse_map, self._coarse_mask = coarse_observed, coarse_visible
+        self._coarse = LearnedField(network, coarse_observed, visible=coarse_visible)
+        self._bounds = Bounds(self._observed, self._mask, max(1, round(OPEN_SPACE_REACH * scale)),
+                              ring_weights_reaching(DEFAULT_TARGET_REACH * scale))
+        self._prob = self._bounds.hold(self._layout.fine(self._coarse.prob))
+
+    @property
+    def prob(self) -> np.ndarray:
+        """P of the map (a view inside the ring of a walled map)."""
+        pad = self._pad
+        return self._prob[pad:-pad, pad:-pad] if pad else self._prob
+
+    def update(self, occupancy: np.ndarray, visible: np.ndarray | None, changed) -> tuple[int, int, int, int]:
+        """As :meth:`LearnedField.update`."""
+        from ..costs.local import union
+
+        pad = self._pad
+        height, width = occupancy.shape
+        y0, y1, x0, x1 = changed
+        inner = (slice(pad + y0, pad + y1), slice(pad + x0, pad + x1))
+        self._grid[inner] = occupancy[y0:y1, x0:x1]
+        if self._mask is not None:
+            self._mask[inner] = 1 if visible is None else visible[y0:y1, x0:x1]
+            self._observed[inner] = self._grid[inner] * self._mask[inner]
+        rect = (pad + y0, pad + y1, pad + x0, pad + x1)
+        layout = self._layout
+        coarse_rect = layout.coarse_cells(rect)  # the coarse cells made from a changed one (maybe none)
+        cells = (slice(coarse_rect[0], coarse_rect[1]), slice(coarse_rect[2], coarse_rect[3]))
+        part_map, part_mask = layout.coarse(self._observed, self._mask, coarse_rect)
+        before = (self._coarse_map[cells].copy(), None if part_mask is None else self._coarse_mask[cells].copy())
+        self._coarse_map[cells] = part_map
+        if part_mask is not None:
+            self._coarse_mask[cells] = part_mask
+        bounds = self._bounds.refresh(self._observed, self._mask, rect)
+        fine_rect = bounds
+        if not (np.array_equal(before[0], part_map) and (part_mask is None or np.array_equal(before[1], part_mask))):
+            coarse_changed = self._coarse.update(self._coarse_map, self._coarse_mask, coarse_rect)
+            fine_rect = union(bounds, layout.fine_cells(coarse_changed))
+        fy0, fy1, fx0, fx1 = fine_rect
+        part = (slice(fy0, fy1), slice(fx0, fx1))
+        self._prob[part] = self._bounds.hold(layout.fine(self._coarse.prob, fine_rect), part)
+        return max(0, fy0 - pad), min(height, fy1 - pad), max(0, fx0 - pad), min(width, fx1 - pad)
+
+
+def learned_field(occupancy: np.ndarray, model=None, *, border: str = "free", visible: np.ndarray | None = None,
+                  clearance: float | None = None) -> tuple[LearnedField | ResampledField, str, float]:
+    """:func:`learned_prob_map` kept as a :class:`LearnedField` (or, with a
+    ``clearance``, a :class:`ResampledField`): the field, the model's label
+    and the inference time in ms."""
     from .inference import load_model
 
     network = load_model(model)
     began = time.perf_counter()
-    field = LearnedField(network, occupancy, border=border, visible=visible)
+    if clearance is None:
+        field = LearnedField(network, occupancy, border=border, visible=visible)
+    else:
+        field = ResampledField(network, occupancy, clearance, border=border, visible=visible)
     return field, model_label(network), (time.perf_counter() - began) * 1e3

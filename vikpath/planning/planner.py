@@ -385,10 +385,13 @@ class Planner:
         when the change moves the map's lowest or highest score, every cell's
         P is normalised again from the kept scores: a pass over memory, not
         the model); its first update makes those parts once, as long as
-        making P. The inferred obstacles of a partly observed map (a learned
-        P or a P array told the mask) follow P where it changed. A learned P
-        with ``clearance`` (inferred on a resampled map) and a map that
-        becomes (or stops being) partly observed are made again whole. Returns the
+        making P. A learned P with ``clearance`` the same way on its
+        resampled map (:class:`~vikpath.model.prob_maps.ResampledField`: the
+        coarse cells over the change made again, their windows re-scored,
+        the fine cells that read them interpolated again). The inferred
+        obstacles of a partly observed map (a learned P or a P array told
+        the mask) follow P where it changed. Only a map that becomes (or
+        stops being) partly observed is made again whole. Returns the
         rectangle of cells whose occupancy or visibility changed,
         ``(y0, y1, x0, x1)`` half-open, or None when nothing did.
 
@@ -442,8 +445,10 @@ class Planner:
             return None
         if self._visible is not None and self._visible.all():
             self._visible = None  # as a planner made on this map: the plain map
-        if was_masked != (self._visible is not None) or not self._local_update(changed, changed_p):
+        if was_masked != (self._visible is not None):
             self._rebuild()  # a map that became (or stopped being) partly observed: made again
+        else:
+            self._local_update(changed, changed_p)
         return changed if changed is not None else changed_p
 
     def _own_arrays(self) -> None:
@@ -475,15 +480,12 @@ class Planner:
         self.__dict__.update(fresh.__dict__)
         self._own_arrays()
 
-    def _local_update(self, changed, changed_p) -> bool:
+    def _local_update(self, changed, changed_p) -> None:
         """Refresh what the change of ``changed`` (the observed map or the
-        mask) and ``changed_p`` (a P array's cells) reaches; False where only
-        a rebuild is exact (a learned P with a clearance)."""
+        mask) and ``changed_p`` (a P array's cells) reaches."""
         source = self._options["prob_map"]
         shape = (self._height, self._width)
         if source is None:  # the learned P, refreshed where the change reaches
-            if self.clearance is not None:
-                return False
             changed_p = self._refresh_learned(changed)
         elif isinstance(source, str) and changed is not None:  # the geometric P or R(I) within its reach
             if source == GEOMETRIC:
@@ -505,7 +507,6 @@ class Planner:
         else:  # the geometric P and R(I) infer nothing, nor does any P on a fully observed map
             self.occupancy = self._observed_map
         self._refresh_search(union(changed_p, changed), search_changed)
-        return True
 
     def _refresh_learned(self, changed):
         """The learned P after a change of ``changed``: its windows, blend and
@@ -514,7 +515,7 @@ class Planner:
         of cells whose P may have changed."""
         if self._learned_field is None:
             self._learned_field, _, _ = learned_field(self._observed_map, self._options["model"], border=self.border,
-                                                      visible=self._visible)
+                                                      visible=self._visible, clearance=self.clearance)
             changed_p = (0, self._height, 0, self._width)
         else:
             changed_p = self._learned_field.update(self._observed_map, self._visible, changed)
