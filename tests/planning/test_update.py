@@ -227,3 +227,23 @@ def test_a_partly_observed_map_is_refreshed_in_part_not_made_again(monkeypatch, 
     fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, robot_radius=1.0,
                             clearance=clearance)
     _same_answers(planner, fresh, [((0, 0), (39, 29)), ((5, 20), (30, 3))])
+
+
+@pytest.mark.parametrize("clearance", [None, 4.0])
+def test_a_live_planner_keeps_the_learned_parts_from_the_start(monkeypatch, clearance):
+    """Planner(live=True): the same P as a plain Planner, and its first
+    update re-scores only the touched windows (no whole P made again)."""
+    from vikpath.planning import planner as planner_module
+
+    rng = np.random.default_rng(11)
+    truth = (rng.random((80, 200)) < 0.2).astype(np.uint8)
+    live = vikpath.Planner(truth, live=True, clearance=clearance)
+    plain = vikpath.Planner(truth, clearance=clearance)
+    np.testing.assert_array_equal(live.prob_map, plain.prob_map)
+    assert live.settings == plain.settings
+    monkeypatch.setattr(planner_module, "learned_field", lambda *a, **k: pytest.fail("P made again whole"))
+    patch = np.ones((3, 3), dtype=np.uint8)
+    live.update(patch, at=(100, 40))
+    monkeypatch.undo()
+    truth[40:43, 100:103] = 1
+    _same_answers(live, vikpath.Planner(truth, clearance=clearance), [((0, 0), (199, 79))])

@@ -59,6 +59,10 @@ class MapPlanner:
         A mask file of the observed cells (maps other than ROS maps).
     w_h, w_o, w_s, connectivity, border, max_memory, invert, threshold
         As the options of the same names of ``vikpath plan``.
+    live
+        A map you will change (``planner.update``): the learned P's parts
+        kept from the start, as :class:`~vikpath.planning.planner.Planner`'s
+        ``live`` says.
 
     Raises
     ------
@@ -83,7 +87,7 @@ class MapPlanner:
                  unknown: str | None = None, visible: str | Path | None = None,
                  w_h: float = DEFAULT_W_H, w_o: float = DEFAULT_W_O, w_s: float = DEFAULT_W_S,
                  connectivity: int = DEFAULT_CONNECTIVITY, border: str = "free", max_memory: int | None = None,
-                 invert: bool = False, threshold: int = 128) -> None:
+                 invert: bool = False, threshold: int = 128, live: bool = False) -> None:
         map_spec = str(map_spec)
         model = None if model is None else Path(model)
         check_options(cost=cost, model=model, unknown=unknown, border=border)
@@ -91,7 +95,7 @@ class MapPlanner:
                                  robot_radius=robot_radius, reach=clearance,
                                  visible=None if visible is None else str(visible), cost=cost)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                               connectivity=connectivity, border=border, max_memory=max_memory)
+                               connectivity=connectivity, border=border, max_memory=max_memory, live=live)
         self.map: PlanMap = plan_map
         self.planner: Planner = planner
 

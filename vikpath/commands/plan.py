@@ -472,8 +472,9 @@ def _checked_distances(plan_map: PlanMap) -> PlanMap:
 
 def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model: Path | None = None,
                  w_h: float, w_o: float, w_s: float, connectivity: int, border: str = "free",
-                 max_memory: int | None = None) -> Planner:
-    """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`)."""
+                 max_memory: int | None = None, live: bool = False) -> Planner:
+    """The :class:`Planner` for ``plan_map`` with P from ``cost`` (see :func:`plan_on_map`;
+    ``live`` as for the Planner)."""
     from .startup import announce_first_compile, announce_large_prob_map
 
     if cost == "model":
@@ -493,7 +494,7 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
     return Planner(plan_map.occupancy, prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
                    connectivity=connectivity, border=border, max_memory=max_memory,
                    robot_radius=plan_map.robot_radius_cells, clearance=plan_map.cells(plan_map.reach),
-                   visible=plan_map.visible)
+                   visible=plan_map.visible, live=live)
 
 
 def answer_on_map(plan_map: PlanMap, planner: Planner, start, goal, *, smooth: bool = False,

@@ -226,6 +226,12 @@ class Planner:
     (:func:`vikpath.core.memory.plan_bytes`, about 79 bytes a cell 4-connected
     and 134 8-connected with the turning term) is refused with the estimate
     before anything is allocated.
+
+    ``live``: a planner you will :meth:`update`. With the learned P it keeps
+    what made P (every window's scores, P's bounds: about 16 bytes a cell
+    more while it lives) from the start, so that its first update is as
+    fast as the later ones; without it the first update makes them, about
+    as long as making P. Nothing changes for the other P sources.
     """
 
     def __init__(self, occupancy, *, prob_map=None, model=None, w_h: float = DEFAULT_W_H,
@@ -234,13 +240,13 @@ class Planner:
                  turn_aware_heuristic: bool = True, workspace: SearchWorkspace | None = None,
                  border: str = "free", max_memory: int | None = None,
                  robot_radius: float | None = None, clearance: float | None = None,
-                 visible=None) -> None:
+                 visible=None, live: bool = False) -> None:
         raw, checked = _raw_occupancy(occupancy)
         # what update() rebuilds from: the options as given (the map and mask are kept below)
         self._options = dict(prob_map=prob_map, model=model, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
                              prune_dominated=prune_dominated, turn_aware_heuristic=turn_aware_heuristic,
                              workspace=workspace, border=border, max_memory=max_memory, robot_radius=robot_radius,
-                             clearance=clearance)
+                             clearance=clearance, live=live)
         self._visible = None  # the visibility mask (uint8), None when every cell is observed
         if visible is not None:
             visible = check_visible(visible, raw.shape)
@@ -268,6 +274,7 @@ class Planner:
         self._rings = DEFAULT_RING_WEIGHTS if self.clearance is None else ring_weights_reaching(self.clearance)
         if model is not None and prob_map is not None:
             raise InputError("give either prob_map or model, not both")
+        learned_parts = None  # what made a learned P, kept for updates when live
         if isinstance(prob_map, str) or prob_map is None:
             if prob_map not in (GEOMETRIC, TARGET, None):
                 raise InputError(f"prob_map must be an array, None, {GEOMETRIC!r} or {TARGET!r}, "
@@ -283,6 +290,10 @@ class Planner:
             elif prob_map == TARGET:
                 prob = target_field(raw, self._rings, walled=self._walled).astype(np.float64)
                 self.cost_source = prob_map
+            elif live:  # P made as a field that updates refresh in part
+                learned_parts, self.cost_source, self.prob_map_ms = learned_field(
+                    raw, model, border=border, clearance=self.clearance, visible=visible)
+                prob = learned_parts.prob.astype(np.float64)
             else:
                 learned, self.cost_source, self.prob_map_ms = learned_prob_map(
                     raw, model, border=border, clearance=self.clearance, visible=visible)
@@ -298,7 +309,8 @@ class Planner:
         self._visible = visible
         self._observed_map = raw  # the observed map, before P's inferred obstacles (for update)
         self._owned = False  # whether the arrays are this planner's own, not the caller's (update copies first)
-        self._learned_field = None  # the learned P's parts, made on the first update (LearnedField)
+        # the learned P's parts (LearnedField or ResampledField): made by the first update, or now when live
+        self._learned_field = learned_parts
         #: the unknown cells P makes obstacles (bool, the map's shape), or None
         self.inferred = None
         self._through_inferred = None  # the Planner of last resort: inferred obstacles passable
