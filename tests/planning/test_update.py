@@ -247,3 +247,23 @@ def test_a_live_planner_keeps_the_learned_parts_from_the_start(monkeypatch, clea
     monkeypatch.undo()
     truth[40:43, 100:103] = 1
     _same_answers(live, vikpath.Planner(truth, clearance=clearance), [((0, 0), (199, 79))])
+
+
+def test_where_windows_depend_on_their_batch_updates_rescore_whole_groups(monkeypatch):
+    """On a BLAS whose products round by their batch the numpy engine's
+    windows are not re-scored alone (ProbabilityModel.batch_independent
+    False): the updates re-score their fixed groups and stay exact. The
+    bundled model on this machine's BLAS is independent."""
+    from vikpath.model import inference
+
+    assert inference.load_model(None).batch_independent()
+    monkeypatch.setattr(inference.ProbabilityModel, "batch_independent", lambda self: False)
+    rng = np.random.default_rng(2)
+    truth = (rng.random((70, 200)) < 0.2).astype(np.uint8)
+    planner = vikpath.Planner(truth, live=True)
+    for _ in range(4):
+        y, x = int(rng.integers(0, 65)), int(rng.integers(0, 195))
+        patch = (rng.random((5, 5)) < 0.5).astype(np.uint8)
+        planner.update(patch, at=(x, y))
+        truth[y:y + 5, x:x + 5] = patch
+    _same_answers(planner, vikpath.Planner(truth), [((0, 0), (199, 69))])

@@ -45,7 +45,10 @@ def blas_held_to_one() -> AbstractContextManager:
     share the cores out instead). The libraries are looked up once per
     process: ``threadpoolctl.threadpool_limits`` reads the process's memory
     map at every call (1.7 ms here, most of a small map's update). Imported
-    on first use: threadpoolctl's import alone takes ~50 ms."""
+    on first use: threadpoolctl's import alone takes ~50 ms. A BLAS library
+    loaded after the first call (scipy.linalg's own, say) is not held: the
+    code held here uses numpy's. As with ``threadpool_limits``, two threads
+    whose holds overlap leave BLAS at one thread when the second ends."""
     global _controller
     if _controller is None:
         from threadpoolctl import ThreadpoolController

@@ -94,6 +94,25 @@ class ProbabilityModel:
         self.engine = engine
         self.device = device
         self.info = info
+        self._batch_independent: bool | None = None
+
+    def batch_independent(self) -> bool:
+        """Whether a window's scores are the same bits alone as in a batch,
+        BLAS held to one thread: so with numpy's OpenBLAS and the numpy
+        engine's map-by-map products; a BLAS that rounds a product by where
+        its rows lie in memory would not promise it. Checked once, on three
+        random windows (a few ms); where it fails, a Planner's updates
+        re-score the whole fixed groups of windows (exact either way)."""
+        if self._batch_independent is None:
+            from ..core.threads import blas_held_to_one
+
+            size = self.config.image_size
+            windows = (np.random.default_rng(39).random((3, size, size)) < 0.3).astype(np.float32)
+            with blas_held_to_one():
+                together = self.scores(windows)
+                self._batch_independent = all(np.array_equal(self.scores(windows[i:i + 1])[0], together[i])
+                                              for i in (0, 1))
+        return self._batch_independent
 
     def scores(self, occupancy: np.ndarray, visible: np.ndarray | None = None) -> np.ndarray:
         """Score map A (B, H, W) float32 for a float32 stack (B, H, W), hidden
@@ -431,14 +450,16 @@ def normalise(scores: np.ndarray, delta: float) -> np.ndarray:
     return np.clip(prob, 0.0, 1.0, out=prob)
 
 
-def window_grouping(model: ProbabilityModel, batch_size: int = 64) -> dict:
+def window_grouping(model: ProbabilityModel, batch_size: int = 64, *, for_updates: bool = False) -> dict:
     """How a map's windows are batched (:class:`~vikpath.model.windows.BlendedScores`):
-    the numpy engine in its fixed groups, a group per core, its windows
-    independent of their batches (an update re-scores only those a change
-    touches); a torch engine in batches of ``batch_size`` on its device,
-    an update re-scoring the whole batches that hold a touched window."""
+    the numpy engine in its fixed groups, a group per core; a torch engine
+    in batches of ``batch_size`` on its device. ``for_updates`` (a field a
+    Planner updates): whether a window may be re-scored alone, so with the
+    numpy engine where its scores do not depend on their batch
+    (:meth:`ProbabilityModel.batch_independent`); else an update re-scores
+    the whole fixed batches that hold a touched window."""
     if model.engine == "numpy":
-        return {"group": None, "parallel": True, "independent": True}
+        return {"group": None, "parallel": True, "independent": for_updates and model.batch_independent()}
     return {"group": batch_size, "parallel": False}
 
 

@@ -185,7 +185,7 @@ class LearnedField:
             from .inference import window_grouping
 
             self._blend = BlendedScores(network.scores, self._observed, window, visible=self._mask,
-                                        **window_grouping(network))
+                                        **window_grouping(network, for_updates=True))
             self._scores = self._blend.total
         else:
             self._blend = None

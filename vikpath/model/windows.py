@@ -155,9 +155,9 @@ class BlendedScores:
             self.scores[list(members)] = self._score_windows(cut, mask)
 
         size = self._group
-        if self._independent and not whole:
+        if self._independent and not whole:  # at most a group a batch, shared out among the cores
             indices = sorted(indices)
-            share = -(-len(indices) // (usable_cores() if self._parallel else 1))
+            share = min(size, -(-len(indices) // (usable_cores() if self._parallel else 1)))
             batches = [indices[first:first + share] for first in range(0, len(indices), share)]
         else:
             batches = [range(first, min(first + size, len(self.places)))
