@@ -112,3 +112,33 @@ def test_csv_and_text_streams_say_the_update(tmp_path):
     result = runner.invoke(app, ["plan", str(tmp_path / "map.npy"), "--queries", "-", "--cost", "geometric",
                                  "--format", "text"], input='{"update": {"at": [3, 5], "cells": [[1]]}}\n')
     assert result.stdout == "# line 1: updated 1x1 at 3,5\n"
+
+
+def test_live_streams_answer_as_plain_ones_with_the_learned_p(tmp_path, monkeypatch):
+    """--live: the learned P's parts from the start (the first update makes
+    no P again), the same answers as a stream without it; refused without
+    --queries."""
+    from vikpath.planning import planner as planner_module
+
+    rng = np.random.default_rng(4)
+    occupancy = (rng.random((40, 120)) < 0.15).astype(np.uint8)
+    occupancy[0, 0] = occupancy[39, 119] = 0
+    np.save(tmp_path / "map.npy", occupancy)
+    lines = ["0,0,119,39", '{"update": {"at": [60, 10], "cells": [[1, 1], [1, 1]]}}', "0,0,119,39"]
+
+    def stream(*extra):
+        result = runner.invoke(app, ["plan", str(tmp_path / "map.npy"), "--queries", "-", *extra],
+                               input="\n".join(lines) + "\n")
+        return result, [_without_timings(json.loads(line)) if "update" not in line else json.loads(line)
+                        for line in result.stdout.splitlines() if line.startswith("{")]
+
+    plain_result, plain = stream()
+    made = []
+    real = planner_module.learned_field
+    monkeypatch.setattr(planner_module, "learned_field", lambda *a, **k: made.append(1) or real(*a, **k))
+    monkeypatch.setattr(planner_module, "learned_prob_map", lambda *a, **k: pytest.fail("P made without its parts"))
+    live_result, live = stream("--live")
+    assert plain_result.exit_code == live_result.exit_code and live == plain
+    assert made == [1]  # once, making the planner: the update refreshed it in part
+    refused = runner.invoke(app, ["plan", str(tmp_path / "map.npy"), "--start", "0,0", "--goal", "3,3", "--live"])
+    assert refused.exit_code == 2 and "--live" in refused.output and "needs --queries" in refused.output

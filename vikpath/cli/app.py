@@ -123,6 +123,9 @@ def plan(
                                                     "wall (obstacle distance, P, metrics)."),
     workers: int | None = typer.Option(None, parser=INT, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
+    live: bool = typer.Option(False, "--live", help="With --queries that hold update lines: keep the learned "
+                                                    "P's parts from the start (about 16 bytes a cell), so that "
+                                                    "the first update is as fast as the next (docs/live.md)."),
     robot_radius: float | None = typer.Option(None, "--robot-radius", metavar="R", parser=REAL,
                                                  help="The robot's radius: cells closer than R to an obstacle "
                                                       "(on ROS maps also to a cell --unknown makes one) are not "
@@ -169,6 +172,8 @@ def plan(
             raise InputError("--render draws one path: it does not combine with --queries")
     elif workers is not None:
         raise InputError("--workers plans --queries on threads: it needs --queries")
+    elif live:
+        raise InputError("--live keeps the learned P's parts for --queries' update lines: it needs --queries")
     else:
         for name, value in (("--start", start), ("--goal", goal)):
             if value is None:  # as click words it for a required option
@@ -187,7 +192,7 @@ def plan(
                                         threshold=threshold, unknown=unknown, world=world,
                                         border=border.value, workers=workers, max_memory=memory_limit,
                                         robot_radius=robot_radius, smooth=smooth, clearance=clearance,
-                                        visible=visible))
+                                        visible=visible, live=live))
     from ..commands.plan import parse_metres, plan_on_map
 
     parse = parse_metres if world else parse_xy

@@ -360,11 +360,12 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
                    invert: bool = False, threshold: int = 128, unknown: str | None = None,
                    world: bool = False, border: str = "free", workers: int | None = None,
                    max_memory: int | None = None, robot_radius: float | None = None, smooth: bool = False,
-                   clearance: float | None = None, visible: str | None = None,
+                   clearance: float | None = None, visible: str | None = None, live: bool = False,
                    out: TextIO | None = None, err: TextIO | None = None) -> int:
     """``vikpath plan MAP --queries FILE|-``: prepare the map and P once, answer
     every query line of ``queries`` on ``workers`` threads (default: up to 2
-    cores); the exit status (see the module doc).
+    cores); the exit status (see the module doc). ``live``: the learned P's
+    parts kept from the start, for the update lines (Planner's ``live``).
     Errors before the first query (options, files, the map, P) are
     :class:`InputError` as for one query."""
     if output_format not in FORMATS:
@@ -378,7 +379,7 @@ def stream_queries(map_spec: str, queries: str, *, output_format: str = "json", 
         plan_map = load_plan_map(map_spec, invert=invert, threshold=threshold, unknown=unknown, world=world,
                                  robot_radius=robot_radius, reach=clearance, visible=visible, cost=cost)
         planner = make_planner(plan_map, map_spec, cost=cost, model=model, w_h=w_h, w_o=w_o, w_s=w_s,
-                               connectivity=connectivity, border=border, max_memory=max_memory)
+                               connectivity=connectivity, border=border, max_memory=max_memory, live=live)
         answers = answer_queries(plan_map, planner, read_batches(source), workers=workers, smooth=smooth)
         with contextlib.closing(answers):
             return write_answers(answers, output_format, out=out, err=err)
