@@ -56,3 +56,29 @@ def test_a_plan_above_what_is_available_is_refused_with_the_estimate(monkeypatch
     monkeypatch.setattr(memory, "_last_reading", None)
     with pytest.raises(InputError, match=r"needs about 1\.2 GiB .*100\.0 MiB is available"):
         check_plan_memory(4096, 4096, connectivity=4, directional=True)
+
+
+def test_a_live_learned_planner_counts_what_it_keeps():
+    """Planner(live=True) with the learned P keeps its parts: the estimate
+    counts them (more with a mask), and only for the learned P; a live
+    planner that would not fit is refused where a plain one is not."""
+    import numpy as np
+
+    import vikpath
+    from vikpath.core.errors import InputError
+
+    args = dict(connectivity=8, directional=True, cost="model")
+    plain, live = memory.plan_bytes(500, 400, **args), memory.plan_bytes(500, 400, live=True, **args)
+    masked = memory.plan_bytes(500, 400, live=True, masked=True, **args)
+    assert plain < live < masked
+    geometric = dict(args, cost="geometric")
+    assert memory.plan_bytes(500, 400, live=True, **geometric) == memory.plan_bytes(500, 400, **geometric)
+    from vikpath.planning.planner import check_planner_options
+
+    side = 1500  # above the size that is never checked
+    big = memory.plan_bytes(side, side, **args), memory.plan_bytes(side, side, live=True, **args)
+    between = sum(big) // 2
+    with pytest.raises(InputError, match="needs about"):  # refused before anything is made
+        vikpath.Planner(np.zeros((side, side), dtype=np.uint8), connectivity=8, live=True, max_memory=between)
+    check_planner_options((side, side), connectivity=8, max_memory=between)
+    check_planner_options((side, side), prob_map="geometric", connectivity=8, live=True, max_memory=between)

@@ -124,7 +124,7 @@ def plan(
     workers: int | None = typer.Option(None, parser=INT, help="With --queries: threads planning the queries that "
                                                      "have arrived (default: up to 2 cores)."),
     live: bool = typer.Option(False, "--live", help="With --queries that hold update lines: keep the learned "
-                                                    "P's parts from the start (about 16 bytes a cell), so that "
+                                                    "P's parts from the start (12-29 bytes a cell), so that "
                                                     "the first update is as fast as the next (docs/live.md)."),
     robot_radius: float | None = typer.Option(None, "--robot-radius", metavar="R", parser=REAL,
                                                  help="The robot's radius: cells closer than R to an obstacle "

@@ -487,7 +487,8 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
         raise ValueError(f"make_planner: the P file {cost!r} is read with the map (load_plan_map(..., cost=...))")
     # every refusal before the notices, so that a bad option is one line
     check_planner_options(plan_map.occupancy.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
-                          connectivity=connectivity, max_memory=max_memory)
+                          connectivity=connectivity, max_memory=max_memory, live=live,
+                          masked=plan_map.visible is not None)
     announce_first_compile(model=cost == "model")
     if cost == "model":
         announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")

@@ -44,6 +44,14 @@ METRICS_CELL_BYTES = 4
 #: R(I); the model's input, output and a window's activations for the
 #: learned P (numpy engine).
 SOURCE_CELL_BYTES = {"geometric": 16, "target": 16, "model": 24, "prob_map": 0}
+#: What a live planner (``Planner(live=True)``) keeps of a learned P beside
+#: P itself, per cell (model/prob_maps.py, LearnedField): every window's
+#: scores (64 x 64 float32 windows overlapping by 8 cells: 5.2 bytes), the
+#: blended scores and P (float32), the map and the open-space mask (a byte
+#: each); on a partly observed map also the mask, the observed map and
+#: R(I)'s two bounds (float64) in place of the open-space mask.
+LIVE_MODEL_CELL_BYTES = 16
+LIVE_MASKED_CELL_BYTES = 18
 #: States are int32 indices (search/workspace.py).
 MAX_STATES = 2 ** 31 - 1
 
@@ -57,13 +65,17 @@ def search_states(height: int, width: int, *, connectivity: int, directional: bo
 
 
 def plan_bytes(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
-               with_metrics: bool = True) -> int:
+               with_metrics: bool = True, live: bool = False, masked: bool = False) -> int:
     """The estimated peak bytes of planning on one map (see the module doc):
     what the map keeps, and the larger of the search's states and what
-    making P takes (one comes after the other)."""
+    making P takes (one comes after the other). ``live`` with ``cost``
+    "model": the learned P's parts kept too (``masked``: of a partly
+    observed map)."""
     cells = (height + 2) * (width + 2)
     states = search_states(height, width, connectivity=connectivity, directional=directional)
     kept = cells * (CELL_BYTES + (METRICS_CELL_BYTES if with_metrics else 0))
+    if live and cost == "model":
+        kept += cells * (LIVE_MODEL_CELL_BYTES + (LIVE_MASKED_CELL_BYTES if masked else 0))
     return int(kept + max(states * (STATE_BYTES + OPEN_LIST_BYTES), cells * SOURCE_CELL_BYTES.get(cost, 0)))
 
 
@@ -176,7 +188,8 @@ def check_prob_map_memory(n_cells: int) -> int:
 
 
 def check_plan_memory(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
-                      with_metrics: bool = True, max_memory: int | None = None, copies: int = 1) -> int:
+                      with_metrics: bool = True, max_memory: int | None = None, copies: int = 1,
+                      live: bool = False, masked: bool = False) -> int:
     """Refuse, with the estimate, a plan that cannot fit: more states than a
     search can index, or more bytes than ``max_memory`` (default: what is
     available now). ``copies``: searches at once (one per thread). Returns
@@ -187,6 +200,6 @@ def check_plan_memory(height: int, width: int, *, connectivity: int, directional
         raise InputError(f"a {width}x{height} map is too large for one search ({layout}: {states:,} states, "
                          f"at most {MAX_STATES:,})")
     need = plan_bytes(height, width, connectivity=connectivity, directional=directional, cost=cost,
-                      with_metrics=with_metrics)
+                      with_metrics=with_metrics, live=live, masked=masked)
     need += (copies - 1) * int(states * (STATE_BYTES + OPEN_LIST_BYTES))
     return _refuse_above(need, max_memory, f"a {width}x{height} map needs about {{need}} to plan ({layout})")

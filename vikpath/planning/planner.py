@@ -228,8 +228,9 @@ class Planner:
     before anything is allocated.
 
     ``live``: a planner you will :meth:`update`. With the learned P it keeps
-    what made P (every window's scores, P's bounds: about 16 bytes a cell
-    more while it lives) from the start, so that its first update is as
+    what made P (every window's scores, P's bounds: about 12 bytes a cell
+    more while it lives, 29 on a partly observed map; ``max_memory``
+    counts them) from the start, so that its first update is as
     fast as the later ones; without it the first update makes them, about
     as long as making P. Nothing changes for the other P sources.
     """
@@ -261,7 +262,7 @@ class Planner:
             clearance, "clearance", low=MIN_CLEARANCE, high=clearance_limit(raw.shape))
         connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
             raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
-            max_memory=max_memory)
+            max_memory=max_memory, live=live, masked=visible is not None)
         self.border = border
         self._walled = check_border(border)
         self.connectivity = connectivity
@@ -708,16 +709,19 @@ class Planner:
 
 def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
                           w_s=DEFAULT_W_S, connectivity=DEFAULT_CONNECTIVITY,
-                          max_memory: int | None = None) -> tuple[int, float, float, float]:
+                          max_memory: int | None = None, live: bool = False,
+                          masked: bool = False) -> tuple[int, float, float, float]:
     """What :class:`Planner` checks of its options before it makes anything:
     the connectivity, the weights, and whether a map of ``shape`` fits in
-    memory (``max_memory``, or what is available). Returns ``(connectivity,
+    memory (``max_memory``, or what is available; ``live`` and ``masked``:
+    a live planner on a partly observed map keeps more). Returns ``(connectivity,
     w_h, w_o, w_s)``; :class:`InputError` for the first that is wrong. The
     command line calls it before its notices, so a refusal is its one line."""
     connectivity = check_connectivity(connectivity)
     weights = tuple(check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
     check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=prob_source(prob_map),
-                      max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1))
+                      max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1),
+                      live=live, masked=masked)
     return (connectivity, *weights)
 
 
