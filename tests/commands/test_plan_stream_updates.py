@@ -90,6 +90,14 @@ def test_updates_in_metres_and_with_a_mask_on_a_ros_map(tmp_path):
     ('{"update": {"at": [7, 1], "cells": [[1, 1]]}}', "does not fit the 8x6 map"),
     ('{"update": {"at": [1, 1], "cells": [[1]], "visible": [[1, 1]]}}', "visible is 2x1, the patch 1x1"),
     ('{"update": {"at": [1, 1], "file": "missing.png"}}', "no such file"),
+    ('{"update": {"points": []}}', '"points" must be a non-empty list'),
+    ('{"update": {"points": [[1, 1, 1]], "at": [1, 1]}}', '"points" stands alone'),
+    ('{"update": {"points": [[1, 1, 1], [2, 2, 1, 1]]}}', "each point is [x, y, value]"),
+    ('{"update": {"points": [[1, 1, 2]]}}', "point 0: value must be 0 or 1"),
+    ('{"update": {"points": [[1, 1, 1, 0.5]]}}', "point 0: value and seen must be 0 or 1"),
+    ('{"update": {"points": [[1, 1, 1], [1.5, 1, 1]]}}', "point 1 at 1.5,1 must be a cell"),
+    ('{"update": {"points": [[8, 0, 1]]}}', "point 0 at 8,0 is off the 8x6 map"),
+    ('{"update": {"points": [["a", 0, 1]]}}', "point 0: x, y must be numbers"),
 ])
 def test_a_bad_update_line_gets_its_error_and_the_stream_goes_on(tmp_path, line, words):
     np.save(tmp_path / "map.npy", OCCUPANCY)
@@ -142,3 +150,29 @@ def test_live_streams_answer_as_plain_ones_with_the_learned_p(tmp_path, monkeypa
     assert made == [1]  # once, making the planner: the update refreshed it in part
     refused = runner.invoke(app, ["plan", str(tmp_path / "map.npy"), "--start", "0,0", "--goal", "3,3", "--live"])
     assert refused.exit_code == 2 and "--live" in refused.output and "needs --queries" in refused.output
+
+
+def test_points_change_single_cells_as_a_rectangle_would(tmp_path):
+    """{"update": {"points": ...}}: the same answers as the rectangle that
+    holds them (a cell given twice takes its last value), in cells and in
+    metres with a mask on a ROS map; text streams say how many."""
+    np.save(tmp_path / "map.npy", OCCUPANCY)
+    _, by_points = _stream(tmp_path / "map.npy", [
+        '{"update": {"points": [[3, 5, 0], [3, 5, 1], [4, 0, 1]]}}', "0,0,7,0"])
+    rect = OCCUPANCY[0:6, 3:5].copy()
+    rect[5, 0], rect[0, 1] = 1, 1
+    _, by_rect = _stream(tmp_path / "map.npy", [
+        '{"update": {"at": [3, 0], "cells": ROWS}}'.replace("ROWS", json.dumps(rect.tolist())), "0,0,7,0"])
+    assert by_points[0]["update"] == {"points": 3, "changed": by_rect[0]["update"]["changed"]}
+    assert _without_timings(by_points[1]) == _without_timings(by_rect[1])
+    text = runner.invoke(app, ["plan", str(tmp_path / "map.npy"), "--queries", "-", "--cost", "geometric",
+                               "--format", "text"], input='{"update": {"points": [[3, 5, 1], [4, 0, 1]]}}\n')
+    assert text.stdout == "# line 1: updated 2 points\n"
+    image = np.full((20, 30), 254, dtype=np.uint8)
+    image[4:8, 20:26] = 205
+    yaml = write_ros_map(tmp_path, image, resolution=0.1)
+    # 2.05,1.55 m is column 20, row 4: an unknown cell seen free
+    _, answers = _stream(yaml, ['{"update": {"points": [[2.05, 1.55, 0, 1]]}}', "0.05,0.05,2.95,0.05"], "--world",
+                         "--unknown", "infer", "--cost", "model")
+    assert answers[0]["update"]["changed"] == [4, 5, 20, 21]
+    assert answers[1]["settings"]["observed"]["unknown_cells"] == 24 - 1

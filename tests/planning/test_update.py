@@ -267,3 +267,52 @@ def test_where_windows_depend_on_their_batch_updates_rescore_whole_groups(monkey
         planner.update(patch, at=(x, y))
         truth[y:y + 5, x:x + 5] = patch
     _same_answers(planner, vikpath.Planner(truth), [((0, 0), (199, 69))])
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.data(), source=st.sampled_from(["geometric", "target", "array", "learned"]), masked=st.booleans())
+def test_changing_single_cells_is_changing_the_map_there(data, source, masked):
+    """update_cells: a fresh Planner on the map with those cells changed (a
+    cell given twice takes its last values) answers the same."""
+    seed = data.draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    height, width = (int(v) for v in rng.integers(4, 16, size=2))
+    truth = (rng.random((height, width)) < 0.25).astype(np.uint8)
+    mask = (rng.random((height, width)) < 0.8).astype(np.uint8) if masked else None
+    prob = rng.random((height, width))
+    p_source = {"geometric": "geometric", "target": "target", "array": prob, "learned": None}[source]
+    planner = vikpath.Planner(truth, prob_map=p_source, visible=mask, robot_radius=1.0)
+    for _ in range(data.draw(st.integers(1, 3))):
+        n = data.draw(st.integers(1, 12))
+        cells = np.stack([rng.integers(0, width, n), rng.integers(0, height, n)], axis=1)
+        values = rng.integers(0, 2, n)
+        seen = rng.integers(0, 2, n) if masked and data.draw(st.booleans()) else None
+        p_values = rng.random(n) if source == "array" else None
+        planner.update_cells(cells, values, visible=seen, prob_map=p_values)
+        for i in range(n):  # in order: the last of a cell counts
+            x, y = cells[i]
+            truth[y, x] = values[i]
+            if seen is not None:
+                mask[y, x] = seen[i]
+            if p_values is not None:
+                prob[y, x] = p_values[i]
+    fresh = vikpath.Planner(truth, prob_map=prob if source == "array" else p_source, visible=mask, robot_radius=1.0)
+    _same_answers(planner, fresh, [((0, 0), (width - 1, height - 1)), ((width // 2, 0), (0, height - 1))])
+
+
+def test_bad_cell_updates_are_refused_in_one_line():
+    planner = vikpath.Planner(np.zeros((5, 6), dtype=np.uint8), prob_map="geometric")
+    for cells, values, message in [
+            ([[1, 1, 1]], [1], r"cells must be a non-empty \(N, 2\) array of integer"),
+            ([], [], r"cells must be a non-empty"),
+            ([[1.5, 1]], [1], r"cells must be .* integer"),
+            ([[6, 0]], [1], r"cells\[0\] \(6, 0\) is off the 6x5 map"),
+            ([[0, 0], [1, -1]], [1, 1], r"cells\[1\] \(1, -1\) is off"),
+            ([[0, 0]], [1, 0], r"values must be 1 values of 0 or 1"),
+            ([[0, 0]], [2], r"values must hold only 0 and 1"),
+            ([[0, 0]], [0.5], r"values must be 1 values of 0 or 1")]:
+        with pytest.raises(InputError, match=message):
+            planner.update_cells(cells, values)
+    with pytest.raises(InputError, match=r"prob_map must be finite numbers in \[0, 1\]"):
+        vikpath.Planner(np.zeros((5, 6), dtype=np.uint8), prob_map=np.zeros((5, 6))).update_cells(
+            [[0, 0]], [0], prob_map=[1.5])

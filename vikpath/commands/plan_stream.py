@@ -31,15 +31,20 @@ reveals a room): a JSON object on one line,
   mask (1 = observed) of a partly observed map;
 - ``{"update": {"at": [x, y], "file": "door.png"}}``: the patch is a map
   file, read as ``vikpath plan`` reads a map (an image, a ``.npy``);
+- ``{"update": {"points": [[x, y, value], ...]}}``: single cells (a laser
+  scan's hits), each its occupancy (0/1), and with a fourth number its
+  visibility (``[x, y, value, seen]``: 1 = observed) on a partly observed
+  map; a cell given twice takes its last values;
 
-``at`` is a cell, or with ``--world`` a point in metres: the cell under it is
-the patch's top-left cell (rows run down the map image, as in the map
-file). They apply in order: the queries after an update plan on the
+``at`` (and each point's x, y) is a cell, or with ``--world`` a point in
+metres: the cell under it is the patch's top-left cell (rows run down the
+map image, as in the map file). They apply in order: the queries after an update plan on the
 changed map (:meth:`Planner.update <vikpath.planning.planner.Planner.update>`,
 which refreshes P only where the change reaches). Each update line is
 answered: ``{"line": N, "update": {"at": [x, y], "size": [w, h], "changed":
-[y0, y1, x0, x1] or null}}`` in JSON (``at`` in cells), ``# line N: updated
-WxH at x,y`` in csv/text; a bad update line gets its error and the stream
+[y0, y1, x0, x1] or null}}`` in JSON (``at`` in cells; ``{"points": N,
+"changed": ...}`` for points), ``# line N: updated WxH at x,y`` (``updated
+N points``) in csv/text; a bad update line gets its error and the stream
 goes on, on the map as it was.
 
 Exit status: 2 if any line was bad, else 1 if any query found no path, else 0.
@@ -148,10 +153,32 @@ def is_update(text: str) -> bool:
     return text.lstrip().startswith("{")
 
 
-def parse_update(text: str, plan_map: PlanMap) -> tuple[np.ndarray, tuple[int, int], np.ndarray | None]:
-    """An update line -> ``(patch, (x, y), visible)``: the patch's cells
-    (uint8, 1 = obstacle), its top-left cell and its mask (or None); an
-    :class:`InputError` naming what is wrong."""
+@dataclass(frozen=True)
+class MapUpdate:
+    """An update line, parsed: a rectangle (``patch``, uint8, 1 = obstacle;
+    its top-left cell ``at``; its mask ``visible`` or None), or single cells
+    (``cells`` (N, 2) of ``(x, y)``, their ``values`` and ``visible`` or None)."""
+
+    patch: np.ndarray | None = None
+    at: tuple[int, int] | None = None
+    visible: np.ndarray | None = None
+    cells: np.ndarray | None = None
+    values: np.ndarray | None = None
+
+    def apply(self, planner: Planner) -> dict:
+        """Change ``planner``'s map; the line's answer (see the module doc)."""
+        if self.cells is not None:
+            changed = planner.update_cells(self.cells, self.values, visible=self.visible)
+            record = {"points": len(self.cells)}
+        else:
+            changed = planner.update(self.patch, at=self.at, visible=self.visible)
+            record = {"at": list(self.at), "size": [int(self.patch.shape[1]), int(self.patch.shape[0])]}
+        return {**record, "changed": None if changed is None else list(changed)}
+
+
+def parse_update(text: str, plan_map: PlanMap) -> MapUpdate:
+    """An update line as a :class:`MapUpdate`, or an :class:`InputError`
+    naming what is wrong."""
     try:
         value = json.loads(text, parse_constant=_no_constant)
     except ValueError as error:
@@ -159,10 +186,14 @@ def parse_update(text: str, plan_map: PlanMap) -> tuple[np.ndarray, tuple[int, i
     update = value.get("update") if isinstance(value, dict) else None
     if not isinstance(update, dict) or set(value) != {"update"}:
         raise InputError('an update line is {"update": {"at": [x, y], "cells": [[...]]}} '
-                         '(or "file": PATH in place of "cells")')
-    unknown = set(update) - {"at", "cells", "file", "visible"}
+                         '(or "file": PATH in place of "cells", or {"update": {"points": [[x, y, value], ...]}})')
+    unknown = set(update) - {"at", "cells", "file", "visible", "points"}
     if unknown:
-        raise InputError(f"update: unknown key {sorted(unknown)[0]!r} (at, cells, file, visible)")
+        raise InputError(f"update: unknown key {sorted(unknown)[0]!r} (at, cells, file, visible, points)")
+    if "points" in update:
+        if set(update) != {"points"}:
+            raise InputError('update: "points" stands alone (each point [x, y, value] or [x, y, value, seen])')
+        return _points(update["points"], plan_map)
     at = update.get("at")
     if not (isinstance(at, list) and len(at) == 2 and all(_number(v) for v in at)):
         raise InputError('update: "at" must be [x, y]' + (" in metres" if plan_map.world else " (cells)"))
@@ -180,7 +211,35 @@ def parse_update(text: str, plan_map: PlanMap) -> tuple[np.ndarray, tuple[int, i
         if visible.shape != patch.shape:
             raise InputError(f"update: visible is {visible.shape[1]}x{visible.shape[0]}, "
                              f"the patch {patch.shape[1]}x{patch.shape[0]}")
-    return patch, plan_map.top_left_cell(at), visible
+    return MapUpdate(patch=patch, at=plan_map.top_left_cell(at), visible=visible)
+
+
+def _points(points, plan_map: PlanMap) -> MapUpdate:
+    """``"points"``: a non-empty list of [x, y, value] or [x, y, value, seen],
+    all of one length; x, y a cell (or metres with --world), value and seen 0/1."""
+    if not (isinstance(points, list) and points and all(isinstance(p, list) for p in points)):
+        raise InputError('update: "points" must be a non-empty list of [x, y, value] (or [x, y, value, seen])')
+    lengths = {len(point) for point in points}
+    if not (lengths == {3} or lengths == {4}):
+        raise InputError('update: each point is [x, y, value], or every point [x, y, value, seen]')
+    cells, values, seen = [], [], []
+    for i, point in enumerate(points):
+        if not all(_number(v) for v in point[:2]):
+            raise InputError(f"update: point {i}: x, y must be numbers")
+        if not all(v in (0, 1) and not isinstance(v, bool | float) for v in point[2:]):
+            raise InputError(f"update: point {i}: value{' and seen' if len(point) == 4 else ''} must be 0 or 1")
+        try:
+            x, y = plan_map.top_left_cell(point[:2])
+        except InputError as error:  # "update: at X,Y ..." named as this point
+            raise InputError(str(error).replace("update: at ", f"update: point {i} at ", 1)) from None
+        height, width = plan_map.occupancy.shape
+        if not (0 <= x < width and 0 <= y < height):
+            raise InputError(f"update: point {i} at {x},{y} is off the {width}x{height} map")
+        cells.append((x, y))
+        values.append(point[2])
+        seen.extend(point[3:])
+    return MapUpdate(cells=np.array(cells, dtype=np.int64), values=np.array(values, dtype=np.uint8),
+                     visible=np.array(seen, dtype=np.uint8) if seen else None)
 
 
 def _no_constant(name: str):
@@ -232,15 +291,13 @@ def _apply_update(plan_map: PlanMap, planner: Planner, number: int, text: str) -
     """Line ``number``, an update: applied to ``planner``, and the map the
     next queries are checked on; or the line's error, the map as it was."""
     try:
-        patch, (x, y), visible = parse_update(text, plan_map)
+        update = parse_update(text, plan_map)
         if plan_map.prob_map is not None:
             raise InputError("--cost FILE: a P read from a file cannot follow a changed map "
                              "(use --cost model, geometric or target)")
-        changed = planner.update(patch, at=(x, y), visible=visible)
+        record = update.apply(planner)
     except InputError as error:
         return plan_map, QueryAnswer(number, error=_one_line(error))
-    record = {"at": [x, y], "size": [int(patch.shape[1]), int(patch.shape[0])],
-              "changed": None if changed is None else list(changed)}
     return plan_map.changed_to(planner), QueryAnswer(number, update=record)
 
 
@@ -311,8 +368,11 @@ def write_answers(groups: Iterable[list[QueryAnswer]], output_format: str = "jso
                     if output_format == "json":
                         pending.append(strict_json.dumps({"line": answer.line, "update": answer.update}) + "\n")
                     else:
-                        (x, y), (w, h) = answer.update["at"], answer.update["size"]
-                        pending.append(f"# line {answer.line}: updated {w}x{h} at {x},{y}\n")
+                        if "points" in answer.update:
+                            pending.append(f"# line {answer.line}: updated {answer.update['points']} points\n")
+                        else:
+                            (x, y), (w, h) = answer.update["at"], answer.update["size"]
+                            pending.append(f"# line {answer.line}: updated {w}x{h} at {x},{y}\n")
                     continue
                 if answer.error is not None:
                     bad = True

@@ -464,6 +464,52 @@ class Planner:
             self._local_update(changed, changed_p)
         return changed if changed is not None else changed_p
 
+    def update_cells(self, cells, values, *, visible=None, prob_map=None) -> tuple[int, int, int, int] | None:
+        """Change single cells, such as a laser scan's hits: ``cells`` an
+        (N, 2) integer array of ``(x, y)``, ``values`` their N occupancies
+        (0/1, 1 = obstacle); ``visible`` their N visibilities on a partly
+        observed map (1 = observed; None: the mask as it is), ``prob_map``
+        their N values of P for a planner made with a P array. A cell given
+        twice takes its last values. The same as :meth:`update` of the
+        rectangle that holds the cells, every other cell of it as it is;
+        returns what :meth:`update` returns.
+
+        >>> import numpy as np
+        >>> planner = Planner(np.zeros((3, 5), dtype=np.uint8), prob_map="geometric")
+        >>> planner.update_cells([[2, 0], [2, 1]], [1, 1])  # a wall from the top
+        (0, 2, 2, 3)
+        >>> planner.plan((0, 1), (4, 1)).path.tolist()
+        [[0, 1], [0, 2], [1, 2], [2, 2], [3, 2], [4, 2], [4, 1]]
+        """
+        cells = np.asarray(cells)
+        if cells.ndim != 2 or cells.shape[1] != 2 or len(cells) == 0 or cells.dtype.kind not in "iu":
+            raise InputError(f"cells must be a non-empty (N, 2) array of integer (x, y), got shape {cells.shape} "
+                             f"of {cells.dtype}")
+        xs, ys = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
+        off = np.flatnonzero((xs < 0) | (xs >= self._width) | (ys < 0) | (ys >= self._height))
+        if off.size:
+            i = int(off[0])
+            raise InputError(f"cells[{i}] ({xs[i]}, {ys[i]}) is off the {self._width}x{self._height} map")
+        given = {name: _cell_values(name, value, len(cells), p=name == "prob_map")
+                 for name, value in (("values", values), ("visible", visible), ("prob_map", prob_map))
+                 if value is not None}
+        # the last of a cell given twice: np.unique keeps the first of the reversed order
+        _, first_reversed = np.unique((ys * self._width + xs)[::-1], return_index=True)
+        last = len(cells) - 1 - first_reversed
+        y0, x0 = int(ys.min()), int(xs.min())
+        window = (slice(y0, int(ys.max()) + 1), slice(x0, int(xs.max()) + 1))
+        rows, cols = ys[last] - y0, xs[last] - x0
+        patch = self._observed_map[window].copy()
+        patch[rows, cols] = given["values"][last]
+        mask = patch_p = None
+        if "visible" in given:
+            mask = np.ones_like(patch) if self._visible is None else self._visible[window].copy()
+            mask[rows, cols] = given["visible"][last]
+        if "prob_map" in given:
+            patch_p = self.prob_map[window].copy()
+            patch_p[rows, cols] = given["prob_map"][last]
+        return self.update(patch, at=(x0, y0), visible=mask, prob_map=patch_p)
+
     def _own_arrays(self) -> None:
         """The map, P and mask as this planner's own copies (they may be the
         caller's arrays until the first update), every reference moved to them."""
@@ -705,6 +751,22 @@ class Planner:
         # the last resort here, as plan() does (this thread's workspace)
         return ([self._or_last_resort(result, *points(first + k), with_metrics, default_workspace())
                  for k, result in enumerate(chunk)] for first, chunk in _numbered(chunks))
+
+
+def _cell_values(name: str, values, n: int, *, p: bool = False) -> np.ndarray:
+    """:meth:`Planner.update_cells`' ``values``, ``visible`` (0/1) or
+    ``prob_map`` (in [0, 1]): ``n`` of them, or an :class:`InputError` naming ``name``."""
+    array = np.asarray(values)
+    if array.shape != (n,) or array.dtype.kind not in ("iuf" if p else "iub"):
+        raise InputError(f"{name} must be {n} {'numbers in [0, 1]' if p else 'values of 0 or 1'}, one a cell, "
+                         f"got shape {array.shape} of {array.dtype}")
+    if p:
+        if not (np.isfinite(array).all() and array.min() >= 0 and array.max() <= 1):
+            raise InputError(f"{name} must be finite numbers in [0, 1]")
+        return array.astype(np.float64)
+    if array.min() < 0 or array.max() > 1:
+        raise InputError(f"{name} must hold only 0 and 1")
+    return array.astype(np.uint8)
 
 
 def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
