@@ -82,3 +82,26 @@ def test_a_live_learned_planner_counts_what_it_keeps():
         vikpath.Planner(np.zeros((side, side), dtype=np.uint8), connectivity=8, live=True, max_memory=between)
     check_planner_options((side, side), connectivity=8, max_memory=between)
     check_planner_options((side, side), prob_map="geometric", connectivity=8, live=True, max_memory=between)
+
+
+def test_a_clearance_below_the_models_reach_counts_its_finer_map():
+    """A learned P with a clearance of 1 cell is inferred on a map of 25
+    times the cells: the estimate counts that (and more for a live planner,
+    or with a mask), and the Planner is refused before it makes anything."""
+    import numpy as np
+
+    import vikpath
+    from vikpath.core.errors import InputError
+    from vikpath.model.prob_maps import resampled_cells
+
+    assert resampled_cells((300, 300), 1.0) == 1500 * 1500
+    assert resampled_cells((300, 300), 10.0) == 150 * 150
+    assert resampled_cells((300, 300), 10.0, "obstacle") == 160 * 160  # inside a ring of 10 cells, resampled
+    args = dict(connectivity=4, directional=True, cost="model")
+    plain = memory.plan_bytes(300, 300, **args)
+    fine = memory.plan_bytes(300, 300, resampled_cells=1500 * 1500, **args)
+    assert fine > 25 * 300 * 300 * memory.RESAMPLED_MODEL_CELL_BYTES > plain
+    assert memory.plan_bytes(300, 300, resampled_cells=1500 * 1500, live=True, **args) > fine
+    assert memory.plan_bytes(300, 300, resampled_cells=1500 * 1500, masked=True, **args) > fine
+    with pytest.raises(InputError, match="needs about"):
+        vikpath.Planner(np.zeros((300, 300), dtype=np.uint8), clearance=1.0, max_memory=(plain + fine) // 2)

@@ -316,3 +316,47 @@ def test_bad_cell_updates_are_refused_in_one_line():
     with pytest.raises(InputError, match=r"prob_map must be finite numbers in \[0, 1\]"):
         vikpath.Planner(np.zeros((5, 6), dtype=np.uint8), prob_map=np.zeros((5, 6))).update_cells(
             [[0, 0]], [0], prob_map=[1.5])
+
+
+def test_a_refused_or_failed_update_leaves_the_map_as_it_was(monkeypatch):
+    """An update whose rebuild would not fit in max_memory (a live planner
+    whose map becomes partly observed keeps more), or whose refresh fails,
+    raises and leaves the planner answering as before; the next update works."""
+    from vikpath.core import memory
+
+    side = 1100  # above the size whose memory is never checked
+    rng = np.random.default_rng(8)
+    truth = (rng.random((side, side)) < 0.05).astype(np.uint8)
+    args = dict(connectivity=4, directional=True, cost="geometric")
+    limit = memory.plan_bytes(side, side, **args) + 1  # a geometric planner fits
+    planner = vikpath.Planner(truth, prob_map="geometric", max_memory=limit)
+    queries = [((0, 0), (side - 1, side - 1))]
+    truth[0, 0] = truth[-1, -1] = 0
+    planner.update(truth[:1, :1], at=(0, 0))
+    planner.update(truth[-1:, -1:], at=(side - 1, side - 1))
+    monkeypatch.setattr(memory, "plan_bytes", lambda *a, **k: limit + 1)  # any new planner: too big
+    with pytest.raises(InputError, match="needs about"):
+        planner.update(np.ones((2, 2), dtype=np.uint8), at=(5, 5), visible=np.zeros((2, 2), dtype=np.uint8))
+    monkeypatch.undo()
+    assert planner.visible is None
+    _same_answers(planner, vikpath.Planner(truth, prob_map="geometric"), queries)
+    calls = []
+
+    def failing(self, *args):
+        calls.append(1)
+        raise RuntimeError("a refresh cut short")
+
+    monkeypatch.setattr(vikpath.Planner, "_refresh_search", failing)
+    with pytest.raises(RuntimeError, match="cut short"):
+        planner.update(np.ones((3, 3), dtype=np.uint8), at=(500, 500))
+    monkeypatch.undo()
+    assert calls == [1]
+    _same_answers(planner, vikpath.Planner(truth, prob_map="geometric"), queries)
+    planner.update(np.ones((3, 3), dtype=np.uint8), at=(500, 500))
+    truth[500:503, 500:503] = 1
+    _same_answers(planner, vikpath.Planner(truth, prob_map="geometric"), queries)
+
+
+def test_update_cells_needs_values():
+    with pytest.raises(InputError, match="values must be 1 values of 0 or 1"):
+        vikpath.Planner(np.zeros((3, 3), dtype=np.uint8), prob_map="geometric").update_cells([[0, 0]], None)

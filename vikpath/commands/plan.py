@@ -488,7 +488,8 @@ def make_planner(plan_map: PlanMap, map_spec: str, *, cost: str = "model", model
     # every refusal before the notices, so that a bad option is one line
     check_planner_options(plan_map.occupancy.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s,
                           connectivity=connectivity, max_memory=max_memory, live=live,
-                          masked=plan_map.visible is not None)
+                          masked=plan_map.visible is not None and not plan_map.visible.all(),
+                          clearance=plan_map.cells(plan_map.reach), border=border)
     announce_first_compile(model=cost == "model")
     if cost == "model":
         announce_large_prob_map(*plan_map.occupancy.shape, alternative="; --cost geometric needs no model")

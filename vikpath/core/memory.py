@@ -52,6 +52,17 @@ SOURCE_CELL_BYTES = {"geometric": 16, "target": 16, "model": 24, "prob_map": 0}
 #: R(I)'s two bounds (float64) in place of the open-space mask.
 LIVE_MODEL_CELL_BYTES = 16
 LIVE_MASKED_CELL_BYTES = 18
+#: A learned P with a clearance is inferred on the map resampled by the
+#: clearance over the model's reach (model/inference.py, CoarseLayout): a
+#: finer map below a clearance of 5 cells (25 times the cells at 1). Making
+#: it takes, per cell of the resampled map (measured: 33 bytes, 40 with a
+#: mask; tracemalloc, 250² against 500² and 400², clearances 1 and 2), and a
+#: live planner keeps per cell of the map and of the resampled map
+#: (model/prob_maps.py, ResampledField; measured 7.6 + 20.2 per resampled
+#: cell, 16.5 + 30.2 with a mask):
+RESAMPLED_MODEL_CELL_BYTES, RESAMPLED_MODEL_MASKED_CELL_BYTES = 34, 8
+LIVE_FINE_CELL_BYTES, LIVE_FINE_MASKED_CELL_BYTES = 8, 10
+LIVE_COARSE_CELL_BYTES, LIVE_COARSE_MASKED_CELL_BYTES = 21, 10
 #: States are int32 indices (search/workspace.py).
 MAX_STATES = 2 ** 31 - 1
 
@@ -65,18 +76,28 @@ def search_states(height: int, width: int, *, connectivity: int, directional: bo
 
 
 def plan_bytes(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
-               with_metrics: bool = True, live: bool = False, masked: bool = False) -> int:
+               with_metrics: bool = True, live: bool = False, masked: bool = False,
+               resampled_cells: int | None = None) -> int:
     """The estimated peak bytes of planning on one map (see the module doc):
     what the map keeps, and the larger of the search's states and what
-    making P takes (one comes after the other). ``live`` with ``cost``
-    "model": the learned P's parts kept too (``masked``: of a partly
-    observed map)."""
+    making P takes (one comes after the other). With ``cost`` "model":
+    ``resampled_cells``, the cells of the resampled map a clearance infers
+    P on (None: no clearance); ``live``, the learned P's parts kept too
+    (``masked``: of a partly observed map)."""
     cells = (height + 2) * (width + 2)
     states = search_states(height, width, connectivity=connectivity, directional=directional)
     kept = cells * (CELL_BYTES + (METRICS_CELL_BYTES if with_metrics else 0))
+    source = cells * SOURCE_CELL_BYTES.get(cost, 0)
+    if cost == "model" and resampled_cells is not None:
+        source = max(source, resampled_cells * (RESAMPLED_MODEL_CELL_BYTES
+                                                + (RESAMPLED_MODEL_MASKED_CELL_BYTES if masked else 0)))
     if live and cost == "model":
-        kept += cells * (LIVE_MODEL_CELL_BYTES + (LIVE_MASKED_CELL_BYTES if masked else 0))
-    return int(kept + max(states * (STATE_BYTES + OPEN_LIST_BYTES), cells * SOURCE_CELL_BYTES.get(cost, 0)))
+        if resampled_cells is None:
+            kept += cells * (LIVE_MODEL_CELL_BYTES + (LIVE_MASKED_CELL_BYTES if masked else 0))
+        else:
+            kept += cells * (LIVE_FINE_CELL_BYTES + (LIVE_FINE_MASKED_CELL_BYTES if masked else 0))
+            kept += resampled_cells * (LIVE_COARSE_CELL_BYTES + (LIVE_COARSE_MASKED_CELL_BYTES if masked else 0))
+    return int(kept + max(states * (STATE_BYTES + OPEN_LIST_BYTES), source))
 
 
 #: A reading of the available memory is reused for this long (seconds):
@@ -189,7 +210,7 @@ def check_prob_map_memory(n_cells: int) -> int:
 
 def check_plan_memory(height: int, width: int, *, connectivity: int, directional: bool, cost: str = "prob_map",
                       with_metrics: bool = True, max_memory: int | None = None, copies: int = 1,
-                      live: bool = False, masked: bool = False) -> int:
+                      live: bool = False, masked: bool = False, resampled_cells: int | None = None) -> int:
     """Refuse, with the estimate, a plan that cannot fit: more states than a
     search can index, or more bytes than ``max_memory`` (default: what is
     available now). ``copies``: searches at once (one per thread). Returns
@@ -200,6 +221,6 @@ def check_plan_memory(height: int, width: int, *, connectivity: int, directional
         raise InputError(f"a {width}x{height} map is too large for one search ({layout}: {states:,} states, "
                          f"at most {MAX_STATES:,})")
     need = plan_bytes(height, width, connectivity=connectivity, directional=directional, cost=cost,
-                      with_metrics=with_metrics, live=live, masked=masked)
+                      with_metrics=with_metrics, live=live, masked=masked, resampled_cells=resampled_cells)
     need += (copies - 1) * int(states * (STATE_BYTES + OPEN_LIST_BYTES))
     return _refuse_above(need, max_memory, f"a {width}x{height} map needs about {{need}} to plan ({layout})")

@@ -253,6 +253,16 @@ class LearnedField:
         return max(0, ry0 - pad), min(height, ry1 - pad), max(0, rx0 - pad), min(width, rx1 - pad)
 
 
+def resampled_cells(shape: tuple[int, int], clearance: float, border: str = "free") -> int:
+    """The cells of the map a learned P with ``clearance`` is inferred on
+    (:func:`predict_within_border`: the map inside its ring, resampled)."""
+    from .inference import CoarseLayout
+
+    pad = int(np.ceil(clearance)) if check_border(border) else 0
+    height, width = CoarseLayout((shape[0] + 2 * pad, shape[1] + 2 * pad), clearance / DEFAULT_TARGET_REACH).coarse_shape
+    return height * width
+
+
 class ResampledField:
     """The learned P of one map with a ``clearance`` (:attr:`prob`), kept so
     that a change of some cells refreshes it in part (:meth:`update`), to

@@ -56,7 +56,7 @@ from ..costs.costmaps import (
 )
 from ..costs.local import changed_rect, distance_near, geometric_near, grown, target_near, union
 from ..costs.observed import inferred_obstacles, obstacle_threshold, with_inferred_obstacles
-from ..model.prob_maps import learned_field, learned_prob_map
+from ..model.prob_maps import learned_field, learned_prob_map, resampled_cells
 from ..search.astar import load_kernels, search_query, search_states, state_slots
 from ..search.grid import (
     STEP_LENGTHS,
@@ -262,7 +262,7 @@ class Planner:
             clearance, "clearance", low=MIN_CLEARANCE, high=clearance_limit(raw.shape))
         connectivity, self.w_h, self.w_o, self.w_s = check_planner_options(
             raw.shape, prob_map=prob_map, w_h=w_h, w_o=w_o, w_s=w_s, connectivity=connectivity,
-            max_memory=max_memory, live=live, masked=visible is not None)
+            max_memory=max_memory, live=live, masked=visible is not None, clearance=self.clearance, border=border)
         self.border = border
         self._walled = check_border(border)
         self.connectivity = connectivity
@@ -404,7 +404,9 @@ class Planner:
         the fine cells that read them interpolated again). The inferred
         obstacles of a partly observed map (a learned P or a P array told
         the mask) follow P where it changed. Only a map that becomes (or
-        stops being) partly observed is made again whole. Returns the
+        stops being) partly observed is made again whole. An update that is
+        refused (a rebuild that would not fit in ``max_memory``) or fails
+        leaves the planner on the map as it was. Returns the
         rectangle of cells whose occupancy or visibility changed,
         ``(y0, y1, x0, x1)`` half-open, or None when nothing did.
 
@@ -436,6 +438,7 @@ class Planner:
         self._own_arrays()
         was_masked = self._visible is not None
         window = (slice(y, y + rows), slice(x, x + cols))
+        visible_array = self._visible
         before_visible = None if self._visible is None else self._visible[window].copy()
         if visible is not None and self._visible is None and not visible.all():
             self._visible = np.ones((height, width), dtype=np.uint8)
@@ -449,8 +452,10 @@ class Planner:
                         None if before_visible is None and mask is None else
                         changed_rect(np.ones_like(patch) if before_visible is None else before_visible,
                                      np.ones_like(patch) if mask is None else mask, (y, x)))
+        before_p = None
         if prob_map is not None:
             changed_p = changed_rect(self.prob_map[window], prob_map, (y, x))
+            before_p = self.prob_map[window].copy()
             self.prob_map[window] = prob_map
         else:
             changed_p = None
@@ -458,10 +463,22 @@ class Planner:
             return None
         if self._visible is not None and self._visible.all():
             self._visible = None  # as a planner made on this map: the plain map
-        if was_masked != (self._visible is not None):
-            self._rebuild()  # a map that became (or stopped being) partly observed: made again
-        else:
-            self._local_update(changed, changed_p)
+        rebuild = was_masked != (self._visible is not None)  # a map that became (or stopped being) partly observed
+        try:
+            if rebuild:
+                self._rebuild()
+            else:
+                self._local_update(changed, changed_p)
+        except Exception:  # refused (a rebuild that would not fit in memory) or failed: the map as it was
+            self._observed_map[window] = before
+            if visible_array is not None:
+                visible_array[window] = before_visible
+            self._visible = visible_array
+            if before_p is not None:
+                self.prob_map[window] = before_p
+            if not rebuild:  # a refresh cut short: what it had refreshed made again from the map as it was
+                self._rebuild()
+            raise
         return changed if changed is not None else changed_p
 
     def update_cells(self, cells, values, *, visible=None, prob_map=None) -> tuple[int, int, int, int] | None:
@@ -485,14 +502,15 @@ class Planner:
         if cells.ndim != 2 or cells.shape[1] != 2 or len(cells) == 0 or cells.dtype.kind not in "iu":
             raise InputError(f"cells must be a non-empty (N, 2) array of integer (x, y), got shape {cells.shape} "
                              f"of {cells.dtype}")
-        xs, ys = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
+        xs, ys = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)  # past int64: negative, off the map
         off = np.flatnonzero((xs < 0) | (xs >= self._width) | (ys < 0) | (ys >= self._height))
         if off.size:
             i = int(off[0])
-            raise InputError(f"cells[{i}] ({xs[i]}, {ys[i]}) is off the {self._width}x{self._height} map")
-        given = {name: _cell_values(name, value, len(cells), p=name == "prob_map")
-                 for name, value in (("values", values), ("visible", visible), ("prob_map", prob_map))
-                 if value is not None}
+            x, y = cells[i].tolist()
+            raise InputError(f"cells[{i}] ({x}, {y}) is off the {self._width}x{self._height} map")
+        given = {"values": _cell_values("values", values, len(cells))}
+        given.update({name: _cell_values(name, value, len(cells), p=name == "prob_map")
+                      for name, value in (("visible", visible), ("prob_map", prob_map)) if value is not None})
         # the last of a cell given twice: np.unique keeps the first of the reversed order
         _, first_reversed = np.unique((ys * self._width + xs)[::-1], return_index=True)
         last = len(cells) - 1 - first_reversed
@@ -769,21 +787,31 @@ def _cell_values(name: str, values, n: int, *, p: bool = False) -> np.ndarray:
     return array.astype(np.uint8)
 
 
+def _plain_clearance(clearance) -> bool:
+    """Whether ``clearance`` is one the memory estimate can resample for (the
+    Planner refuses any other with its own message)."""
+    return isinstance(clearance, int | float) and math.isfinite(clearance) and clearance >= MIN_CLEARANCE
+
+
 def check_planner_options(shape: tuple[int, int], *, prob_map=None, w_h=DEFAULT_W_H, w_o=DEFAULT_W_O,
                           w_s=DEFAULT_W_S, connectivity=DEFAULT_CONNECTIVITY,
-                          max_memory: int | None = None, live: bool = False,
-                          masked: bool = False) -> tuple[int, float, float, float]:
+                          max_memory: int | None = None, live: bool = False, masked: bool = False,
+                          clearance: float | None = None, border: str = "free") -> tuple[int, float, float, float]:
     """What :class:`Planner` checks of its options before it makes anything:
     the connectivity, the weights, and whether a map of ``shape`` fits in
     memory (``max_memory``, or what is available; ``live`` and ``masked``:
-    a live planner on a partly observed map keeps more). Returns ``(connectivity,
+    a live planner on a partly observed map keeps more; ``clearance`` (cells,
+    checked) and ``border``: a learned P is inferred on the map resampled
+    for it). Returns ``(connectivity,
     w_h, w_o, w_s)``; :class:`InputError` for the first that is wrong. The
     command line calls it before its notices, so a refusal is its one line."""
     connectivity = check_connectivity(connectivity)
     weights = tuple(check_weight(name, value) for name, value in (("w_h", w_h), ("w_o", w_o), ("w_s", w_s)))
     check_plan_memory(*shape, connectivity=connectivity, directional=weights[2] > 0.0, cost=prob_source(prob_map),
                       max_memory=None if max_memory is None else check_int(max_memory, "max_memory", low=1),
-                      live=live, masked=masked)
+                      live=live, masked=masked,
+                      resampled_cells=resampled_cells(shape, clearance, border) if prob_map is None and
+                      _plain_clearance(clearance) else None)
     return (connectivity, *weights)
 
 
