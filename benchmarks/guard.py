@@ -27,9 +27,14 @@ The ratios, each measured interleaved with its peer:
 3. the whole warm ``vikpath plan`` with the learned P over the same command
    with ``--cost geometric`` (examples/forest_64.png, numba's cache warm;
    medians of alternated runs);
-4. ``vikpath probmap`` on a store of 64x64 maps, whole command, over the
-   bare numpy engine (``predict_prob_maps`` on the same maps, timed inside
-   a process of its own), maps per second, alternated;
+4. ``vikpath probmap`` on a store of 2048 64x64 maps, whole command, over
+   the bare numpy engine (``predict_prob_maps`` on the same maps, timed
+   inside a process of its own), maps per second, alternated. (512 maps
+   until 2026-12-24: on a machine whose engine runs them in 0.66 s, the
+   command's fixed 0.45 s of start-up and imports held the ratio near 0.6
+   whatever the code did, 0.49-0.65 in a day's runs against a limit of
+   0.47; with 2048 it is 0.76-0.83 there, and it measures the command's
+   cost per map, which is what this line guards.)
 5. the cold first ``vikpath plan`` with an empty numba cache
    (``NUMBA_CACHE_DIR`` a new folder), ``--cost geometric`` and the learned
    P, each in a cache of its own: seconds (its peer, ``python -c "import
@@ -237,7 +242,7 @@ def main() -> int:
                  ("warm plan", lambda: figures.update(
                      {"warm vikpath plan, learned / geometric": warm_plan_ratio(rounds=3)})),
                  ("probmap", lambda: figures.update(
-                     {"vikpath probmap / bare numpy engine": probmap_ratio(folder, n_maps=512, rounds=2)}))]
+                     {"vikpath probmap / bare numpy engine": probmap_ratio(folder, n_maps=2048, rounds=2)}))]
         if not args.skip_cold:
             parts.append(("cold start", lambda: notes.update(zip(("cold", "import numba s"), cold_plans(folder)))))
         for part, measure in parts:
