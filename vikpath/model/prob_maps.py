@@ -32,12 +32,21 @@ def predict_within_border(network, maps: np.ndarray, *, border: str = "free", vi
             return infer_prob_maps(network, grid, visible=mask)
         return resampled_prob_map(network, grid, clearance / DEFAULT_TARGET_REACH, visible=mask)
 
-    if not check_border(border):
+    pad = ring_width(border, clearance)
+    if not pad:
         return infer(maps, visible)
-    pad = LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
     ring = ((pad, pad),) * 2 if maps.ndim == 2 else ((0, 0), (pad, pad), (pad, pad))
     mask = None if visible is None else np.pad(visible, ring, constant_values=1)
     return infer(np.pad(maps, ring, constant_values=1), mask)[..., pad:-pad, pad:-pad]
+
+
+def ring_width(border: str, clearance: float | None = None) -> int:
+    """The ring of obstacle cells a map gets for its learned P: with
+    ``border="obstacle"`` :data:`LEARNED_BORDER_WIDTH` cells, or ``clearance``
+    rounded up; none with a free border."""
+    if not check_border(border):
+        return 0
+    return LEARNED_BORDER_WIDTH if clearance is None else int(np.ceil(clearance))
 
 
 def model_label(network) -> str:
@@ -150,6 +159,43 @@ class Bounds:
         return prob
 
 
+class RingedMap:
+    """A field's own copy of its map inside a ring of obstacle cells ``pad``
+    wide (:func:`ring_width`): ``grid`` (uint8, 1 = obstacle), ``mask`` (the
+    visibility mask, the ring observed; None without one) and ``observed``
+    (the grid with hidden cells free)."""
+
+    def __init__(self, occupancy: np.ndarray, visible: np.ndarray | None, pad: int) -> None:
+        self.pad = pad
+        self.grid = np.pad(occupancy, pad, constant_values=1) if pad else occupancy.astype(np.uint8, copy=True)
+        self.mask = None if visible is None else (np.pad(visible, pad, constant_values=1) if pad
+                                                  else visible.astype(np.uint8, copy=True))
+        self.observed = self.grid if self.mask is None else self.grid * self.mask
+
+    def change(self, occupancy: np.ndarray, visible: np.ndarray | None, changed) -> tuple[int, int, int, int]:
+        """Take the cells ``changed`` ``(y0, y1, x0, x1)`` of the map (and mask)
+        as they are now; returns that rectangle in the ringed map."""
+        pad = self.pad
+        y0, y1, x0, x1 = changed
+        inner = (slice(pad + y0, pad + y1), slice(pad + x0, pad + x1))
+        self.grid[inner] = occupancy[y0:y1, x0:x1]
+        if self.mask is not None:
+            self.mask[inner] = 1 if visible is None else visible[y0:y1, x0:x1]
+            self.observed[inner] = self.grid[inner] * self.mask[inner]
+        return pad + y0, pad + y1, pad + x0, pad + x1
+
+    def inside(self, values: np.ndarray) -> np.ndarray:
+        """The map's cells of ``values`` (the ringed map's shape): a view inside the ring."""
+        pad = self.pad
+        return values[pad:-pad, pad:-pad] if pad else values
+
+    def on_map(self, rect) -> tuple[int, int, int, int]:
+        """A rectangle of the ringed map as the map's cells it holds."""
+        pad = self.pad
+        height, width = self.grid.shape[0] - 2 * pad, self.grid.shape[1] - 2 * pad
+        return max(0, rect[0] - pad), min(height, rect[1] - pad), max(0, rect[2] - pad), min(width, rect[3] - pad)
+
+
 class LearnedField:
     """The learned P of one map (:attr:`prob`, float32, the map's shape),
     kept with what made it so that a change of some cells refreshes it in
@@ -172,41 +218,32 @@ class LearnedField:
         from .windows import BlendedScores
 
         self._network = network
-        self._pad = LEARNED_BORDER_WIDTH if check_border(border) else 0
-        pad = self._pad
-        self._grid = np.pad(occupancy, pad, constant_values=1) if pad else occupancy.astype(np.uint8, copy=True)
-        self._mask = None if visible is None else (np.pad(visible, pad, constant_values=1) if pad
-                                                   else visible.astype(np.uint8, copy=True))
-        self._observed = self._grid if self._mask is None else self._grid * self._mask
+        self._map = ringed = RingedMap(occupancy, visible, ring_width(border))
         window = network.config.image_size
-        self._windowed = self._grid.shape[0] > window or self._grid.shape[1] > window
-        self._reach = OPEN_SPACE_REACH
+        self._windowed = ringed.grid.shape[0] > window or ringed.grid.shape[1] > window
         if self._windowed:
             from .inference import window_grouping
 
-            self._blend = BlendedScores(network.scores, self._observed, window, visible=self._mask,
+            self._blend = BlendedScores(network.scores, ringed.observed, window, visible=ringed.mask,
                                         **window_grouping(network, for_updates=True))
             self._scores = self._blend.total
         else:
             self._blend = None
             self._scores = self._whole_scores()
-        self._bounds = Bounds(self._observed, self._mask, self._reach, DEFAULT_RING_WEIGHTS)
+        self._bounds = Bounds(ringed.observed, ringed.mask, OPEN_SPACE_REACH, DEFAULT_RING_WEIGHTS)
         self._prob = self._finished_whole()
 
     @property
     def prob(self) -> np.ndarray:
         """P of the map (a view inside the ring of a walled map)."""
-        pad = self._pad
-        return self._prob[pad:-pad, pad:-pad] if pad else self._prob
+        return self._map.inside(self._prob)
 
     def _whole_scores(self) -> np.ndarray:
         """A of a map no larger than the window: one forward pass, as
         :func:`~vikpath.model.inference.infer_prob_maps` makes it."""
-        chunk = np.ascontiguousarray(self._observed[None], dtype=np.float32)
-        return self._network.scores(chunk, None if self._mask is None else self._mask[None])[0]
-
-    def _told(self) -> bool:
-        return _told(self._mask)
+        ringed = self._map
+        chunk = np.ascontiguousarray(ringed.observed[None], dtype=np.float32)
+        return self._network.scores(chunk, None if ringed.mask is None else ringed.mask[None])[0]
 
     def _finished(self, scores: np.ndarray, part=(slice(None), slice(None))) -> np.ndarray:
         """P of the cells ``part`` from their blended ``scores``: normalised by
@@ -226,31 +263,25 @@ class LearnedField:
         """The map (and mask) now, of which the cells of ``changed``
         ``(y0, y1, x0, x1)`` changed: :attr:`prob` refreshed; returns the
         rectangle of the map's cells whose P may have changed."""
-        pad = self._pad
-        height, width = occupancy.shape
-        y0, y1, x0, x1 = changed
-        inner = (slice(pad + y0, pad + y1), slice(pad + x0, pad + x1))
-        told_before = self._told()
-        self._grid[inner] = occupancy[y0:y1, x0:x1]
-        if self._mask is not None:
-            self._mask[inner] = 1 if visible is None else visible[y0:y1, x0:x1]
-            self._observed[inner] = self._grid[inner] * self._mask[inner]
-        rect = (pad + y0, pad + y1, pad + x0, pad + x1)
-        shape = self._grid.shape
+        from ..costs.local import union
+
+        ringed = self._map
+        told_before = _told(ringed.mask)
+        rect = ringed.change(occupancy, visible, changed)
+        shape = ringed.grid.shape
         if self._windowed:
-            region = self._blend.update(self._observed, self._mask, rect)
+            region = self._blend.update(ringed.observed, ringed.mask, rect)
         else:
             self._scores[...] = self._whole_scores()
             region = (0, shape[0], 0, shape[1])
-        bounds = self._bounds.refresh(self._observed, self._mask, rect)
-        if (self._scores.min(), self._scores.max()) != self._low_high or self._told() != told_before:
+        bounds = self._bounds.refresh(ringed.observed, ringed.mask, rect)
+        if (self._scores.min(), self._scores.max()) != self._low_high or _told(ringed.mask) != told_before:
             self._prob[...] = self._finished_whole()  # a new lowest or highest score: every cell's P moves
-            return 0, height, 0, width
-        ry0, ry1 = min(bounds[0], region[0]), max(bounds[1], region[1])
-        rx0, rx1 = min(bounds[2], region[2]), max(bounds[3], region[3])
+            return 0, occupancy.shape[0], 0, occupancy.shape[1]
+        ry0, ry1, rx0, rx1 = union(bounds, region)
         part = (slice(ry0, ry1), slice(rx0, rx1))
         self._prob[part] = self._finished(self._scores[part], part)
-        return max(0, ry0 - pad), min(height, ry1 - pad), max(0, rx0 - pad), min(width, rx1 - pad)
+        return ringed.on_map((ry0, ry1, rx0, rx1))
 
 
 def resampled_cells(shape: tuple[int, int], clearance: float, border: str = "free") -> int:
@@ -258,7 +289,7 @@ def resampled_cells(shape: tuple[int, int], clearance: float, border: str = "fre
     (:func:`predict_within_border`: the map inside its ring, resampled)."""
     from .inference import CoarseLayout
 
-    pad = int(np.ceil(clearance)) if check_border(border) else 0
+    pad = ring_width(border, clearance)
     height, width = CoarseLayout((shape[0] + 2 * pad, shape[1] + 2 * pad), clearance / DEFAULT_TARGET_REACH).coarse_shape
     return height * width
 
@@ -279,57 +310,42 @@ class ResampledField:
         from ..costs.costmaps import ring_weights_reaching
         from .inference import OPEN_SPACE_REACH, CoarseLayout
 
-        self._pad = int(np.ceil(clearance)) if check_border(border) else 0
-        pad = self._pad
-        self._grid = np.pad(occupancy, pad, constant_values=1) if pad else occupancy.astype(np.uint8, copy=True)
-        self._mask = None if visible is None else (np.pad(visible, pad, constant_values=1) if pad
-                                                   else visible.astype(np.uint8, copy=True))
-        self._observed = self._grid if self._mask is None else self._grid * self._mask
+        self._map = ringed = RingedMap(occupancy, visible, ring_width(border, clearance))
         scale = clearance / DEFAULT_TARGET_REACH
-        self._layout = CoarseLayout(self._grid.shape, scale)
-        coarse_observed, coarse_visible = self._layout.coarse(self._observed, self._mask)
+        self._layout = CoarseLayout(ringed.grid.shape, scale)
+        coarse_observed, coarse_visible = self._layout.coarse(ringed.observed, ringed.mask)
         self._coarse_map, self._coarse_mask = coarse_observed, coarse_visible
         self._coarse = LearnedField(network, coarse_observed, visible=coarse_visible)
-        self._bounds = Bounds(self._observed, self._mask, max(1, round(OPEN_SPACE_REACH * scale)),
+        self._bounds = Bounds(ringed.observed, ringed.mask, max(1, round(OPEN_SPACE_REACH * scale)),
                               ring_weights_reaching(DEFAULT_TARGET_REACH * scale))
         self._prob = self._bounds.hold(self._layout.fine(self._coarse.prob))
 
     @property
     def prob(self) -> np.ndarray:
         """P of the map (a view inside the ring of a walled map)."""
-        pad = self._pad
-        return self._prob[pad:-pad, pad:-pad] if pad else self._prob
+        return self._map.inside(self._prob)
 
     def update(self, occupancy: np.ndarray, visible: np.ndarray | None, changed) -> tuple[int, int, int, int]:
         """As :meth:`LearnedField.update`."""
         from ..costs.local import union
 
-        pad = self._pad
-        height, width = occupancy.shape
-        y0, y1, x0, x1 = changed
-        inner = (slice(pad + y0, pad + y1), slice(pad + x0, pad + x1))
-        self._grid[inner] = occupancy[y0:y1, x0:x1]
-        if self._mask is not None:
-            self._mask[inner] = 1 if visible is None else visible[y0:y1, x0:x1]
-            self._observed[inner] = self._grid[inner] * self._mask[inner]
-        rect = (pad + y0, pad + y1, pad + x0, pad + x1)
-        layout = self._layout
+        ringed, layout = self._map, self._layout
+        rect = ringed.change(occupancy, visible, changed)
         coarse_rect = layout.coarse_cells(rect)  # the coarse cells made from a changed one (maybe none)
         cells = (slice(coarse_rect[0], coarse_rect[1]), slice(coarse_rect[2], coarse_rect[3]))
-        part_map, part_mask = layout.coarse(self._observed, self._mask, coarse_rect)
+        part_map, part_mask = layout.coarse(ringed.observed, ringed.mask, coarse_rect)
         before = (self._coarse_map[cells].copy(), None if part_mask is None else self._coarse_mask[cells].copy())
         self._coarse_map[cells] = part_map
         if part_mask is not None:
             self._coarse_mask[cells] = part_mask
-        bounds = self._bounds.refresh(self._observed, self._mask, rect)
+        bounds = self._bounds.refresh(ringed.observed, ringed.mask, rect)
         fine_rect = bounds
         if not (np.array_equal(before[0], part_map) and (part_mask is None or np.array_equal(before[1], part_mask))):
             coarse_changed = self._coarse.update(self._coarse_map, self._coarse_mask, coarse_rect)
             fine_rect = union(bounds, layout.fine_cells(coarse_changed))
-        fy0, fy1, fx0, fx1 = fine_rect
-        part = (slice(fy0, fy1), slice(fx0, fx1))
+        part = (slice(fine_rect[0], fine_rect[1]), slice(fine_rect[2], fine_rect[3]))
         self._prob[part] = self._bounds.hold(layout.fine(self._coarse.prob, fine_rect), part)
-        return max(0, fy0 - pad), min(height, fy1 - pad), max(0, fx0 - pad), min(width, fx1 - pad)
+        return ringed.on_map(fine_rect)
 
 
 def learned_field(occupancy: np.ndarray, model=None, *, border: str = "free", visible: np.ndarray | None = None,
